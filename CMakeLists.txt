@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.25)
+project(coadm VERSION 0.1.0 LANGUAGES CXX)
+
+# Options, all prefixed COADM_.
+option(COADM_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
+option(COADM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(COADM_BUILD_BENCH "Build the Google Benchmark suite" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
+find_package(Threads REQUIRED)
+
+include(cmake/coadm.cmake)
+
+# COADM_ONLY_GEOMETRY builds just core + geometry (for working on that layer alone).
+option(COADM_ONLY_GEOMETRY "Build only the core and geometry libraries" OFF)
+add_subdirectory(src/core)
+add_subdirectory(src/geometry)
+if(NOT COADM_ONLY_GEOMETRY)
+  add_subdirectory(src/sim)
+  add_subdirectory(src/cli)
+endif()
+
+if(COADM_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(COADM_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

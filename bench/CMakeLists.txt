@@ -1,0 +1,16 @@
+# Benchmarks: one executable per file, each also smoke-run by CTest with a
+# tiny time budget so they never rot (timings are not checked by tests).
+function(coadm_add_bench source)
+  get_filename_component(name ${source} NAME_WE)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE ${ARGN} benchmark::benchmark)
+  coadm_warnings(${name})
+  if(COADM_BUILD_TESTS)
+    add_test(NAME bench_smoke_${name} COMMAND ${name} --benchmark_min_time=0.001)
+  endif()
+endfunction()
+
+coadm_add_bench(geometry_bench.cpp coadm_geometry)
+if(NOT COADM_ONLY_GEOMETRY)
+  coadm_add_bench(sim_bench.cpp coadm_sim)
+endif()

@@ -1,0 +1,156 @@
+// coadm sim: fly episodes with the scripted reference controller and write
+// their trajectories and a JSON summary.
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.hpp"
+#include "core/files.hpp"
+#include "core/progress.hpp"
+#include "sim/scripted.hpp"
+#include "sim/trajectory.hpp"
+#include "sim/world.hpp"
+
+namespace coadm::cli {
+
+namespace {
+
+struct SimOptions {
+  WorldOptions world;
+  uint64_t seed = 1;
+  int episodes = 1;
+  std::string out = "out/sim";
+};
+
+void run_sim(const SimOptions& o) {
+  const sim::WorldConfig cfg = o.world.resolve();
+  ensure_directory(o.out);
+  sim::World world(cfg, o.seed);
+  sim::TrajectoryRecorder recorder;
+  world.set_observer(&recorder);
+  sim::PotentialFieldPolicy policy;
+  policy.configure(world.policy_spec());
+  spdlog::info("sim: {} x {} in {} ({} obstacles), seed {}, {} episode(s) -> {}",
+               cfg.episode.n_uav, sim::to_string(cfg.airframe.type),
+               sim::to_string(cfg.scenario.type), cfg.scenario.obstacles, o.seed, o.episodes, o.out);
+
+  const int max_decisions =
+      static_cast<int>(std::ceil(cfg.episode.time_limit_s / cfg.episode.decision_dt_s));
+  Progress progress("sim", static_cast<uint64_t>(o.episodes) * static_cast<uint64_t>(max_decisions),
+                    "decisions");
+  nlohmann::json episodes = nlohmann::json::array();
+  std::vector<float> actions(static_cast<size_t>(cfg.episode.n_uav * sim::kActionDim));
+  uint64_t decisions = 0;
+  int successes = 0;
+  for (int e = 0; e < o.episodes; ++e) {
+    // Episode e flies scenario seed + e, so any episode can be replayed alone.
+    world.reset(o.seed + static_cast<uint64_t>(e));
+    int steps = 0;
+    while (!world.episode_over()) {
+      for (int i = 0; i < world.n_uav(); ++i) {
+        std::span<float> a(&actions[static_cast<size_t>(i * sim::kActionDim)], sim::kActionDim);
+        policy.act(world.observation(i), {}, a);
+      }
+      world.step(actions);
+      ++steps;
+      progress.update(decisions + static_cast<uint64_t>(steps),
+                      fmt::format("episode {}/{} t={:.1f}s", e + 1, o.episodes, world.state().time_s));
+    }
+    decisions += static_cast<uint64_t>(max_decisions);
+    const std::string name = fmt::format("episode_{:04d}.ctraj", e);
+    sim::write_trajectory((std::filesystem::path(o.out) / name).string(),
+                          recorder.trajectory(world));
+    nlohmann::json r = sim::episode_result(world);
+    r["episode"] = e;
+    r["scenario_seed"] = world.scenario_seed();
+    r["trajectory"] = name;
+    successes += r["success"].get<bool>();
+    episodes.push_back(r);
+  }
+  progress.finish(fmt::format("{}/{} episodes successful", successes, o.episodes));
+
+  nlohmann::json summary;
+  summary["command"] = "sim";
+  summary["controller"] = policy.name();
+  summary["airframe"] = sim::to_string(cfg.airframe.type);
+  summary["scenario"] = sim::to_string(cfg.scenario.type);
+  summary["obstacles"] = cfg.scenario.obstacles;
+  summary["seed"] = o.seed;
+  summary["n_uav"] = cfg.episode.n_uav;
+  summary["success_rate"] = static_cast<double>(successes) / o.episodes;
+  summary["episodes"] = episodes;
+  write_text_atomic(std::filesystem::path(o.out) / "summary.json", summary.dump(2) + "\n");
+
+  for (const auto& r : episodes) {
+    double path = 0;
+    for (const auto& p : r["path_length_m"]) path += p.get<double>();
+    std::string crashes;
+    for (auto& [cause, count] : r["crashes"].items()) {
+      if (count.get<int>() > 0) crashes += fmt::format(" {}={}", cause, count.get<int>());
+    }
+    fmt::print("episode {}: {} in {:.1f} s, {}/{} UAVs at goal, crashes:{}, mean path {:.1f} m\n",
+               r["episode"].get<int>(), r["end"].get<std::string>(), r["time_s"].get<double>(),
+               r["uavs_done"].get<int>(), cfg.episode.n_uav, crashes.empty() ? " none" : crashes,
+               path / cfg.episode.n_uav);
+  }
+  fmt::print("wrote {}/summary.json and {} trajectory file(s)\n", o.out, o.episodes);
+}
+
+}  // namespace
+
+void add_sim_command(CLI::App& app) {
+  auto opts = std::make_shared<SimOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "sim", "fly episodes with the scripted reference controller; write trajectories + summary");
+  opts->world.add_to(*cmd);
+  cmd->add_option("--seed", opts->seed, "scenario seed of the first episode")->capture_default_str();
+  cmd->add_option("--episodes", opts->episodes, "number of episodes (seeds seed .. seed+N-1)")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  cmd->add_option("--out", opts->out, "output directory")->capture_default_str();
+  cmd->callback([opts] { run_sim(*opts); });
+}
+
+void add_describe_obs_command(CLI::App& app) {
+  auto opts = std::make_shared<WorldOptions>();
+  CLI::App* cmd = app.add_subcommand("describe-obs", "print the observation and state layouts");
+  opts->add_to(*cmd);
+  cmd->callback([opts] {
+    const sim::WorldConfig c = opts->resolve();
+    fmt::print("{}", sim::ObsLayout::make(c.sensor, c.episode.n_uav).describe());
+  });
+}
+
+void add_check_config_command(CLI::App& app) {
+  auto opts = std::make_shared<WorldOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "check-config", "load and validate an airframe and scenario config; exit 2 on errors");
+  opts->add_to(*cmd);
+  cmd->callback([opts] {
+    const sim::WorldConfig c = opts->resolve();
+    fmt::print("ok: {} x {} in {}, {} obstacles, decision every {} s ({} physics steps)\n",
+               c.episode.n_uav, sim::to_string(c.airframe.type), sim::to_string(c.scenario.type),
+               c.scenario.obstacles, c.episode.decision_dt_s, sim::substeps(c.episode));
+  });
+}
+
+void add_traj_command(CLI::App& app) {
+  auto files = std::make_shared<std::vector<std::string>>();
+  CLI::App* cmd = app.add_subcommand("traj", "print a summary of trajectory files");
+  cmd->add_option("files", *files, "trajectory files (.ctraj)")->required();
+  cmd->callback([files] {
+    for (const auto& f : *files) {
+      const sim::Trajectory t = sim::read_trajectory(f);
+      const auto& h = t.header;
+      fmt::print("{}: {} x {} in {} (seed {}), {} frames over {:.1f} s, {} obstacles, end: {}\n", f,
+                 t.n_uav, h["airframe"]["type"].get<std::string>(),
+                 h["scenario"]["type"].get<std::string>(), h["scenario"]["seed"].get<uint64_t>(),
+                 t.n_frames(), t.time.empty() ? 0.0 : t.time.back(),
+                 h["scenario"]["obstacles"].size(), h["result"]["end"].get<std::string>());
+    }
+  });
+}
+
+}  // namespace coadm::cli

@@ -1,0 +1,28 @@
+// Subcommands of the `coadm` binary. Each add_* registers its options and a
+// callback on the app; errors in user input throw coadm::UserError, which
+// main() reports with exit code 2.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "sim/config.hpp"
+
+namespace coadm::cli {
+
+void add_sim_command(CLI::App& app);
+void add_describe_obs_command(CLI::App& app);
+void add_check_config_command(CLI::App& app);
+void add_traj_command(CLI::App& app);
+
+// --uav NAME|FILE.yaml and --scenario NAME|FILE.yaml to a world config, with
+// the optional overrides applied and validated.
+struct WorldOptions {
+  std::string uav = "multirotor";
+  std::string scenario = "forest";
+  int obstacles = -1;  // -1: keep the scenario's count
+  void add_to(CLI::App& cmd);
+  sim::WorldConfig resolve() const;
+};
+
+}  // namespace coadm::cli

@@ -1,0 +1,60 @@
+#include "core/files.hpp"
+
+#include <fstream>
+#include <sstream>
+#include <unistd.h>
+
+#include "core/error.hpp"
+
+namespace coadm {
+
+namespace fs = std::filesystem;
+
+void write_file_atomic(const fs::path& path, const std::function<void(std::ostream&)>& write,
+                       bool binary) {
+  // Built with append (not operator+): g++ 12 -O3 gives a false -Wrestrict on "." + s.
+  std::string name(1, '.');
+  name.append(path.filename().string()).append(".tmp.").append(std::to_string(getpid()));
+  const fs::path tmp = path.parent_path() / name;
+  try {
+    std::ofstream out(tmp, binary ? std::ios::binary | std::ios::trunc : std::ios::trunc);
+    if (!out) throw UserError("cannot open '" + tmp.string() + "' for writing");
+    write(out);
+    out.flush();
+    if (!out) throw UserError("write to '" + tmp.string() + "' failed (disk full?)");
+    out.close();
+    std::error_code ec;
+    fs::rename(tmp, path, ec);
+    if (ec) throw UserError("cannot rename '" + tmp.string() + "' to '" + path.string() + "': " +
+                            ec.message());
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
+}
+
+void write_text_atomic(const fs::path& path, const std::string& text) {
+  write_file_atomic(path, [&](std::ostream& os) { os << text; });
+}
+
+std::string read_file(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw UserError("file not found: '" + path.string() + "'");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw UserError("cannot read '" + path.string() + "'");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void ensure_directory(const fs::path& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) {
+    throw UserError("cannot create directory '" + dir.string() + "'" +
+                    (ec ? ": " + ec.message() : ""));
+  }
+}
+
+}  // namespace coadm

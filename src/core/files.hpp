@@ -1,0 +1,27 @@
+// File helpers: atomic writes (write to a temporary beside the target, flush,
+// rename over it), so a reader never sees a half-written file and an
+// interrupted run never destroys what was there before.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <ostream>
+#include <string>
+
+namespace coadm {
+
+// Calls write(stream) on a temporary file next to path, then renames it onto
+// path. Throws UserError naming the path if anything fails; the temporary is
+// removed on failure and the old file (if any) is left untouched.
+void write_file_atomic(const std::filesystem::path& path,
+                       const std::function<void(std::ostream&)>& write, bool binary = false);
+
+void write_text_atomic(const std::filesystem::path& path, const std::string& text);
+
+// Reads a whole file; throws UserError naming the path if it cannot be read.
+std::string read_file(const std::filesystem::path& path);
+
+// Creates a directory (and parents); throws UserError naming it on failure.
+void ensure_directory(const std::filesystem::path& dir);
+
+}  // namespace coadm

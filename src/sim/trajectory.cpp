@@ -1,0 +1,256 @@
+#include "sim/trajectory.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <fmt/format.h>
+
+#include "core/error.hpp"
+#include "core/files.hpp"
+
+namespace coadm::sim {
+
+using nlohmann::json;
+
+namespace {
+
+constexpr char kMagic[8] = {'C', 'O', 'A', 'D', 'M', 'T', 'R', 'J'};
+
+json vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+json obstacles_json(const geom::ObstacleField& f) {
+  json out = json::array();
+  for (size_t i = 0; i < f.size(); ++i) {
+    const geom::Obstacle& o = f.obstacle(static_cast<int>(i));
+    json e;
+    e["shape"] = geom::to_string(o.kind);
+    e["threat_margin_m"] = o.threat_margin;
+    const auto k = static_cast<size_t>(o.shape_index);
+    switch (o.kind) {
+      case geom::ShapeKind::kCylinder: {
+        const auto& c = f.cylinders()[k];
+        e["base"] = vec(c.base);
+        e["radius_m"] = c.radius;
+        e["height_m"] = c.height;
+        break;
+      }
+      case geom::ShapeKind::kBox: {
+        const auto& b = f.boxes()[k];
+        e["center"] = vec(b.center);
+        e["half_extent"] = vec(b.half_extent);
+        e["yaw_rad"] = b.yaw;
+        break;
+      }
+      case geom::ShapeKind::kSphere: {
+        const auto& s = f.spheres()[k];
+        e["center"] = vec(s.center);
+        e["radius_m"] = s.radius;
+        break;
+      }
+      case geom::ShapeKind::kMesh: {
+        const auto& m = f.meshes()[k];
+        json v = json::array(), t = json::array();
+        for (const auto& p : m.vertices) v.push_back(vec(p));
+        for (const auto& tri : m.triangles) t.push_back(json::array({tri[0], tri[1], tri[2]}));
+        e["vertices"] = v;
+        e["triangles"] = t;
+        break;
+      }
+    }
+    out.push_back(e);
+  }
+  return out;
+}
+
+}  // namespace
+
+json episode_result(const World& w) {
+  const WorldState& s = w.state();
+  json r;
+  r["end"] = to_string(s.end);
+  r["time_s"] = s.time_s;
+  json status = json::array(), cause = json::array(), done = json::array(), path = json::array(),
+       straight = json::array();
+  json crashes = json::object();
+  for (int c = 1; c < kNumCrashCauses; ++c) crashes[to_string(static_cast<CrashCause>(c))] = 0;
+  int n_done = 0, n_crashed = 0;
+  for (int i = 0; i < w.n_uav(); ++i) {
+    status.push_back(to_string(s.status[i]));
+    cause.push_back(to_string(s.cause[i]));
+    done.push_back(s.done_time_s[i]);
+    path.push_back(s.path_length_m[i]);
+    straight.push_back((w.final_goal(i) - (w.scenario().start + w.offsets()[static_cast<size_t>(i)])).norm());
+    n_done += s.status[i] == UavStatus::kDone;
+    if (s.status[i] == UavStatus::kCrashed) {
+      ++n_crashed;
+      crashes[to_string(s.cause[i])] = crashes[to_string(s.cause[i])].get<int>() + 1;
+    }
+  }
+  r["success"] = s.end == EpisodeEnd::kSuccess;
+  r["uavs_done"] = n_done;
+  r["uavs_crashed"] = n_crashed;
+  r["crashes"] = crashes;
+  r["status"] = status;
+  r["cause"] = cause;
+  r["done_time_s"] = done;
+  r["path_length_m"] = path;
+  r["straight_line_m"] = straight;
+  r["bad_actions"] = s.bad_actions;
+  return r;
+}
+
+void TrajectoryRecorder::on_reset(const World& w) {
+  const EpisodeConfig& e = w.config().episode;
+  every_ = std::max(1, static_cast<int>(std::lround(e.record_dt_s / e.decision_dt_s)));
+  n_uav_ = w.n_uav();
+  const size_t frames = static_cast<size_t>(e.time_limit_s / e.record_dt_s) + 4;
+  time_.clear();
+  data_.clear();
+  time_.reserve(frames);
+  data_.reserve(frames * static_cast<size_t>(n_uav_) * kTrajUavFields);
+  last_decision_ = -1;
+  push_frame(w);
+}
+
+void TrajectoryRecorder::on_decision(const World& w) {
+  const WorldState& s = w.state();
+  if (s.decision % every_ == 0 || w.episode_over()) push_frame(w);
+}
+
+void TrajectoryRecorder::push_frame(const World& w) {
+  const WorldState& s = w.state();
+  if (s.decision == last_decision_) return;
+  last_decision_ = s.decision;
+  time_.push_back(s.time_s);
+  for (int i = 0; i < n_uav_; ++i) {
+    const auto ui = static_cast<size_t>(i);
+    for (int a = 0; a < 3; ++a) data_.push_back(s.pos[ui](a));
+    for (int a = 0; a < 3; ++a) data_.push_back(s.vel[ui](a));
+    for (int a = 0; a < 3; ++a) data_.push_back(s.rpy[ui](a));
+    for (int a = 0; a < 3; ++a) data_.push_back(s.omega[ui](a));
+    for (int a = 0; a < kActionDim; ++a) data_.push_back(s.action[ui * kActionDim + static_cast<size_t>(a)]);
+    data_.push_back(static_cast<double>(s.status[ui]));
+    data_.push_back(s.reward[ui]);
+  }
+}
+
+Trajectory TrajectoryRecorder::trajectory(const World& w) const {
+  Trajectory t;
+  t.n_uav = n_uav_;
+  t.time = time_;
+  t.data = data_;
+  const WorldConfig& c = w.config();
+  const Scenario& sc = w.scenario();
+  json h;
+  h["format"] = "coadm-trajectory";
+  h["version"] = kTrajVersion;
+  h["n_uav"] = n_uav_;
+  h["uav_fields"] = {"pos.x", "pos.y", "pos.z", "vel.x", "vel.y", "vel.z", "roll", "pitch", "yaw",
+                     "rate.x", "rate.y", "rate.z", "action0", "action1", "action2", "action3",
+                     "status", "reward"};
+  h["airframe"] = {{"type", to_string(c.airframe.type)},
+                   {"body_radius_m", c.airframe.body_radius()},
+                   {"max_speed_mps", c.airframe.max_speed()},
+                   {"max_altitude_m", c.airframe.max_altitude()}};
+  h["episode"] = {{"sim_dt_s", c.episode.sim_dt_s},
+                  {"decision_dt_s", c.episode.decision_dt_s},
+                  {"record_dt_s", c.episode.record_dt_s},
+                  {"time_limit_s", c.episode.time_limit_s}};
+  json wps = json::array();
+  for (const auto& p : sc.waypoints) wps.push_back(vec(p));
+  h["scenario"] = {{"type", to_string(c.scenario.type)},
+                   {"seed", sc.seed},
+                   {"start", vec(sc.start)},
+                   {"goal", vec(sc.goal)},
+                   {"waypoints", wps},
+                   {"heading_rad", sc.heading},
+                   {"clear_radius_m", sc.clear_radius},
+                   {"obstacles", obstacles_json(sc.field)}};
+  json offs = json::array(), goals = json::array();
+  for (int i = 0; i < n_uav_; ++i) {
+    offs.push_back(vec(w.offsets()[static_cast<size_t>(i)]));
+    goals.push_back(vec(w.final_goal(i)));
+  }
+  h["formation"] = {{"shape", to_string(c.formation.shape)},
+                    {"spacing_m", c.formation.spacing_m},
+                    {"offsets", offs}};
+  h["goals"] = goals;
+  json ev = json::array();
+  for (const UavEvent& e : w.state().events) {
+    ev.push_back({{"t", e.time_s}, {"uav", e.uav}, {"status", to_string(e.status)},
+                  {"cause", to_string(e.cause)}});
+  }
+  h["events"] = ev;
+  h["result"] = episode_result(w);
+  t.header = std::move(h);
+  return t;
+}
+
+void write_trajectory(const std::string& path, const Trajectory& t) {
+  json h = t.header;
+  h["n_uav"] = t.n_uav;
+  h["n_frames"] = t.n_frames();
+  const std::string text = h.dump();
+  COADM_CHECK(t.data.size() == t.n_frames() * static_cast<size_t>(t.n_uav) * kTrajUavFields,
+              "trajectory data size does not match frames x uavs x fields");
+  write_file_atomic(
+      path,
+      [&](std::ostream& os) {
+        os.write(kMagic, 8);
+        const uint32_t version = kTrajVersion;
+        const uint64_t hlen = text.size();
+        os.write(reinterpret_cast<const char*>(&version), sizeof(version));
+        os.write(reinterpret_cast<const char*>(&hlen), sizeof(hlen));
+        os.write(text.data(), static_cast<std::streamsize>(text.size()));
+        const size_t per = 1 + static_cast<size_t>(t.n_uav) * kTrajUavFields;
+        std::vector<double> frame(per);
+        for (size_t f = 0; f < t.n_frames(); ++f) {
+          frame[0] = t.time[f];
+          std::memcpy(&frame[1], t.uav(f, 0), (per - 1) * sizeof(double));
+          os.write(reinterpret_cast<const char*>(frame.data()),
+                   static_cast<std::streamsize>(per * sizeof(double)));
+        }
+      },
+      true);
+}
+
+Trajectory read_trajectory(const std::string& path) {
+  const std::string bytes = read_file(path);
+  auto bad = [&](const std::string& why) -> UserError {
+    return UserError(fmt::format("{}: not a valid COADM trajectory file: {}", path, why));
+  };
+  if (bytes.size() < 20 || std::memcmp(bytes.data(), kMagic, 8) != 0) throw bad("bad magic (expected COADMTRJ)");
+  uint32_t version;
+  uint64_t hlen;
+  std::memcpy(&version, bytes.data() + 8, 4);
+  std::memcpy(&hlen, bytes.data() + 12, 8);
+  if (version != kTrajVersion) {
+    throw bad(fmt::format("format version {} (this build reads version {})", version, kTrajVersion));
+  }
+  if (hlen > bytes.size() - 20) throw bad("header length runs past the end of the file");
+  Trajectory t;
+  try {
+    t.header = json::parse(bytes.substr(20, hlen));
+    t.n_uav = t.header.at("n_uav").get<int>();
+    const auto frames = t.header.at("n_frames").get<size_t>();
+    if (t.n_uav <= 0 || t.n_uav > 4096) throw bad("n_uav out of range");
+    const size_t per = 1 + static_cast<size_t>(t.n_uav) * kTrajUavFields;
+    const size_t need = frames * per * sizeof(double);
+    if (bytes.size() - 20 - hlen != need) {
+      throw bad(fmt::format("frame block has {} bytes, header says {} frames ({} bytes); truncated?",
+                            bytes.size() - 20 - hlen, frames, need));
+    }
+    t.time.resize(frames);
+    t.data.resize(frames * (per - 1));
+    const char* p = bytes.data() + 20 + hlen;
+    for (size_t f = 0; f < frames; ++f) {
+      std::memcpy(&t.time[f], p, sizeof(double));
+      std::memcpy(&t.data[f * (per - 1)], p + sizeof(double), (per - 1) * sizeof(double));
+      p += per * sizeof(double);
+    }
+  } catch (const json::exception& e) {
+    throw bad(std::string("header: ") + e.what());
+  }
+  return t;
+}
+
+}  // namespace coadm::sim

@@ -1,0 +1,192 @@
+// One simulated world: a swarm of n UAVs of one airframe in one scenario.
+//
+//   World w(config, seed);
+//   w.reset();                       // new scenario drawn from the world's RNG
+//   while (!w.episode_over()) {
+//     ... fill actions (n x 4) from policies on w.observation(i) ...
+//     w.step(actions);               // one decision period (decision_dt)
+//   }
+//
+// A decision advances decision_dt / sim_dt physics steps; controllers,
+// dynamics, collision and goal checks run every physics step; observations,
+// rewards and the communication graph update once per decision. Nothing is
+// allocated inside step(); buffers are sized at construction. Observations
+// and state can be written straight into external batch buffers (bind()).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "core/rng.hpp"
+#include "sim/config.hpp"
+#include "sim/fixedwing.hpp"
+#include "sim/multirotor.hpp"
+#include "sim/observation.hpp"
+#include "sim/policy.hpp"
+#include "sim/scenario.hpp"
+
+namespace coadm::sim {
+
+enum class UavStatus : uint8_t { kFlying = 0, kDone = 1, kCrashed = 2 };
+enum class CrashCause : uint8_t { kNone = 0, kObstacle, kUav, kGround, kAltitude, kNumerical };
+inline constexpr int kNumCrashCauses = 6;
+enum class EpisodeEnd : uint8_t { kRunning = 0, kSuccess, kCrash, kTimeout, kStopped };
+const char* to_string(UavStatus s);
+const char* to_string(CrashCause c);
+const char* to_string(EpisodeEnd e);
+
+// Reward components of one decision (see sim/reward.hpp).
+enum RewardTerm { kRSpeed = 0, kRAngular, kRObstacle, kRFormation, kRProgress, kRGoal, kRCrash,
+                  kRTime, kNumRewardTerms };
+const char* reward_term_name(int term);
+
+// Something that happened to one UAV.
+struct UavEvent {
+  double time_s;
+  int uav;
+  UavStatus status;  // kDone or kCrashed
+  CrashCause cause;
+};
+
+// Mutable state of a world, struct of arrays over UAVs (index i).
+struct WorldState {
+  double time_s = 0.0;
+  int64_t step = 0;       // physics steps this episode
+  int64_t decision = 0;   // decisions this episode
+  int waypoint = 0;       // index of the swarm's current target in scenario.waypoints
+  EpisodeEnd end = EpisodeEnd::kRunning;
+
+  // Airframe-specific dynamic state (only one of the two is used).
+  std::vector<MultirotorState> mr;            // (n)
+  std::vector<MultirotorControllerState> mrc; // (n)
+  std::vector<MultirotorCommand> mr_cmd;      // (n) held over the decision
+  std::vector<FixedWingState> fw;             // (n)
+  std::vector<FixedWingCommand> fw_cmd;       // (n)
+
+  // Common kinematics, refreshed after every physics step.
+  std::vector<Eigen::Vector3d> pos;    // (n) [m] world
+  std::vector<Eigen::Vector3d> vel;    // (n) [m/s] world
+  std::vector<Eigen::Vector3d> rpy;    // (n) [rad]
+  std::vector<Eigen::Vector3d> omega;  // (n) [rad/s] body rates (fixed-wing: Euler rates)
+
+  std::vector<UavStatus> status;       // (n)
+  std::vector<CrashCause> cause;       // (n)
+  std::vector<double> done_time_s;     // (n) time the UAV reached its goal or crashed
+  std::vector<double> path_length_m;   // (n) flown distance
+  std::vector<double> goal_dist_m;     // (n) distance to goal slot at the last decision
+  std::vector<float> action;           // (n x 4) last applied, sanitized actions
+  std::vector<float> reward;           // (n) reward of the last decision
+  std::vector<float> reward_terms;     // (n x kNumRewardTerms) its weighted terms
+  std::vector<uint8_t> just_finished;  // (n) status changed during the last decision
+  std::vector<UavEvent> events;        // this episode, in time order
+  int bad_actions = 0;                 // NaN/Inf actions replaced by 0 this episode
+  double noise_scale = 1.0;            // this episode's sensor-noise scale
+
+  // Communication: received neighbour data (n x n), history ring of snapshots.
+  struct Packet {
+    Eigen::Vector3d pos, vel;
+    double time_s = -1e9;  // sensed time; < 0 never received
+  };
+  std::vector<Packet> received;             // [i * n + j]: what i holds about j
+  std::vector<std::vector<Packet>> history; // (latency + 1) x n
+  int history_head = 0;
+  std::vector<uint8_t> comm_adjacency;      // (n x n) 1 where |p_i - p_j| < epsilon
+};
+
+class World {
+ public:
+  World(const WorldConfig& config, uint64_t seed);
+  ~World();
+
+  // Starts the next episode on a scenario seed drawn from the world's RNG.
+  void reset();
+  // Starts an episode on the given scenario seed (evaluation, replays).
+  void reset(uint64_t scenario_seed);
+
+  // One decision: actions is n x 4 in [-1, 1] (row i for UAV i; rows of UAVs
+  // that are not flying are ignored). Must not be called once episode_over().
+  void step(std::span<const float> actions);
+
+  bool episode_over() const { return state_.end != EpisodeEnd::kRunning; }
+  EpisodeEnd episode_end() const { return state_.end; }
+
+  // Current observations (after reset/step).
+  Observation observation(int uav) const;
+  std::span<const float> features() const { return obs_; }         // n x layout().size
+  std::span<const float> global_state() const { return gstate_; }  // layout().global_size
+  // Redirect observation and global-state output into external buffers of
+  // the right sizes (e.g. a VecEnv batch); pass empty spans to undo.
+  void bind(std::span<float> obs, std::span<float> global_state);
+
+  const WorldConfig& config() const { return cfg_; }
+  const ObsLayout& layout() const { return layout_; }
+  const Scenario& scenario() const { return *scenario_; }
+  const WorldState& state() const { return state_; }
+  int n_uav() const { return n_; }
+  int substeps() const { return substeps_; }
+  uint64_t scenario_seed() const { return scenario_->seed; }
+  PolicySpec policy_spec() const;
+  // World-frame formation offsets d_i (rotated to the formation heading).
+  const std::vector<Eigen::Vector3d>& offsets() const { return offsets_; }
+  // Position of UAV i's goal slot at the final goal.
+  Eigen::Vector3d final_goal(int uav) const;
+  // Current formation slot of UAV i (swarm centre + offset).
+  Eigen::Vector3d slot(int uav) const;
+  Eigen::Vector3d swarm_centre() const;
+
+  // Whole-episode statistics: counts of numerical blow-ups (world reset).
+  int numerical_failures() const { return numerical_failures_; }
+
+  // Called after every decision (and once after reset) with the world, for
+  // recording; at most one observer.
+  struct Observer {
+    virtual ~Observer() = default;
+    virtual void on_reset(const World& w) = 0;
+    virtual void on_decision(const World& w) = 0;
+  };
+  void set_observer(Observer* o) { observer_ = o; }
+
+ private:
+  void start_episode(uint64_t scenario_seed);
+  void physics_step();
+  void sync_kinematics(int i);
+  void check_events(int i);
+  void finish_decision();
+  void update_comm();
+  void sense(int i);
+  void compute_rewards();
+  void write_global_state();
+  bool uav_present(int i) const;  // takes part in collisions and communication
+
+  WorldConfig cfg_;
+  int n_ = 0, substeps_ = 1;
+  DoneMode done_mode_ = DoneMode::kHold;
+  ObsLayout layout_;
+  std::unique_ptr<MultirotorModel> mr_model_;
+  std::unique_ptr<Scenario> scenario_;
+  std::vector<Eigen::Vector3d> slots_formation_;  // formation frame
+  std::vector<Eigen::Vector3d> offsets_;          // world frame
+  WorldState state_;
+  Rng rng_;        // draws scenario seeds
+  Rng noise_rng_;  // sensor noise and packet loss, reseeded per episode
+  int numerical_failures_ = 0;
+  Observer* observer_ = nullptr;
+
+  // Observation buffers (own or bound) and per-UAV views.
+  std::vector<float> obs_own_, gstate_own_;
+  std::span<float> obs_, gstate_;
+  std::vector<LocalView> views_;
+  std::vector<std::vector<NeighbourInfo>> nbrs_;   // (n) x k capacity
+  std::vector<std::vector<float>> ranges_;         // (n) x R
+  std::vector<std::vector<Eigen::Vector3d>> ray_world_;  // (n) x R
+  std::vector<std::vector<int>> sensed_;           // (n) obstacle ids in range
+  std::vector<geom::Nearest> nearest_;             // (n) nearest sensed obstacle
+  std::vector<int> scratch_ids_;
+  std::vector<std::pair<double, int>> scratch_nbr_;
+};
+
+}  // namespace coadm::sim

@@ -1,0 +1,6 @@
+add_subdirectory(core)
+add_subdirectory(geometry)
+if(NOT COADM_ONLY_GEOMETRY)
+  add_subdirectory(sim)
+  add_subdirectory(cli)
+endif()

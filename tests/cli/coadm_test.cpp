@@ -1,0 +1,99 @@
+// End-to-end tests of the coadm binary: exit codes, messages, output files.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+
+#include "sim/trajectory.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code;
+  std::string output;
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(COADM_BINARY_DIR) + "/src/cli/coadm " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  while (size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
+  const int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+fs::path tmpdir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("coadm_cli_test_" + name);
+  fs::remove_all(d);
+  return d;
+}
+
+}  // namespace
+
+TEST(Coadm, SimWritesTrajectoryAndSummary) {
+  const fs::path out = tmpdir("sim");
+  const Result r = run("sim --scenario forest --obstacles 30 --uav multirotor --seed 1 --out " +
+                       out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("episode 0:"), std::string::npos) << r.output;
+  std::ifstream in(out / "summary.json");
+  const auto s = nlohmann::json::parse(in);
+  EXPECT_EQ(s["obstacles"].get<int>(), 30);
+  ASSERT_EQ(s["episodes"].size(), 1u);
+  const auto& e = s["episodes"][0];
+  for (const char* k : {"success", "crashes", "time_s", "path_length_m", "done_time_s", "end"}) {
+    EXPECT_TRUE(e.contains(k)) << k;
+  }
+  EXPECT_EQ(e["path_length_m"].size(), 7u);
+  const auto t = coadm::sim::read_trajectory((out / "episode_0000.ctraj").string());
+  EXPECT_EQ(t.header["scenario"]["obstacles"].size(), 30u);
+  EXPECT_GT(t.n_frames(), 10u);
+  // The trajectory's result equals the summary's.
+  EXPECT_EQ(t.header["result"]["end"], e["end"]);
+  const Result info = run("traj " + (out / "episode_0000.ctraj").string());
+  EXPECT_EQ(info.code, 0) << info.output;
+  EXPECT_NE(info.output.find("30 obstacles"), std::string::npos) << info.output;
+}
+
+TEST(Coadm, BadInputGivesClearErrorAndExitCode2) {
+  const fs::path out = tmpdir("bad");
+  Result r = run("sim --uav helicopter --out " + out.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("unknown airframe 'helicopter'"), std::string::npos) << r.output;
+  r = run("sim --scenario /nonexistent/world.yaml --out " + out.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("/nonexistent/world.yaml"), std::string::npos) << r.output;
+  r = run("sim --obstacles -4");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--obstacles"), std::string::npos) << r.output;
+  r = run("sim --no-such-flag");
+  EXPECT_EQ(r.code, 2);
+  // A config error names file, key and value.
+  fs::create_directories(out);
+  const fs::path bad = out / "bad.yaml";
+  std::ofstream(bad) << "episode:\n  decision_dt_s: 0.125\n";
+  r = run("check-config --scenario " + bad.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find(bad.string() + ": key 'episode.decision_dt_s' = '0.125'"), std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+}
+
+TEST(Coadm, HelpAndDescribeObs) {
+  Result r = run("--help");
+  EXPECT_EQ(r.code, 0);
+  for (const char* sub : {"sim", "describe-obs", "check-config", "traj"}) {
+    EXPECT_NE(r.output.find(sub), std::string::npos) << sub;
+  }
+  r = run("describe-obs --uav fixedwing");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.output.find("local observation: 93 floats"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("global state: 148 floats"), std::string::npos) << r.output;
+}

@@ -1,0 +1,97 @@
+#include "sim/scenario.hpp"
+
+#include <gtest/gtest.h>
+
+#include "core/error.hpp"
+
+namespace coadm::sim {
+
+namespace {
+WorldConfig cfg(ScenarioType t, AirframeType a = AirframeType::kMultirotor, int n = 30) {
+  WorldConfig c = default_world_config(a, t);
+  if (t != ScenarioType::kOpen) c.scenario.obstacles = n;
+  return c;
+}
+// Min distance from the start/goal centres to any obstacle surface (3-D).
+double clearance(const Scenario& s, const Vec3& p) {
+  return s.field.nearest(p, 1e9).distance;
+}
+}  // namespace
+
+TEST(Scenario, SameSeedSameScenarioOtherSeedDiffers) {
+  for (auto t : {ScenarioType::kForest, ScenarioType::kMine, ScenarioType::kRuins}) {
+    const WorldConfig c = cfg(t);
+    const Scenario a = generate_scenario(c, 5), b = generate_scenario(c, 5), d = generate_scenario(c, 6);
+    ASSERT_EQ(a.field.size(), b.field.size());
+    bool differs = false;
+    for (int i = 0; i < static_cast<int>(a.field.size()); ++i) {
+      EXPECT_EQ(a.field.obstacle(i).bounds.lo, b.field.obstacle(i).bounds.lo);
+      differs |= a.field.obstacle(i).bounds.lo != d.field.obstacle(i).bounds.lo;
+    }
+    EXPECT_TRUE(differs) << to_string(t);
+  }
+}
+
+TEST(Scenario, CountsAndClearStartAndGoal) {
+  for (auto a : {AirframeType::kMultirotor, AirframeType::kFixedWing}) {
+    for (int n : {10, 30, 50}) {
+      const WorldConfig c = cfg(ScenarioType::kForest, a, n);
+      for (uint64_t seed = 0; seed < 5; ++seed) {
+        const Scenario s = generate_scenario(c, seed);
+        EXPECT_EQ(static_cast<int>(s.field.size()), n);
+        EXPECT_GE(clearance(s, s.start), s.clear_radius - 1e-9);
+        EXPECT_GE(clearance(s, s.goal), s.clear_radius - 1e-9);
+        // Every obstacle lies between the start and goal along the corridor.
+        for (int i = 0; i < n; ++i) {
+          const auto& b = s.field.obstacle(i).bounds;
+          EXPECT_GE(b.hi.x(), 0.0);
+          EXPECT_LE(b.lo.x(), c.scenario.length_m);
+          EXPECT_LE(std::abs(0.5 * (b.lo.y() + b.hi.y())), 0.5 * c.scenario.width_m + 1e-9);
+        }
+      }
+    }
+  }
+  for (auto t : {ScenarioType::kMine, ScenarioType::kRuins}) {
+    const Scenario s = generate_scenario(cfg(t), 3);
+    EXPECT_GE(clearance(s, s.start), s.clear_radius - 1e-9) << to_string(t);
+    EXPECT_GE(clearance(s, s.goal), s.clear_radius - 1e-9) << to_string(t);
+  }
+  EXPECT_EQ(generate_scenario(cfg(ScenarioType::kOpen), 1).field.size(), 0u);
+}
+
+TEST(Scenario, MinimumGapBetweenTreesHolds) {
+  const WorldConfig c = cfg(ScenarioType::kForest, AirframeType::kMultirotor, 50);
+  const Scenario s = generate_scenario(c, 11);
+  const auto& cyl = s.field.cylinders();
+  for (size_t i = 0; i < cyl.size(); ++i) {
+    for (size_t j = i + 1; j < cyl.size(); ++j) {
+      const double gap = (cyl[i].base - cyl[j].base).head<2>().norm() - cyl[i].radius - cyl[j].radius;
+      EXPECT_GE(gap, c.scenario.min_gap_m - 1e-9);
+    }
+  }
+}
+
+TEST(Scenario, DensityOverridesCountAndImpossibleRequestsFailClearly) {
+  WorldConfig c = cfg(ScenarioType::kForest);
+  c.scenario.density_per_1000m2 = 10;  // 80 x 30 m -> 24
+  EXPECT_EQ(generate_scenario(c, 1).field.size(), 24u);
+  c.scenario.density_per_1000m2 = 0;
+  c.scenario.obstacles = 5000;
+  try {
+    generate_scenario(c, 1);
+    FAIL() << "no error";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("of 5000 obstacles"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Scenario, WaypointsEndWithGoal) {
+  WorldConfig c = cfg(ScenarioType::kOpen);
+  c.scenario.waypoints = {Vec3(20, 10, 10), Vec3(50, -10, 12)};
+  const Scenario s = generate_scenario(c, 1);
+  ASSERT_EQ(s.waypoints.size(), 3u);
+  EXPECT_EQ(s.waypoints.back(), s.goal);
+  EXPECT_EQ(s.waypoints[1], Vec3(50, -10, 12));
+}
+
+}  // namespace coadm::sim

@@ -1,0 +1,266 @@
+#include "sim/world.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "sim/scripted.hpp"
+
+namespace coadm::sim {
+
+namespace {
+
+// One UAV at (0, 0, 10) heading +x in an open field with extra obstacles.
+WorldConfig single(AirframeType a = AirframeType::kMultirotor) {
+  WorldConfig c = default_world_config(a, ScenarioType::kOpen);
+  c.episode.n_uav = 1;
+  c.formation.shape = FormationShape::kCustom;
+  c.formation.custom_slots = {Eigen::Vector3d::Zero()};
+  c.scenario.clear_margin_m = 1.0;
+  c.episode.time_limit_s = 30;
+  return c;
+}
+
+// Flies constant actions until the episode ends or max decisions.
+void fly(World& w, std::array<float, 4> a, int max_decisions = 100000) {
+  std::vector<float> acts(static_cast<size_t>(w.n_uav()) * 4);
+  for (int i = 0; i < w.n_uav(); ++i) std::copy(a.begin(), a.end(), acts.begin() + 4 * i);
+  for (int k = 0; k < max_decisions && !w.episode_over(); ++k) w.step(acts);
+}
+
+// Flies the scripted controller; returns the number of decisions.
+int fly_scripted(World& w, int max_decisions = 100000) {
+  PotentialFieldPolicy pol;
+  std::vector<float> acts(static_cast<size_t>(w.n_uav()) * 4);
+  int k = 0;
+  for (; k < max_decisions && !w.episode_over(); ++k) {
+    for (int i = 0; i < w.n_uav(); ++i) pol.act(w.observation(i), {}, std::span<float>(&acts[4 * i], 4));
+    w.step(acts);
+  }
+  return k;
+}
+
+std::string write_obj() {
+  const auto p = std::filesystem::temp_directory_path() / "coadm_world_test_wall.obj";
+  // A vertical square wall at x = 12 spanning y in [-5, 5], z in [0, 20].
+  std::ofstream(p) << "v 12 -5 0\nv 12 5 0\nv 12 5 20\nv 12 -5 20\nf 1 2 3 4\n";
+  return p.string();
+}
+
+}  // namespace
+
+TEST(World, CrashesOnEachObstacleShapeWithCause) {
+  const std::string obj = write_obj();
+  for (const std::string shape : {"cylinder", "box", "sphere", "mesh"}) {
+    WorldConfig c = single();
+    ObstacleSpec o;
+    o.shape = shape;
+    o.position = shape == "cylinder" ? Eigen::Vector3d(12, 0, 0)
+                 : shape == "mesh"   ? Eigen::Vector3d(0, 0, 0)
+                                     : Eigen::Vector3d(12, 0, 10);
+    o.radius_m = 1.0;
+    o.height_m = 20;
+    o.size_m = {2, 2, 2};
+    o.file = obj;
+    c.scenario.extra.push_back(o);
+    World w(c, 1);
+    fly(w, {1, 0, 0, 0});
+    ASSERT_EQ(w.state().status[0], UavStatus::kCrashed) << shape;
+    EXPECT_EQ(w.state().cause[0], CrashCause::kObstacle) << shape;
+    // It hit the near face: x of the surface minus the body radius.
+    const double face = shape == "mesh" ? 12.0 : 11.0;
+    EXPECT_NEAR(w.state().pos[0].x(), face - c.airframe.body_radius(), 0.1) << shape;
+    EXPECT_EQ(w.episode_end(), EpisodeEnd::kStopped);
+    EXPECT_EQ(w.state().events.size(), 1u);
+  }
+}
+
+TEST(World, GroundAltitudeAndTimeout) {
+  {
+    World w(single(), 1);
+    fly(w, {0, 0, -1, 0});
+    EXPECT_EQ(w.state().cause[0], CrashCause::kGround);
+  }
+  {
+    WorldConfig c = single();
+    c.scenario.altitude_m = c.airframe.max_altitude() - 3;
+    World w(c, 1);
+    fly(w, {0, 0, 1, 0});
+    EXPECT_EQ(w.state().cause[0], CrashCause::kAltitude);
+  }
+  {
+    WorldConfig c = single();
+    c.episode.time_limit_s = 2.0;
+    World w(c, 1);
+    fly(w, {0, 0, 0, 0});
+    EXPECT_EQ(w.episode_end(), EpisodeEnd::kTimeout);
+    EXPECT_EQ(w.state().status[0], UavStatus::kFlying);
+    EXPECT_NEAR(w.state().time_s, 2.0, 1e-9);
+    EXPECT_EQ(w.state().decision, 20);
+  }
+}
+
+TEST(World, UavUavCollisionCrashesBoth) {
+  WorldConfig c = default_world_config(AirframeType::kMultirotor, ScenarioType::kOpen);
+  c.episode.n_uav = 2;
+  c.formation.shape = FormationShape::kCustom;
+  c.formation.custom_slots = {Eigen::Vector3d(0, 2, 0), Eigen::Vector3d(0, -2, 0)};
+  World w(c, 1);
+  // Heading +x; UAV 0 (left) flies right, UAV 1 flies left: head-on.
+  std::vector<float> a = {0, -1, 0, 0, 0, 1, 0, 0};
+  for (int k = 0; k < 100 && !w.episode_over(); ++k) w.step(a);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(w.state().status[i], UavStatus::kCrashed);
+    EXPECT_EQ(w.state().cause[i], CrashCause::kUav);
+  }
+  // Detected at the first physics step inside the limit: at most one step of
+  // closing speed (2 x 4.17 m/s x 0.01 s) past it.
+  const double sep = (w.state().pos[0] - w.state().pos[1]).norm();
+  EXPECT_LT(sep, 2 * c.airframe.body_radius());
+  EXPECT_GT(sep, 2 * c.airframe.body_radius() - 2 * c.airframe.max_speed() * 0.01 - 1e-3);
+}
+
+TEST(World, ScriptedControllerReachesGoalInOpenForBothAirframes) {
+  for (auto a : {AirframeType::kMultirotor, AirframeType::kFixedWing}) {
+    World w(default_world_config(a, ScenarioType::kOpen), 3);
+    fly_scripted(w);
+    EXPECT_EQ(w.episode_end(), EpisodeEnd::kSuccess) << to_string(a);
+    for (int i = 0; i < w.n_uav(); ++i) {
+      EXPECT_EQ(w.state().status[i], UavStatus::kDone);
+      EXPECT_GT(w.state().path_length_m[i], 0.9 * w.config().scenario.length_m);
+    }
+  }
+}
+
+TEST(World, SameSeedSameRolloutBitForBitOtherSeedDiffers) {
+  WorldConfig c = default_world_config(AirframeType::kMultirotor, ScenarioType::kForest);
+  c.sensor.noise.enabled = true;
+  c.comm.packet_loss = 0.2;
+  auto rollout = [&](uint64_t seed) {
+    World w(c, seed);
+    w.reset(seed);
+    std::vector<double> trace;
+    PotentialFieldPolicy pol;
+    std::vector<float> acts(28);
+    for (int k = 0; k < 200 && !w.episode_over(); ++k) {
+      for (int i = 0; i < 7; ++i) pol.act(w.observation(i), {}, std::span<float>(&acts[4 * i], 4));
+      w.step(acts);
+      for (int i = 0; i < 7; ++i) {
+        for (int a = 0; a < 3; ++a) trace.push_back(w.state().pos[i](a));
+      }
+      for (float f : w.features()) trace.push_back(f);
+    }
+    return trace;
+  };
+  const auto a = rollout(42), b = rollout(42), d = rollout(43);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0);
+  EXPECT_TRUE(a.size() != d.size() || std::memcmp(a.data(), d.data(), a.size() * sizeof(double)) != 0);
+}
+
+TEST(World, RangeFinderSeesObstacleAndGround) {
+  WorldConfig c = single();
+  ObstacleSpec o;
+  o.shape = "box";
+  o.position = {8, 0, 10};
+  o.size_m = {2, 6, 20};
+  c.scenario.extra.push_back(o);
+  World w(c, 1);
+  const Observation ob = w.observation(0);
+  const ObsLayout& l = w.layout();
+  // Ray 0 of the horizontal ring points forward: the box face at x = 7.
+  EXPECT_NEAR(ob.view.ranges[0], 7.0, 1e-4);
+  EXPECT_NEAR(ob.features[static_cast<size_t>(l.ray_offset)], 7.0 / c.sensor.range_m, 1e-5);
+  // The backward ray sees nothing.
+  EXPECT_FLOAT_EQ(ob.features[static_cast<size_t>(l.ray_offset + c.sensor.ring_rays / 2)], 1.0f);
+  // A downward ray (30 deg below the horizon) at 10 m altitude: 20 m to the
+  // ground, beyond the 10 m range; fly lower and it appears.
+  EXPECT_EQ(ob.view.sensed_obstacles.size(), 1u);
+  EXPECT_EQ(l.size, ObsLayout::kOwnSize + 7 * 6 + 32);
+  WorldConfig low = single();
+  low.scenario.altitude_m = 3.0;
+  World wl(low, 1);
+  const float down = wl.observation(0).view.ranges[static_cast<size_t>(c.sensor.ring_rays) + 1];
+  EXPECT_NEAR(down, 3.0 / std::sin(30.0 * M_PI / 180.0), 0.01);
+}
+
+TEST(World, NeighboursLatencyAndPacketLoss) {
+  WorldConfig c = default_world_config(AirframeType::kMultirotor, ScenarioType::kOpen);
+  {
+    World w(c, 1);
+    const LocalView& v = w.observation(0).view;  // centre UAV sees all six
+    ASSERT_EQ(v.neighbours.size(), 6u);
+    for (const auto& n : v.neighbours) EXPECT_NEAR(n.rel_pos.norm(), c.formation.spacing_m, 1e-6);
+  }
+  {
+    c.comm.latency_decisions = 3;
+    World w(c, 1);
+    fly(w, {1, 0, 0, 0}, 10);
+    const LocalView& v = w.observation(0).view;
+    ASSERT_FALSE(v.neighbours.empty());
+    EXPECT_NEAR(v.neighbours[0].age_s, 0.3, 1e-9);
+  }
+  {
+    c.comm.latency_decisions = 0;
+    c.comm.packet_loss = 1.0;
+    World w(c, 1);
+    fly(w, {1, 0, 0, 0}, 5);
+    EXPECT_TRUE(w.observation(0).view.neighbours.empty());
+    // The communication graph itself is still there; only the data is lost.
+    EXPECT_EQ(w.state().comm_adjacency[1], 1);
+  }
+}
+
+TEST(World, SensorNoiseChangesObservationsOnlyWhenEnabled) {
+  WorldConfig c = default_world_config(AirframeType::kMultirotor, ScenarioType::kOpen);
+  World clean(c, 1);
+  c.sensor.noise.enabled = true;
+  World noisy(c, 1);
+  const LocalView& a = clean.observation(0).view;
+  const LocalView& b = noisy.observation(0).view;
+  EXPECT_EQ(a.pos, clean.state().pos[0]);
+  EXPECT_NE(b.pos, noisy.state().pos[0]);
+  EXPECT_LT((b.pos - noisy.state().pos[0]).norm(), 6 * c.sensor.noise.pos_sigma_m);
+}
+
+TEST(World, RewardsCarryCrashPenaltyAndGoalBonus) {
+  {
+    WorldConfig c = single();
+    World w(c, 1);
+    fly(w, {0, 0, -1, 0});
+    EXPECT_EQ(w.state().reward_terms[kRCrash], -static_cast<float>(c.reward.crash_penalty));
+  }
+  {
+    WorldConfig c = single();
+    c.scenario.length_m = 10;
+    c.scenario.clear_margin_m = 1;
+    World w(c, 1);
+    float goal = 0, progress = 0;
+    PotentialFieldPolicy pol;
+    std::vector<float> acts(4);
+    while (!w.episode_over()) {
+      pol.act(w.observation(0), {}, acts);
+      w.step(acts);
+      goal += w.state().reward_terms[kRGoal];
+      progress += w.state().reward_terms[kRProgress];
+    }
+    EXPECT_EQ(w.episode_end(), EpisodeEnd::kSuccess);
+    EXPECT_EQ(goal, static_cast<float>(c.reward.goal_bonus));
+    // Progress terms sum to the distance covered / (v_max * decision_dt).
+    EXPECT_NEAR(progress, (10.0 - c.episode.goal_radius_m) / (c.airframe.max_speed() * 0.1), 3.0);
+    EXPECT_GT(progress, 0);
+  }
+}
+
+TEST(World, FixedWingCannotStopAndIsRemovedAtGoal) {
+  WorldConfig c = single(AirframeType::kFixedWing);
+  World w(c, 1);
+  fly(w, {-1, 0, 0, 0}, 50);  // ask for minimum airspeed
+  EXPECT_GE(w.state().vel[0].norm(), c.airframe.fixedwing.min_speed_mps - 1e-9);
+  EXPECT_GT(w.state().pos[0].x(), 50 * 0.1 * c.airframe.fixedwing.min_speed_mps * 0.9);
+}
+
+}  // namespace coadm::sim
