@@ -2,11 +2,17 @@
 //
 // Rays: Bullet's broadphase finds the objects along the ray. Triangle meshes
 // use Bullet's own (exact) triangle ray test. Bullet's ray test for convex
-// shapes (subsimplex / GJK convex cast) is approximate: in single precision it
-// is off by ~4 mm on average and up to decimetres at shallow angles on
-// cylinders. Convex objects are therefore cast with a GJK ray cast (van den
-// Bergen 2004) in double precision over Bullet's own support mapping of each
-// shape and its world transform, which agrees with exact geometry to ~1e-6 m.
+// shapes is approximate (hard-coded tolerances, 32 iterations in float). On
+// the random scenes of bullet_scene_test (seeds 1..40, worst seed): the
+// default btSubsimplexConvexCast (margin 0) has p99 |dt| 41 mm and reports
+// false hits up to 0.39 m off a surface; with kF_UseGjkConvexCastRaytest
+// (btGjkConvexCast), which stops 1 mm short of the surface, hit/miss disagree
+// on up to 5.6 % of the rays at margin 0, and at margin 0.01 (rounded edges)
+// p99 |dt| is 4.7 mm, max 0.15 m. The test StockRayTestAgrees checks the fast
+// path against that stock ray test statistically. Convex objects are
+// therefore cast here with a GJK ray cast (van den Bergen 2004) in double
+// precision over Bullet's own support mapping of each shape and its world
+// transform, which agrees with exact geometry to ~1e-6 m.
 // Contacts use Bullet's contactTest unchanged.
 #include "geometry/bullet_scene.hpp"
 

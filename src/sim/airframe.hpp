@@ -53,14 +53,13 @@ struct MultirotorParams {
   double max_climb_rate_mps = 2.0;     // |vz| command limit (about half of max speed)
   double max_yaw_rate_cmd_rps = 90.0 * kDegToRad;
   double max_tilt_rad = 35.0 * kDegToRad;
-  // Cascaded controller gains (velocity -> attitude -> rate). Each loop with
-  // the lag of the loops inside it is (near) critically damped, zeta =
-  // 1/(2 sqrt(k tau)): rate loop k 12 with the 20 ms motor lag (zeta 1.02);
-  // velocity loop k 1 with the ~0.25 s attitude lag (zeta 1.0); PI poles
-  // s^2 + k s + k_i at a double root. So speed and rate do not overshoot
-  // their limits.
-  double k_vel = 1.0;     // [1/s]
-  double k_vel_i = 0.25;  // [1/s^2]
+  // Cascaded controller gains (velocity -> attitude -> rate). The rate loop
+  // with the 20 ms motor lag is critically damped (zeta = 1/(2 sqrt(k tau))
+  // = 1.02), so body rates do not overshoot their 200 deg/s saturation; the
+  // velocity PI has a double pole at -1/s (s^2 + k s + k_i) and a speed
+  // governor keeps |v| under max speed (see multirotor_control).
+  double k_vel = 2.0;     // [1/s]
+  double k_vel_i = 1.0;   // [1/s^2]
   double k_att = 6.0;     // [1/s]
   double k_rate = 12.0;   // [1/s]
 

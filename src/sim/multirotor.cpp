@@ -150,7 +150,12 @@ Vector4d multirotor_control(const MultirotorModel& m, const MultirotorState& s,
   }
 
   // Desired thrust vector and attitude (body z along thrust, yaw setpoint).
-  c.yaw_setpoint = std::remainder(c.yaw_setpoint + cmd.yaw_rate * dt, 2.0 * M_PI);
+  // Yaw setpoint integrates the commanded rate but stays within 0.5 rad of the
+  // actual yaw (anti-windup when the rotors cannot deliver the yaw torque).
+  const double yaw_now = quat_to_rpy(s.att).z();
+  const double lead = std::clamp(
+      std::remainder(c.yaw_setpoint + cmd.yaw_rate * dt - yaw_now, 2.0 * M_PI), -0.5, 0.5);
+  c.yaw_setpoint = std::remainder(yaw_now + lead, 2.0 * M_PI);
   Vector3d f_des = p.mass_kg * (acc + Vector3d(0, 0, g));
   if (f_des.z() < 0.1 * p.mass_kg * kGravity) f_des.z() = 0.1 * p.mass_kg * kGravity;
   const Vector3d z_des = f_des.normalized();
@@ -175,9 +180,25 @@ Vector4d multirotor_control(const MultirotorModel& m, const MultirotorState& s,
       p.inertia_kgm2.cwiseProduct(p.k_rate * (rate_sp - s.omega)) + s.omega.cross(jw);
   const double thrust = std::max(0.0, f_des.dot(r.col(2)));
 
-  // Mixer: rotor thrusts from [T, tau], clamped to what the rotors can give.
-  const Vector4d f = m.mix_inv * Vector4d(thrust, torque.x(), torque.y(), torque.z());
+  // Mixer with priorities: collective thrust first, then roll/pitch, then
+  // yaw. Each lower-priority part is scaled down just enough to keep every
+  // rotor thrust inside [0, f_max], so saturation never costs attitude
+  // control for the sake of yaw.
   const double f_max = p.thrust_coeff * p.max_rotor_speed_rps * p.max_rotor_speed_rps;
+  const Vector4d f_t = m.mix_inv * Vector4d(std::min(thrust, 4.0 * f_max), 0, 0, 0);
+  const Vector4d f_rp = m.mix_inv * Vector4d(0, torque.x(), torque.y(), 0);
+  const Vector4d f_y = m.mix_inv * Vector4d(0, 0, 0, torque.z());
+  // Largest s in [0, 1] with base + s * part inside the bounds.
+  auto fit = [f_max](const Vector4d& base, const Vector4d& part) {
+    double s = 1.0;
+    for (int i = 0; i < 4; ++i) {
+      if (part(i) > 1e-12) s = std::min(s, std::max(0.0, (f_max - base(i)) / part(i)));
+      if (part(i) < -1e-12) s = std::min(s, std::max(0.0, -base(i) / part(i)));
+    }
+    return s;
+  };
+  const Vector4d f_a = f_t + fit(f_t, f_rp) * f_rp;
+  const Vector4d f = f_a + fit(f_a, f_y) * f_y;
   Vector4d w;
   for (int i = 0; i < 4; ++i) w(i) = std::sqrt(std::clamp(f(i), 0.0, f_max) / p.thrust_coeff);
   return w;

@@ -3,10 +3,14 @@
 // check of the simulator and the policy interface, not a baseline (the
 // baselines live in planners/).
 //
-// Desired velocity v = v_opt * unit(goal attraction + formation keeping)
-//   + sum over sensed obstacle points and neighbours within d0 of
-//     k_rep (1/d - 1/d0) * away,
-// clamped to max speed, then mapped to an action by action_from_velocity.
+// Multi-rotor: desired velocity v = cruise * unit(goal + formation keeping)
+//   + sum over sensed obstacles within d0 of k_rep (1/d - 1/d0) (away + a
+//     tangential push around obstacles ahead, on the goal side)
+//   - repulsion from each neighbour's predicted closest approach within 1 s;
+// formation keeping fades and cruise speed drops near obstacles.
+// Fixed-wing (cannot stop or sidestep): the heading among 48 that best trades
+// goal direction against free distance to inflated obstacle circles.
+// The result is clamped to max speed and mapped by action_from_velocity.
 #pragma once
 
 #include "sim/policy.hpp"

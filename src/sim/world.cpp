@@ -270,6 +270,10 @@ void World::step(std::span<const float> actions) {
   finish_decision();
 }
 
+void World::simulate(int physics_steps) {
+  for (int k = 0; k < physics_steps && !episode_over(); ++k) physics_step();
+}
+
 void World::physics_step() {
   WorldState& s = state_;
   const double dt = cfg_.episode.sim_dt_s;

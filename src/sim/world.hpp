@@ -111,6 +111,11 @@ class World {
   // that are not flying are ignored). Must not be called once episode_over().
   void step(std::span<const float> actions);
 
+  // Advances physics only (controllers, dynamics, collisions, goals) by n
+  // simulation steps with the commands of the last decision, without
+  // sensing or rewards. For benchmarks and replays; step() is the normal API.
+  void simulate(int physics_steps);
+
   bool episode_over() const { return state_.end != EpisodeEnd::kRunning; }
   EpisodeEnd episode_end() const { return state_.end; }
 

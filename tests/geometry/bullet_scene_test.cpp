@@ -1,13 +1,21 @@
 // Cross-check of the analytic fast path (ObstacleField) against Bullet on
-// random seeded scenes: ray hits and distances, and sphere contact.
+// random seeded scenes: ray hits and distances, and sphere contact. Rays are
+// checked twice: tightly against BulletScene (Bullet's broadphase and shapes,
+// exact convex ray cast) and statistically against Bullet's stock rayTest.
 #include "geometry/bullet_scene.hpp"
 
+#include <BulletCollision/NarrowPhaseCollision/btRaycastCallback.h>
+#include <btBulletCollisionCommon.h>
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
+#include <memory>
+#include <vector>
 
 #include "core/rng.hpp"
 #include "geometry/geometry.hpp"
@@ -173,6 +181,178 @@ TEST_P(BulletCrossCheck, ContactAgrees) {
   EXPECT_GT(contacts, kPoints / 5);
   EXPECT_LT(contacts, kPoints * 4 / 5);
   EXPECT_LE(ambiguous, kPoints / 50);
+}
+
+// The field mirrored into a plain btCollisionWorld, queried only through
+// Bullet's stock btCollisionWorld::rayTest (no code of BulletScene involved).
+class StockBulletWorld {
+ public:
+  // Collision margin of boxes and cylinders [m]. Bullet keeps their outer
+  // size and rounds edges with this radius. 0.01 measured best for the GJK
+  // ray cast (worst p99 |dt| over seeds 1..40: 0.04 (Bullet's default) ->
+  // 17 mm, 0.02 -> 6.7 mm, 0.01 -> 4.7 mm); with margin 0 Bullet's GJK misses
+  // hits: hit/miss disagree on up to 5.6 % of the rays (p99 |dt| 95 mm).
+  static constexpr btScalar kMargin = 0.01f;
+
+  explicit StockBulletWorld(const ObstacleField& f) {
+    for (int id = 0; id < static_cast<int>(f.size()); ++id) {
+      const Obstacle& ob = f.obstacle(id);
+      extent_.extend(ob.bounds);
+      const size_t k = static_cast<size_t>(ob.shape_index);
+      switch (ob.kind) {
+        case ShapeKind::kCylinder: {  // Bullet cylinders are centred on their origin
+          const Cylinder& c = f.cylinders()[k];
+          const btVector3 half(bt(Vec3(c.radius, c.radius, 0.5 * c.height)));
+          add(std::make_unique<btCylinderShapeZ>(half), c.base + Vec3(0, 0, 0.5 * c.height), 0.0,
+              id);
+          break;
+        }
+        case ShapeKind::kBox: {
+          const Box& b = f.boxes()[k];
+          add(std::make_unique<btBoxShape>(bt(b.half_extent)), b.center, b.yaw, id);
+          break;
+        }
+        case ShapeKind::kSphere: {  // a point with margin = radius in Bullet
+          const Sphere& s = f.spheres()[k];
+          add(std::make_unique<btSphereShape>(static_cast<btScalar>(s.radius)), s.center, 0.0, id);
+          break;
+        }
+        case ShapeKind::kMesh: {
+          const TriangleMesh& m = f.meshes()[k];
+          auto tm = std::make_unique<btTriangleMesh>();
+          for (const auto& t : m.triangles) {
+            tm->addTriangle(bt(m.vertices[static_cast<size_t>(t[0])]),
+                            bt(m.vertices[static_cast<size_t>(t[1])]),
+                            bt(m.vertices[static_cast<size_t>(t[2])]));
+          }
+          add(std::make_unique<btBvhTriangleMeshShape>(tm.get(), true), Vec3::Zero(), 0.0, id);
+          meshes_.push_back(std::move(tm));
+          break;
+        }
+      }
+    }
+    world_.updateAabbs();
+  }
+  ~StockBulletWorld() {
+    for (auto& o : objects_) world_.removeCollisionObject(o.get());
+  }
+  StockBulletWorld(const StockBulletWorld&) = delete;
+  StockBulletWorld& operator=(const StockBulletWorld&) = delete;
+
+  // Closest hit of o + t d, t in [0, t_max], by rayTest with the GJK convex
+  // cast (btGjkConvexCast). The default btSubsimplexConvexCast is worse (with
+  // margin 0: worst p99 |dt| 41 mm over seeds 1..40, and it reports hits on
+  // rays that pass up to 0.39 m from a surface when it runs out of iterations).
+  RayHit raycast(const Vec3& o, const Vec3& d, double t_max) const {
+    const double reach = (o - 0.5 * (extent_.lo + extent_.hi)).norm() +
+                         0.5 * (extent_.hi - extent_.lo).norm() + 1.0;
+    const double len = std::min(t_max, reach);
+    const btVector3 from = bt(o), to = bt(o + len * d);
+    btCollisionWorld::ClosestRayResultCallback cb(from, to);
+    cb.m_flags |= btTriangleRaycastCallback::kF_UseGjkConvexCastRaytest;
+    world_.rayTest(from, to, cb);
+    RayHit h;
+    if (cb.hasHit()) {
+      h.t = static_cast<double>(cb.m_closestHitFraction) * len;
+      h.obstacle = cb.m_collisionObject->getUserIndex();
+    }
+    return h;
+  }
+
+ private:
+  static btVector3 bt(const Vec3& v) {
+    return btVector3(static_cast<btScalar>(v.x()), static_cast<btScalar>(v.y()),
+                     static_cast<btScalar>(v.z()));
+  }
+  void add(std::unique_ptr<btCollisionShape> shape, const Vec3& origin, double yaw, int id) {
+    if (shape->getShapeType() != SPHERE_SHAPE_PROXYTYPE && shape->isConvex())
+      shape->setMargin(kMargin);
+    auto obj = std::make_unique<btCollisionObject>();
+    btTransform tf;
+    tf.setIdentity();
+    tf.setOrigin(bt(origin));
+    tf.setRotation(btQuaternion(btVector3(0, 0, 1), static_cast<btScalar>(yaw)));
+    obj->setWorldTransform(tf);
+    obj->setCollisionShape(shape.get());
+    obj->setUserIndex(id);
+    world_.addCollisionObject(obj.get());
+    shapes_.push_back(std::move(shape));
+    objects_.push_back(std::move(obj));
+  }
+
+  btDefaultCollisionConfiguration config_;
+  btCollisionDispatcher dispatcher_{&config_};
+  btDbvtBroadphase broadphase_;
+  btCollisionWorld world_{&dispatcher_, &broadphase_, &config_};
+  std::vector<std::unique_ptr<btTriangleMesh>> meshes_;
+  std::vector<std::unique_ptr<btCollisionShape>> shapes_;
+  std::vector<std::unique_ptr<btCollisionObject>> objects_;
+  Aabb extent_;
+};
+
+// The fast path against Bullet's own ray test. Bullet's GJK convex cast stops
+// once within 1 mm of the surface (so it reports t short by ~1 mm / cos of the
+// incidence angle), gives up after 32 iterations at grazing angles (a miss, or
+// a hit on a farther obstacle) and rounds box and cylinder edges by the
+// margin, so the check is statistical. Rays starting inside a solid are left
+// out: Bullet's convex casts do not report them. Measured with this sampling,
+// seeds 1..40 (worst seed; seeds 1, 2, 3 in brackets), |dt| over the rays
+// where both hit the same obstacle:
+//   mean |dt|     0.52 mm   (0.33, 0.29, 0.35 mm)       bound 1.0 mm
+//   median |dt|   0.098 mm  (0.091, 0.071, 0.086 mm)    bound 0.3 mm
+//   p99 |dt|      4.7 mm    (4.3, 3.0, 4.1 mm)          bound 10 mm
+//   hit agreement 99.88 %   (100, 99.96, 99.92 %)       bound 99.5 %
+//   same obstacle 99.73 %   (100, 99.91, 99.73 %)       bound 99.0 %
+// Sensitivity: cylinder radii off by 1 mm in the mirror fail the median bound
+// (0.8 mm); off by 2 mm also the mean (1.6 mm) and, on seed 3, p99 (10.8 mm).
+TEST_P(BulletCrossCheck, StockRayTestAgrees) {
+  const ObstacleField f = random_scene(GetParam());
+  const StockBulletWorld bullet(f);
+  Rng rng(GetParam() + 3000);
+  constexpr int kRays = 2500;
+  int tested = 0, agree = 0, both = 0, fast_only = 0, bullet_only = 0;
+  std::vector<double> err;  // |t_fast - t_bullet| where both hit the same obstacle [m]
+  while (tested < kRays) {
+    const Vec3 o = random_point(rng);
+    if (f.nearest(o, kInf).distance < 1e-3) continue;  // inside or on a surface
+    ++tested;
+    Vec3 d = random_unit(rng);
+    if (tested % 2 == 0) {
+      const Vec3 target = point_in_bounds(f, static_cast<int>(rng.below(f.size())), rng);
+      if ((target - o).norm() > 1e-6) d = (target - o).normalized();
+    }
+    const double t_max = rng.uniform(2, 60);
+    const RayHit fast = f.raycast(o, d, t_max);
+    const RayHit ref = bullet.raycast(o, d, t_max);
+    agree += fast.hit() == ref.hit();
+    fast_only += fast.hit() && !ref.hit();
+    bullet_only += !fast.hit() && ref.hit();
+    if (fast.hit() && ref.hit()) {
+      ++both;
+      if (fast.obstacle == ref.obstacle) err.push_back(std::abs(fast.t - ref.t));
+    }
+  }
+  ASSERT_GT(static_cast<int>(err.size()), kRays / 3);  // enough hits for the statistics
+  double mean = 0.0;
+  for (double e : err) mean += e;
+  mean /= static_cast<double>(err.size());
+  auto quantile = [&err](double q) {
+    const auto k = static_cast<std::ptrdiff_t>(q * static_cast<double>(err.size() - 1));
+    std::nth_element(err.begin(), err.begin() + k, err.end());
+    return err[static_cast<size_t>(k)];
+  };
+  const double median = quantile(0.5), p99 = quantile(0.99);
+  const double hit_agree = static_cast<double>(agree) / tested;
+  const double same_obstacle = static_cast<double>(err.size()) / both;
+  std::printf(
+      "stock rayTest: rays %d hit agreement %.4f (fast only %d, bullet only %d) same obstacle "
+      "%.4f of %d, |dt| mean %.3g median %.3g p99 %.3g m\n",
+      tested, hit_agree, fast_only, bullet_only, same_obstacle, both, mean, median, p99);
+  EXPECT_LT(mean, 1.0e-3);
+  EXPECT_LT(median, 3.0e-4);
+  EXPECT_LT(p99, 1.0e-2);
+  EXPECT_GT(hit_agree, 0.995);
+  EXPECT_GT(same_obstacle, 0.99);
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, BulletCrossCheck, ::testing::Values(1u, 2u, 3u));

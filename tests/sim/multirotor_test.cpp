@@ -113,3 +113,23 @@ TEST(Multirotor, YawRateCommandTurnsTheAirframe) {
 }
 
 }  // namespace coadm::sim
+
+namespace coadm::sim {
+
+TEST(Multirotor, MixerGivesUpYawBeforeThrust) {
+  // Full yaw-rate command while hovering: yaw torque saturates the rotors,
+  // but thrust and attitude have priority, so the altitude holds.
+  const MultirotorModel m{MultirotorParams{}};
+  MultirotorState s = multirotor_hover_state(m, Eigen::Vector3d(0, 0, 20), 0.0);
+  MultirotorControllerState c{0.0, Eigen::Vector3d::Zero()};
+  const MultirotorCommand cmd = clamp_command(m.p, Eigen::Vector3d(4, 0, 0), 100.0);
+  double worst = 0;
+  for (int k = 0; k < 1000; ++k) {
+    multirotor_step(m, s, multirotor_control(m, s, cmd, c, 0.01), 0.01);
+    worst = std::max(worst, std::abs(s.pos.z() - 20.0));
+  }
+  EXPECT_LT(worst, 0.3);
+  EXPECT_GT(std::abs(s.omega.z()), 0.5 * m.p.max_yaw_rate_cmd_rps);  // and it does yaw
+}
+
+}  // namespace coadm::sim
