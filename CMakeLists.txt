@@ -33,6 +33,7 @@ add_subdirectory(src/core)
 add_subdirectory(src/geometry)
 if(NOT COADM_ONLY_GEOMETRY)
   add_subdirectory(src/sim)
+  add_subdirectory(src/rl)
   add_subdirectory(src/cli)
 endif()
 

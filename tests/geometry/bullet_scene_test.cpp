@@ -244,8 +244,8 @@ class StockBulletWorld {
   // margin 0: worst p99 |dt| 41 mm over seeds 1..40, and it reports hits on
   // rays that pass up to 0.39 m from a surface when it runs out of iterations).
   RayHit raycast(const Vec3& o, const Vec3& d, double t_max) const {
-    const double reach = (o - 0.5 * (extent_.lo + extent_.hi)).norm() +
-                         0.5 * (extent_.hi - extent_.lo).norm() + 1.0;
+    const double reach =
+        (o - 0.5 * (extent_.lo + extent_.hi)).norm() + 0.5 * (extent_.hi - extent_.lo).norm() + 1.0;
     const double len = std::min(t_max, reach);
     const btVector3 from = bt(o), to = bt(o + len * d);
     btCollisionWorld::ClosestRayResultCallback cb(from, to);

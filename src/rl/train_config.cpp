@@ -1,0 +1,107 @@
+#include "rl/train_config.hpp"
+
+#include <filesystem>
+#include <fmt/format.h>
+
+#include "core/error.hpp"
+#include "core/yaml.hpp"
+
+namespace coadm::rl {
+
+const char* to_string(Preset p) {
+  switch (p) {
+    case Preset::kPaper: return "paper";
+    case Preset::kDemo: return "demo";
+    case Preset::kSmoke: return "smoke";
+  }
+  return "?";
+}
+
+Preset preset_from_string(const std::string& s) {
+  if (s == "paper") return Preset::kPaper;
+  if (s == "demo") return Preset::kDemo;
+  if (s == "smoke") return Preset::kSmoke;
+  throw UserError("unknown preset '" + s + "' (expected paper, demo or smoke)");
+}
+
+void apply_preset(TrainConfig& c, Preset p) {
+  switch (p) {
+    case Preset::kPaper: break;
+    case Preset::kDemo:
+      c.episodes = 2000;
+      c.stepsize = 200000;
+      c.safety_buffer = 20000;
+      c.danger_buffer = 20000;
+      break;
+    case Preset::kSmoke:
+      c.episodes = 20;
+      c.stepsize = 2000;
+      c.safety_buffer = 2000;
+      c.danger_buffer = 2000;
+      c.batch_size = 16;
+      break;
+  }
+}
+
+TrainConfig load_train_config(const std::string& file, Preset preset) {
+  YamlMap m = YamlMap::load(file);
+  TrainConfig c;
+  c.source = file;
+  m.get("actor_learning_rate", c.actor_learning_rate, Range{1e-7, 1.0});
+  m.get("critic_learning_rate", c.critic_learning_rate, Range{1e-7, 1.0});
+  m.get("alpha_learning_rate", c.alpha_learning_rate, Range{1e-7, 1.0});
+  m.get("agent_num", c.agent_num, Range{1, 64});
+  m.get("safety_buffer", c.safety_buffer, Range{1, 1e8});
+  m.get("danger_buffer", c.danger_buffer, Range{0, 1e8});
+  m.get("network_noise", c.network_noise, NonNegative{});
+  m.get("rnn_hidden_dim", c.rnn_hidden_dim, Range{1, 4096});
+  m.get("qmix_hidden_dim", c.qmix_hidden_dim, Range{1, 4096});
+  m.get("gamma", c.gamma, Range{0.0, 1.0});
+  m.get("entropy", c.entropy, Positive{});
+  double episodes = static_cast<double>(c.episodes), steps = static_cast<double>(c.stepsize);
+  m.get("episodes", episodes, Range{1, 1e12});
+  m.get("stepsize", steps, Range{1, 1e15});
+  c.episodes = static_cast<int64_t>(episodes);
+  c.stepsize = static_cast<int64_t>(steps);
+  m.get("net_update_rate", c.net_update_rate, Range{1e-9, 1.0});
+  m.get("simulation_stepsize", c.simulation_stepsize, Range{1e-4, 0.1});
+  m.get("batch_size", c.batch_size, Range{1, 1e6});
+  m.get("sequence_length", c.sequence_length, Range{1, 1000});
+  m.get("burn_in", c.burn_in, Range{0, 1000});
+  m.get("danger_share", c.danger_share, Range{0.0, 1.0});
+  m.get("num_envs", c.num_envs, Range{1, 4096});
+  m.get("threads", c.threads, Range{1, 256});
+  m.get("seed", c.seed);
+  m.get("airframe", c.airframe);
+  m.get("scenario", c.scenario);
+  std::string description;
+  m.get("description", description);
+  m.finish();
+  // Relative config paths are relative to the training file.
+  const auto dir = std::filesystem::path(file).parent_path();
+  for (std::string* p : {&c.airframe, &c.scenario}) {
+    if (p->ends_with(".yaml") && std::filesystem::path(*p).is_relative() &&
+        !std::filesystem::exists(*p)) {
+      *p = (dir / *p).lexically_normal().string();
+    }
+  }
+  apply_preset(c, preset);
+  return c;
+}
+
+void validate(const TrainConfig& t, const sim::WorldConfig& w) {
+  if (t.agent_num != w.episode.n_uav) {
+    throw ConfigError(t.source, "agent_num", std::to_string(t.agent_num),
+                      fmt::format("must equal the world's episode.n_uav = {}", w.episode.n_uav));
+  }
+  if (std::abs(t.simulation_stepsize - w.episode.sim_dt_s) > 1e-12) {
+    throw ConfigError(t.source, "simulation_stepsize", fmt::format("{}", t.simulation_stepsize),
+                      fmt::format("must equal the world's episode.sim_dt_s = {}", w.episode.sim_dt_s));
+  }
+  if (t.burn_in >= t.sequence_length + t.burn_in && t.sequence_length < 1) {
+    throw ConfigError(t.source, "sequence_length", std::to_string(t.sequence_length),
+                      "must be at least 1");
+  }
+}
+
+}  // namespace coadm::rl

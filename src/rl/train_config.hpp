@@ -1,0 +1,60 @@
+// Training configuration (Table 4 of the paper plus what the table leaves
+// out), loaded from configs/train/*.yaml. Table 4's names are kept as keys so
+// the file reads against the paper. No libtorch here: this header is shared
+// by the simulator-side tools and the learner.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "sim/config.hpp"
+
+namespace coadm::rl {
+
+// Budget presets: `paper` is Table 4; `demo` runs in minutes, `smoke` in seconds.
+enum class Preset { kPaper, kDemo, kSmoke };
+const char* to_string(Preset p);
+Preset preset_from_string(const std::string& s);  // throws UserError
+
+struct TrainConfig {
+  // --- Table 4 ---
+  double actor_learning_rate = 3e-4;
+  double critic_learning_rate = 3e-4;
+  double alpha_learning_rate = 3e-4;
+  int agent_num = 7;
+  int safety_buffer = 50000;   // safe-sample pool capacity [transitions]
+  int danger_buffer = 50000;   // danger-sample pool capacity [transitions]
+  double network_noise = 0.8;  // exploration noise scale
+  int rnn_hidden_dim = 128;
+  int qmix_hidden_dim = 128;
+  double gamma = 0.99;
+  double entropy = 0.2;        // initial temperature alpha
+  int64_t episodes = 60000;
+  double net_update_rate = 0.001;  // tau of the soft target updates
+  int64_t stepsize = 3000000;      // max environment steps of one experiment
+  double simulation_stepsize = 0.01;  // [s], must equal the world's sim_dt_s
+
+  // --- not in Table 4 ---
+  int batch_size = 256;        // sequences per update
+  int sequence_length = 8;     // decisions per training sequence
+  int burn_in = 4;             // GRU warm-up decisions before the loss
+  double danger_share = 0.3;   // fraction of each batch from the danger pool
+  int num_envs = 8;            // vectorized worlds collecting experience
+  int threads = 2;             // collection threads
+  uint64_t seed = 1;
+
+  // World the policy is trained in (airframe and scenario files).
+  std::string airframe = "multirotor";   // name or YAML path
+  std::string scenario = "forest";       // name or YAML path
+  std::string source = "(defaults)";
+};
+
+// Loads a training YAML; `preset` scales the budget (episodes, stepsize,
+// buffers) of the paper values down for demo and smoke runs.
+TrainConfig load_train_config(const std::string& file, Preset preset = Preset::kPaper);
+void apply_preset(TrainConfig& c, Preset p);
+// Checks the training config against the world it trains in (agent count,
+// simulation step); throws ConfigError naming the key.
+void validate(const TrainConfig& t, const sim::WorldConfig& w);
+
+}  // namespace coadm::rl

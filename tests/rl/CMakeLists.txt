@@ -1,0 +1,1 @@
+coadm_add_test(train_config_test.cpp coadm_rl)

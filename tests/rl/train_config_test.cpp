@@ -1,0 +1,75 @@
+#include "rl/train_config.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "core/error.hpp"
+
+namespace coadm::rl {
+
+TEST(TrainConfig, RepositoryFilesCarryTable4) {
+  for (const char* a : {"multirotor", "fixedwing"}) {
+    const std::string f = std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-" + a + ".yaml";
+    const TrainConfig c = load_train_config(f);
+    EXPECT_DOUBLE_EQ(c.actor_learning_rate, 3e-4);
+    EXPECT_DOUBLE_EQ(c.critic_learning_rate, 3e-4);
+    EXPECT_DOUBLE_EQ(c.alpha_learning_rate, 3e-4);
+    EXPECT_EQ(c.agent_num, 7);
+    EXPECT_EQ(c.safety_buffer, 50000);
+    EXPECT_EQ(c.danger_buffer, 50000);
+    EXPECT_DOUBLE_EQ(c.network_noise, 0.8);
+    EXPECT_EQ(c.rnn_hidden_dim, 128);
+    EXPECT_EQ(c.qmix_hidden_dim, 128);
+    EXPECT_DOUBLE_EQ(c.gamma, 0.99);
+    EXPECT_DOUBLE_EQ(c.entropy, 0.2);
+    EXPECT_EQ(c.episodes, 60000);
+    EXPECT_DOUBLE_EQ(c.net_update_rate, 0.001);
+    EXPECT_EQ(c.stepsize, 3000000);
+    EXPECT_DOUBLE_EQ(c.simulation_stepsize, 0.01);
+    // The referenced world files exist and are consistent with it.
+    EXPECT_TRUE(std::filesystem::exists(c.airframe)) << c.airframe;
+    EXPECT_TRUE(std::filesystem::exists(c.scenario)) << c.scenario;
+    const sim::WorldConfig w = sim::load_world_config(c.scenario, sim::load_airframe(c.airframe));
+    EXPECT_NO_THROW(validate(c, w));
+  }
+}
+
+TEST(TrainConfig, PresetsShrinkTheBudget) {
+  const std::string f = std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-multirotor.yaml";
+  const TrainConfig demo = load_train_config(f, Preset::kDemo);
+  const TrainConfig smoke = load_train_config(f, Preset::kSmoke);
+  EXPECT_LT(demo.stepsize, 3000000);
+  EXPECT_LT(smoke.stepsize, demo.stepsize);
+  EXPECT_EQ(preset_from_string("smoke"), Preset::kSmoke);
+  EXPECT_THROW(preset_from_string("huge"), UserError);
+}
+
+TEST(TrainConfig, ErrorsNameKeyAndValue) {
+  const auto p = std::filesystem::temp_directory_path() / "coadm_train_bad.yaml";
+  auto error = [&](const std::string& text) -> std::string {
+    std::ofstream(p) << text;
+    try {
+      load_train_config(p.string());
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(error("gamma: 1.5\n").find("key 'gamma' = '1.5'"), std::string::npos);
+  EXPECT_NE(error("rnn_hiden_dim: 64\n").find("key 'rnn_hiden_dim' = '64': unknown key"),
+            std::string::npos);
+  EXPECT_NE(error("entropy: 0\n").find("key 'entropy' = '0': must be positive"), std::string::npos);
+  TrainConfig t;
+  t.agent_num = 5;
+  t.source = "t.yaml";
+  try {
+    validate(t, sim::default_world_config(sim::AirframeType::kMultirotor, sim::ScenarioType::kForest));
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("key 'agent_num' = '5'"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace coadm::rl
