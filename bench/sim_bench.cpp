@@ -4,7 +4,7 @@
 //   BM_Decision         the same plus a full local observation with ray
 //                       sensing, rewards and global state at every decision
 //                       (0.1 s = 10 physics steps): UAV-decisions/s
-//   BM_VecEnv/threads   8 worlds stepped on 1 or 2 threads: UAV-decisions/s
+//   BM_VecEnv           8 or 32 worlds stepped on 1 or 2 threads: UAV-decisions/s
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -46,8 +46,8 @@ void BM_PhysicsStep(benchmark::State& st) {
       w.step(acts);
       st.ResumeTiming();
     }
-    w.simulate(1);
-    ++steps;
+    w.simulate(10);  // one decision period of physics, no sensing
+    steps += 10;
   }
   int flying = 0;
   for (auto s : w.state().status) flying += s == UavStatus::kFlying;
@@ -63,9 +63,9 @@ void BM_Decision(benchmark::State& st) {
   std::vector<float> acts(7 * 4);
   int64_t n = 0;
   for (auto _ : st) {
-    if (w.episode_over() || w.state().decision > 200) {
+    if (w.episode_over() || w.state().decision > 100) {
       st.PauseTiming();
-      w.reset(1);
+      w.reset();  // a new random scenario: averages over obstacle layouts
       st.ResumeTiming();
     }
     fill_actions(acts, static_cast<int>(n));
@@ -83,11 +83,12 @@ BENCHMARK(BM_Decision)->Arg(0)->Arg(1);
 
 void BM_VecEnv(benchmark::State& st) {
   const int threads = static_cast<int>(st.range(0));
+  const int worlds = static_cast<int>(st.range(1));
   WorldConfig c = bench_config();
   c.episode.time_limit_s = 10.0;  // auto-resets are part of the measured work
-  VecEnv env(c, 8, 1, threads);
+  VecEnv env(c, worlds, 1, threads);
   env.reset();
-  std::vector<float> acts(8 * 7 * 4);
+  std::vector<float> acts(static_cast<size_t>(worlds) * 7 * 4);
   int64_t n = 0;
   for (auto _ : st) {
     fill_actions(acts, static_cast<int>(n));
@@ -95,14 +96,14 @@ void BM_VecEnv(benchmark::State& st) {
     ++n;
   }
   int flying = 0;
-  for (int m = 0; m < 8; ++m) {
+  for (int m = 0; m < worlds; ++m) {
     for (auto s : env.world(m).state().status) flying += s == UavStatus::kFlying;
   }
   st.counters["flying_at_end"] = flying;
-  st.SetItemsProcessed(n * 8 * 7);
-  st.SetLabel("UAV-decisions, 8 worlds");
+  st.SetItemsProcessed(n * worlds * 7);
+  st.SetLabel("UAV-decisions");
 }
-BENCHMARK(BM_VecEnv)->Arg(1)->Arg(2)->UseRealTime();
+BENCHMARK(BM_VecEnv)->ArgNames({"threads", "worlds"})->ArgsProduct({{1, 2}, {8, 32}})->UseRealTime();
 
 }  // namespace
 

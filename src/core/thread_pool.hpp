@@ -1,11 +1,16 @@
-// A fixed pool of worker threads running index ranges: parallel_for(n, f)
-// calls f(i) for i in [0, n), split into contiguous chunks, one per thread,
-// and returns when all are done. The calling thread takes a chunk too, so a
-// pool of size 1 runs everything inline with no synchronization.
+// A fixed pool of worker threads for data-parallel loops:
+// parallel_for(n, f) calls f(i) for every i in [0, n) and returns when all
+// are done. Work is handed out dynamically in small chunks (an atomic
+// counter), so uneven items (worlds with more obstacles in view) balance out.
+// The calling thread works too, so a pool of size 1 runs inline. Between
+// jobs, workers spin briefly before sleeping: back-to-back steps of a
+// vectorized environment then start without a wake-up delay.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <cstddef>
+#include <cstdint>
 #include <exception>
 #include <functional>
 #include <mutex>
@@ -24,8 +29,8 @@ class ThreadPool {
 
   int size() const { return static_cast<int>(workers_.size()) + 1; }
 
-  // f(begin, end) over contiguous chunks of [0, n). Exceptions from any chunk
-  // are rethrown (the first one) after all chunks finished.
+  // f(begin, end) over chunks covering [0, n) exactly once. The first
+  // exception thrown by any chunk is rethrown after all chunks finished.
   void parallel_for_chunks(size_t n, const std::function<void(size_t, size_t)>& f);
 
   template <typename F>
@@ -36,16 +41,19 @@ class ThreadPool {
   }
 
  private:
-  void worker_loop(int worker_index);
+  void worker_loop();
+  void run_chunks();
 
   std::vector<std::thread> workers_;
   std::mutex mu_;
-  std::condition_variable cv_start_, cv_done_;
+  std::condition_variable cv_;
+  std::atomic<uint64_t> generation_{0};
+  std::atomic<int> active_{0};       // workers still inside the current job
+  std::atomic<size_t> next_{0};      // next unclaimed index
+  std::atomic<bool> stop_{false};
   const std::function<void(size_t, size_t)>* job_ = nullptr;
-  size_t job_n_ = 0;
-  uint64_t generation_ = 0;
-  int pending_ = 0;
-  bool stop_ = false;
+  size_t job_n_ = 0, grain_ = 1;
+  std::mutex error_mu_;
   std::exception_ptr error_;
 };
 

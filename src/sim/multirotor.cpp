@@ -28,10 +28,26 @@ MultirotorModel::MultirotorModel(const MultirotorParams& params, const PhysicsFl
     mix(3, i) = -kRotorSpin[i] * ratio;  // yaw reaction torque
   }
   mix_inv = mix.inverse();
+  max_horizontal_acc = kGravity * std::tan(p.max_tilt_rad);
   inv_inertia = p.inertia_kgm2.cwiseInverse();
   const Vector3d& s = p.size_m;
   area = {s.y() * s.z(), s.x() * s.z(), s.x() * s.y()};
 }
+
+namespace {
+// Drag with the body->world rotation matrix already at hand. With
+// A(v) = |v_b| . area / |v| the speed cancels: F = -1/2 rho Cd (|v_b| . area) v.
+Vector3d drag_r(const MultirotorModel& m, const Matrix3d& r, const Vector3d& v) {
+  const Vector3d vb = r.transpose() * v;
+  return (-0.5 * kAirDensity * m.p.drag_coefficient * vb.cwiseAbs().dot(m.area)) * v;
+}
+
+// Wraps an angle to [-pi, pi]; cheap for the usual small arguments.
+double wrap_pi(double a) {
+  if (a >= -M_PI && a <= M_PI) return a;
+  return std::remainder(a, 2.0 * M_PI);
+}
+}  // namespace
 
 Vector3d multirotor_drag(const MultirotorModel& m, const Quaterniond& q, const Vector3d& v) {
   const double speed = v.norm();
@@ -51,7 +67,7 @@ MultirotorDeriv multirotor_deriv(const MultirotorModel& m, const MultirotorState
 
   const Matrix3d r = s.att.toRotationMatrix();
   Vector3d force = r.col(2) * wrench(0);
-  if (m.flags.drag) force += multirotor_drag(m, s.att, s.vel);
+  if (m.flags.drag) force += drag_r(m, r, s.vel);
   d.dpos = s.vel;
   d.dvel = force / p.mass_kg;
   if (m.flags.gravity) d.dvel.z() -= kGravity;
@@ -119,6 +135,7 @@ Vector4d multirotor_control(const MultirotorModel& m, const MultirotorState& s,
                             double dt) {
   const MultirotorParams& p = m.p;
   const double g = m.flags.gravity ? kGravity : 0.0;
+  const Matrix3d r = s.att.toRotationMatrix();
 
   // Velocity loop: PI on velocity error plus drag feed-forward at the command.
   const Vector3d err = cmd.vel_world - s.vel;
@@ -134,9 +151,9 @@ Vector4d multirotor_control(const MultirotorModel& m, const MultirotorState& s,
     const double along = acc.dot(dir), allowed = 1.5 * (0.995 * p.max_speed_mps - speed);
     if (along > allowed) acc -= (along - allowed) * dir;
   }
-  if (m.flags.drag) acc -= multirotor_drag(m, s.att, cmd.vel_world) / p.mass_kg;
+  if (m.flags.drag) acc -= drag_r(m, r, cmd.vel_world) / p.mass_kg;
   // Acceleration envelope: tilt limit horizontally, [-0.5 g, +0.8 g] vertically.
-  const double a_h_max = (g > 0 ? g : kGravity) * std::tan(p.max_tilt_rad);
+  const double a_h_max = m.max_horizontal_acc;
   const double ah = acc.head<2>().norm();
   const bool saturated = ah > a_h_max;
   if (saturated) acc.head<2>() *= a_h_max / ah;
@@ -152,10 +169,9 @@ Vector4d multirotor_control(const MultirotorModel& m, const MultirotorState& s,
   // Desired thrust vector and attitude (body z along thrust, yaw setpoint).
   // Yaw setpoint integrates the commanded rate but stays within 0.5 rad of the
   // actual yaw (anti-windup when the rotors cannot deliver the yaw torque).
-  const double yaw_now = quat_to_rpy(s.att).z();
-  const double lead = std::clamp(
-      std::remainder(c.yaw_setpoint + cmd.yaw_rate * dt - yaw_now, 2.0 * M_PI), -0.5, 0.5);
-  c.yaw_setpoint = std::remainder(yaw_now + lead, 2.0 * M_PI);
+  const double yaw_now = std::atan2(r(1, 0), r(0, 0));
+  const double lead = std::clamp(wrap_pi(c.yaw_setpoint + cmd.yaw_rate * dt - yaw_now), -0.5, 0.5);
+  c.yaw_setpoint = wrap_pi(yaw_now + lead);
   Vector3d f_des = p.mass_kg * (acc + Vector3d(0, 0, g));
   if (f_des.z() < 0.1 * p.mass_kg * kGravity) f_des.z() = 0.1 * p.mass_kg * kGravity;
   const Vector3d z_des = f_des.normalized();
@@ -167,7 +183,6 @@ Vector4d multirotor_control(const MultirotorModel& m, const MultirotorState& s,
   r_des << x_des, y_des, z_des;
 
   // Attitude loop: e_R = 1/2 vee(R_d^T R - R^T R_d) -> body-rate setpoint.
-  const Matrix3d r = s.att.toRotationMatrix();
   const Matrix3d e = 0.5 * (r_des.transpose() * r - r.transpose() * r_des);
   const Vector3d e_r(e(2, 1), e(0, 2), e(1, 0));
   Vector3d rate_sp = -p.k_att * e_r;

@@ -49,6 +49,7 @@ struct MultirotorModel {
   Eigen::Matrix4d mix_inv;  // f = mix_inv * [T, tx, ty, tz]
   Eigen::Vector3d inv_inertia;
   Eigen::Vector3d area;     // projected areas normal to body x, y, z [m^2]
+  double max_horizontal_acc;  // g tan(max tilt) [m/s^2]
 };
 
 // Time derivative of the state for rotor-speed commands rotor_cmd.

@@ -213,14 +213,14 @@ bool World::uav_present(int i) const {
   return st == UavStatus::kFlying || (st == UavStatus::kDone && done_mode_ == DoneMode::kHold);
 }
 
-void World::sync_kinematics(int i) {
+void World::sync_kinematics(int i, bool with_attitude) {
   WorldState& s = state_;
   if (mr_model_) {
     const MultirotorState& m = s.mr[i];
     s.pos[i] = m.pos;
     s.vel[i] = m.vel;
-    s.rpy[i] = quat_to_rpy(m.att);
     s.omega[i] = m.omega;
+    if (with_attitude) s.rpy[i] = quat_to_rpy(m.att);
   } else {
     const FixedWingState& f = s.fw[i];
     s.pos[i] = f.pos;
@@ -272,6 +272,7 @@ void World::step(std::span<const float> actions) {
 
 void World::simulate(int physics_steps) {
   for (int k = 0; k < physics_steps && !episode_over(); ++k) physics_step();
+  for (int i = 0; i < n_; ++i) sync_kinematics(i, true);
 }
 
 void World::physics_step() {
@@ -290,7 +291,8 @@ void World::physics_step() {
       s.omega[i] = Vector3d(s.fw[i].bank - prev.bank, s.fw[i].gamma - prev.gamma,
                             std::remainder(s.fw[i].heading - prev.heading, 2 * M_PI)) / dt;
     }
-    sync_kinematics(i);
+    // Euler angles only at decisions (observation); physics needs none.
+    sync_kinematics(i, false);
     if (s.status[i] == UavStatus::kFlying) s.path_length_m[i] += (s.pos[i] - before).norm();
   }
   s.time_s += dt;
@@ -340,7 +342,8 @@ void World::check_events(int i) {
   CrashCause cause = CrashCause::kNone;
   const double half_height = 0.5 * (mr_model_ ? cfg_.airframe.multirotor.size_m.z()
                                               : cfg_.airframe.fixedwing.size_m.z());
-  if (!p.allFinite() || !s.vel[i].allFinite() || !s.rpy[i].allFinite() || p.norm() > 1e7) {
+  const bool att_ok = mr_model_ ? s.mr[i].att.coeffs().allFinite() : std::isfinite(s.fw[i].bank);
+  if (!p.allFinite() || !s.vel[i].allFinite() || !att_ok || p.norm() > 1e7) {
     cause = CrashCause::kNumerical;
     ++numerical_failures_;
   } else if (p.z() < half_height) {
@@ -370,6 +373,7 @@ void World::check_events(int i) {
 void World::finish_decision() {
   WorldState& s = state_;
   ++s.decision;
+  for (int i = 0; i < n_; ++i) sync_kinematics(i, true);
   // The swarm moves on to its next target when its centre is close enough.
   const int last = static_cast<int>(scenario_->waypoints.size()) - 1;
   if (s.waypoint < last &&

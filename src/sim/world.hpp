@@ -158,7 +158,7 @@ class World {
  private:
   void start_episode(uint64_t scenario_seed);
   void physics_step();
-  void sync_kinematics(int i);
+  void sync_kinematics(int i, bool with_attitude = true);
   void check_events(int i);
   void finish_decision();
   void update_comm();
