@@ -3,10 +3,12 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
+#include "core/error.hpp"
 #include "core/files.hpp"
 #include "core/progress.hpp"
 #include "sim/scripted.hpp"
@@ -21,8 +23,23 @@ struct SimOptions {
   WorldOptions world;
   uint64_t seed = 1;
   int episodes = 1;
+  int plots = 3;
   std::string out = "out/sim";
 };
+
+}  // namespace
+
+bool plot_trajectory(const std::string& traj) {
+  const std::string cmd = fmt::format("/usr/bin/python3 '{}/plot_trajectory.py' '{}' >/dev/null",
+                                      COADM_SCRIPTS_DIR, traj);
+  if (std::system(cmd.c_str()) != 0) {
+    spdlog::warn("could not plot {} (needs /usr/bin/python3 with matplotlib: scripts/setup.sh)", traj);
+    return false;
+  }
+  return true;
+}
+
+namespace {
 
 void run_sim(const SimOptions& o) {
   const sim::WorldConfig cfg = o.world.resolve();
@@ -70,6 +87,11 @@ void run_sim(const SimOptions& o) {
     episodes.push_back(r);
   }
   progress.finish(fmt::format("{}/{} episodes successful", successes, o.episodes));
+  int plotted = 0;
+  for (int e = 0; e < std::min(o.episodes, o.plots); ++e) {
+    plotted += plot_trajectory(
+        (std::filesystem::path(o.out) / fmt::format("episode_{:04d}.ctraj", e)).string());
+  }
 
   nlohmann::json summary;
   summary["command"] = "sim";
@@ -95,7 +117,8 @@ void run_sim(const SimOptions& o) {
                r["uavs_done"].get<int>(), cfg.episode.n_uav, crashes.empty() ? " none" : crashes,
                path / cfg.episode.n_uav);
   }
-  fmt::print("wrote {}/summary.json and {} trajectory file(s)\n", o.out, o.episodes);
+  fmt::print("wrote {}/summary.json, {} trajectory file(s) and {} plot(s)\n", o.out, o.episodes,
+             plotted);
 }
 
 }  // namespace
@@ -110,6 +133,10 @@ void add_sim_command(CLI::App& app) {
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
   cmd->add_option("--out", opts->out, "output directory")->capture_default_str();
+  cmd->add_option("--plots", opts->plots,
+                  "plot the first N episodes as PNG (top view + altitude); 0 for none")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->callback([opts] { run_sim(*opts); });
 }
 
@@ -138,9 +165,32 @@ void add_check_config_command(CLI::App& app) {
 
 void add_traj_command(CLI::App& app) {
   auto files = std::make_shared<std::vector<std::string>>();
-  CLI::App* cmd = app.add_subcommand("traj", "print a summary of trajectory files");
+  auto csv = std::make_shared<std::string>();
+  CLI::App* cmd = app.add_subcommand("traj", "print a summary of trajectory files, or export CSV");
   cmd->add_option("files", *files, "trajectory files (.ctraj)")->required();
-  cmd->callback([files] {
+  cmd->add_option("--csv", *csv,
+                  "write the frames of the (single) trajectory as CSV: t, uav, then uav_fields");
+  cmd->callback([files, csv] {
+    if (!csv->empty()) {
+      if (files->size() != 1) throw UserError("--csv takes exactly one trajectory file");
+      const sim::Trajectory t = sim::read_trajectory(files->front());
+      write_file_atomic(*csv, [&](std::ostream& os) {
+        os << "t,uav";
+        for (const auto& f : t.header["uav_fields"]) os << ',' << f.get<std::string>();
+        os << '\n';
+        os.precision(17);
+        for (size_t k = 0; k < t.n_frames(); ++k) {
+          for (int i = 0; i < t.n_uav; ++i) {
+            os << t.time[k] << ',' << i;
+            const double* u = t.uav(k, i);
+            for (int j = 0; j < sim::kTrajUavFields; ++j) os << ',' << u[j];
+            os << '\n';
+          }
+        }
+      });
+      fmt::print("wrote {} ({} frames x {} UAVs)\n", *csv, t.n_frames(), t.n_uav);
+      return;
+    }
     for (const auto& f : *files) {
       const sim::Trajectory t = sim::read_trajectory(f);
       const auto& h = t.header;

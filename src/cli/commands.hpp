@@ -15,6 +15,10 @@ void add_describe_obs_command(CLI::App& app);
 void add_check_config_command(CLI::App& app);
 void add_traj_command(CLI::App& app);
 
+// Draws a trajectory file as PNG beside it (scripts/plot_trajectory.py);
+// returns false (and logs a warning) if plotting is not available.
+bool plot_trajectory(const std::string& traj);
+
 // --uav NAME|FILE.yaml and --scenario NAME|FILE.yaml to a world config, with
 // the optional overrides applied and validated.
 struct WorldOptions {

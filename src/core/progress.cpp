@@ -33,7 +33,7 @@ void Progress::update(uint64_t done, const std::string& extra) {
   done_ = done;
   const auto now = std::chrono::steady_clock::now();
   const double since = std::chrono::duration<double>(now - last_draw_).count();
-  if (since < (tty_ ? 0.25 : 5.0) && done < total_) return;
+  if (since < (tty_ ? 0.25 : 5.0)) return;  // finish() draws the last line
   last_draw_ = now;
   draw(false, extra);
 }

@@ -72,10 +72,13 @@ json episode_result(const World& w) {
        straight = json::array();
   json crashes = json::object();
   for (int c = 1; c < kNumCrashCauses; ++c) crashes[to_string(static_cast<CrashCause>(c))] = 0;
-  int n_done = 0, n_crashed = 0;
+  int n_done = 0, n_crashed = 0, n_timeout = 0;
   for (int i = 0; i < w.n_uav(); ++i) {
+    // A UAV still flying when time ran out ends with cause "timeout".
+    const bool timed_out = s.end == EpisodeEnd::kTimeout && s.status[i] == UavStatus::kFlying;
+    n_timeout += timed_out;
     status.push_back(to_string(s.status[i]));
-    cause.push_back(to_string(s.cause[i]));
+    cause.push_back(timed_out ? "timeout" : to_string(s.cause[i]));
     done.push_back(s.done_time_s[i]);
     path.push_back(s.path_length_m[i]);
     straight.push_back((w.final_goal(i) - (w.scenario().start + w.offsets()[static_cast<size_t>(i)])).norm());
@@ -89,6 +92,7 @@ json episode_result(const World& w) {
   r["uavs_done"] = n_done;
   r["uavs_crashed"] = n_crashed;
   r["crashes"] = crashes;
+  r["uavs_timed_out"] = n_timeout;
   r["status"] = status;
   r["cause"] = cause;
   r["done_time_s"] = done;

@@ -166,6 +166,7 @@ void World::start_episode(uint64_t seed) {
       s.fw[i] = FixedWingState{p0, 0.5 * (fp.min_speed_mps + fp.max_speed_mps), heading, 0.0, 0.0};
       s.fw_cmd[i] = FixedWingCommand{s.fw[i].airspeed, 0.0, 0.0};
     }
+    s.omega[i].setZero();  // fixed-wing rates come from finite differences
     s.status[i] = UavStatus::kFlying;
     s.cause[i] = CrashCause::kNone;
     s.done_time_s[i] = 0;

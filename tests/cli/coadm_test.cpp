@@ -57,9 +57,21 @@ TEST(Coadm, SimWritesTrajectoryAndSummary) {
   EXPECT_GT(t.n_frames(), 10u);
   // The trajectory's result equals the summary's.
   EXPECT_EQ(t.header["result"]["end"], e["end"]);
+  EXPECT_TRUE(fs::exists(out / "episode_0000.png")) << r.output;  // the plot
   const Result info = run("traj " + (out / "episode_0000.ctraj").string());
   EXPECT_EQ(info.code, 0) << info.output;
   EXPECT_NE(info.output.find("30 obstacles"), std::string::npos) << info.output;
+  // CSV export: a header plus one row per frame and UAV.
+  const Result csv = run("traj " + (out / "episode_0000.ctraj").string() + " --csv " +
+                         (out / "t.csv").string());
+  ASSERT_EQ(csv.code, 0) << csv.output;
+  std::ifstream cin(out / "t.csv");
+  std::string header;
+  std::getline(cin, header);
+  EXPECT_EQ(header.rfind("t,uav,pos.x,pos.y,pos.z,", 0), 0u) << header;
+  size_t lines = 0;
+  for (std::string l; std::getline(cin, l);) ++lines;
+  EXPECT_EQ(lines, t.n_frames() * 7);
 }
 
 TEST(Coadm, BadInputGivesClearErrorAndExitCode2) {

@@ -45,6 +45,17 @@ TEST(Trajectory, RoundTripsExactly) {
   EXPECT_EQ(r.header["result"], t.header["result"]);
   EXPECT_EQ(r.header["n_frames"].get<size_t>(), t.n_frames());
   EXPECT_EQ(r.header["uav_fields"].size(), static_cast<size_t>(kTrajUavFields));
+  // Timed out at 8 s: UAVs still flying carry the cause "timeout".
+  const auto& res = r.header["result"];
+  ASSERT_EQ(res["end"], "timeout");
+  int flying = 0, timeout_causes = 0;
+  for (int i = 0; i < 7; ++i) {
+    flying += r.status(r.n_frames() - 1, i) == 0;
+    timeout_causes += res["cause"][static_cast<size_t>(i)] == "timeout";
+  }
+  EXPECT_GT(flying, 0);
+  EXPECT_EQ(res["uavs_timed_out"].get<int>(), flying);
+  EXPECT_EQ(timeout_causes, flying);
   // Positions move forward over the episode.
   EXPECT_GT(r.pos(r.n_frames() - 1, 0).x(), r.pos(0, 0).x() + 10);
 }

@@ -1,0 +1,8 @@
+# World of the golden trajectories (tests/sim/golden_test.cpp): a short
+# forest flight that exercises dynamics, controller, sensing and avoidance.
+description: "golden reference"
+scenario:
+  type: forest
+  obstacles: 10
+episode:
+  time_limit_s: 5
