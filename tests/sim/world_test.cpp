@@ -2,12 +2,28 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
+#include <new>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 
 #include "sim/scripted.hpp"
+
+// Counts heap allocations while g_count_allocs is set (no-allocation test).
+namespace {
+std::atomic<bool> g_count_allocs{false};
+std::atomic<long> g_allocs{0};
+}  // namespace
+void* operator new(size_t n) {
+  if (g_count_allocs.load(std::memory_order_relaxed)) g_allocs.fetch_add(1);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, size_t) noexcept { std::free(p); }
 
 namespace coadm::sim {
 
@@ -261,6 +277,57 @@ TEST(World, FixedWingCannotStopAndIsRemovedAtGoal) {
   fly(w, {-1, 0, 0, 0}, 50);  // ask for minimum airspeed
   EXPECT_GE(w.state().vel[0].norm(), c.airframe.fixedwing.min_speed_mps - 1e-9);
   EXPECT_GT(w.state().pos[0].x(), 50 * 0.1 * c.airframe.fixedwing.min_speed_mps * 0.9);
+}
+
+TEST(World, StepDoesNotAllocate) {
+  WorldConfig c = default_world_config(AirframeType::kMultirotor, ScenarioType::kForest);
+  c.scenario.obstacles = 50;
+  c.comm.latency_decisions = 2;
+  c.comm.packet_loss = 0.1;
+  c.sensor.noise.enabled = true;
+  World w(c, 4);
+  PotentialFieldPolicy pol;
+  std::vector<float> acts(28);
+  auto decide = [&] {
+    for (int i = 0; i < 7; ++i) pol.act(w.observation(i), {}, std::span<float>(&acts[4 * i], 4));
+    w.step(acts);
+  };
+  for (int k = 0; k < 20; ++k) decide();  // warm-up
+  // The counter itself works:
+  g_allocs = 0;
+  g_count_allocs = true;
+  {
+    std::vector<int> probe(10);
+    asm volatile("" : : "g"(probe.data()) : "memory");
+  }
+  g_count_allocs = false;
+  ASSERT_EQ(g_allocs.load(), 1);
+  g_allocs = 0;
+  g_count_allocs = true;
+  for (int k = 0; k < 200 && !w.episode_over(); ++k) decide();
+  g_count_allocs = false;
+  EXPECT_EQ(g_allocs.load(), 0);
+  EXPECT_GT(w.state().decision, 100);
+}
+
+TEST(World, SwarmVisitsWaypointsBeforeTheGoal) {
+  WorldConfig c = default_world_config(AirframeType::kMultirotor, ScenarioType::kOpen);
+  c.scenario.length_m = 40;
+  c.scenario.waypoints = {Eigen::Vector3d(20, 15, 10)};
+  World w(c, 1);
+  double max_y = -1e9;
+  int first_final = -1;
+  PotentialFieldPolicy pol;
+  std::vector<float> acts(28);
+  while (!w.episode_over()) {
+    for (int i = 0; i < 7; ++i) pol.act(w.observation(i), {}, std::span<float>(&acts[4 * i], 4));
+    w.step(acts);
+    max_y = std::max(max_y, w.swarm_centre().y());
+    if (first_final < 0 && w.state().waypoint == 1) first_final = static_cast<int>(w.state().decision);
+  }
+  EXPECT_EQ(w.episode_end(), EpisodeEnd::kSuccess);
+  EXPECT_GT(max_y, 15.0 - c.episode.waypoint_radius_m);  // went out to the waypoint
+  EXPECT_GT(first_final, 0);
 }
 
 }  // namespace coadm::sim
