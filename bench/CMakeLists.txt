@@ -13,4 +13,10 @@ endfunction()
 coadm_add_bench(geometry_bench.cpp coadm_geometry)
 if(NOT COADM_ONLY_GEOMETRY)
   coadm_add_bench(sim_bench.cpp coadm_sim)
+  # One benchmark file per planner: planner_NAME_bench.cpp.
+  file(GLOB COADM_PLANNER_BENCHES CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}
+       planner_*_bench.cpp)
+  foreach(b ${COADM_PLANNER_BENCHES})
+    coadm_add_bench(${b} coadm_planners)
+  endforeach()
 endif()

@@ -47,6 +47,8 @@ struct LocalView {
   Eigen::Vector3d goal = Eigen::Vector3d::Zero();    // own slot at the current target [m]
   Eigen::Vector3d slot = Eigen::Vector3d::Zero();    // own slot in the formation now [m]
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // own formation offset, world [m]
+  // The mission's formation: every UAV's offset d_j, world frame (index = id).
+  std::span<const Eigen::Vector3d> formation_offsets;
   double formation_heading = 0.0;                    // [rad]
   bool final_target = true;                          // goal is the last target
   // Neighbours within communication range, nearest first.
@@ -74,6 +76,9 @@ struct PolicySpec {
   double decision_dt_s = 0.1;
 };
 
+// A Policy instance serves one swarm (one world). It may keep per-UAV memory
+// internally, indexed by view.uav, but each act() may use only that UAV's
+// observation: execution stays decentralized.
 class Policy {
  public:
   virtual ~Policy() = default;

@@ -456,6 +456,7 @@ void World::sense(int i) {
   }
   const Vector3d target = scenario_->waypoints[static_cast<size_t>(s.waypoint)];
   v.offset = offsets_[ui];
+  v.formation_offsets = offsets_;
   v.goal = target + offsets_[ui];
   v.slot = slot(i);
   v.formation_heading = scenario_->heading;
