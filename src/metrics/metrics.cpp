@@ -1,0 +1,294 @@
+#include "metrics/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace coadm::metrics {
+
+using Eigen::Vector3d;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+namespace {
+
+Vector3d vec3(const nlohmann::json& j) {
+  return {j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()};
+}
+
+// Two-sided 95% Student t critical values for df = 1..30.
+double t95(int df) {
+  static const double t[30] = {12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+                               2.201,  2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086,
+                               2.080,  2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042};
+  if (df < 1) return 0.0;
+  if (df <= 30) return t[df - 1];
+  return 1.96 + 2.4 / df;  // smooth approach to the normal value
+}
+
+}  // namespace
+
+double menger_curvature(const Vector3d& p0, const Vector3d& p1, const Vector3d& p2) {
+  const double a = (p1 - p0).norm(), b = (p2 - p1).norm(), c = (p2 - p0).norm();
+  if (a < 1e-3 || b < 1e-3 || c < 1e-3) return kNaN;
+  return 2.0 * (p1 - p0).cross(p2 - p0).norm() / (a * b * c);
+}
+
+void pairwise_distances(const std::vector<Vector3d>& p, std::vector<double>& out) {
+  out.clear();
+  for (size_t i = 0; i < p.size(); ++i) {
+    for (size_t j = i + 1; j < p.size(); ++j) out.push_back((p[i] - p[j]).norm());
+  }
+}
+
+double ssim(const std::vector<double>& x, const std::vector<double>& y) {
+  const auto n = static_cast<double>(x.size());
+  double mx = 0, my = 0;
+  for (size_t k = 0; k < x.size(); ++k) {
+    mx += x[k];
+    my += y[k];
+  }
+  mx /= n;
+  my /= n;
+  double sx = 0, sy = 0, sxy = 0;
+  for (size_t k = 0; k < x.size(); ++k) {
+    sx += (x[k] - mx) * (x[k] - mx);
+    sy += (y[k] - my) * (y[k] - my);
+    sxy += (x[k] - mx) * (y[k] - my);
+  }
+  sx /= n;
+  sy /= n;
+  sxy /= n;
+  const auto [lo, hi] = std::minmax_element(y.begin(), y.end());
+  const double range = *hi - *lo;
+  const double c1 = 0.01 * range * 0.01 * range, c2 = 0.03 * range * 0.03 * range;
+  return ((2 * mx * my + c1) * (2 * sxy + c2)) / ((mx * mx + my * my + c1) * (sx + sy + c2));
+}
+
+EpisodeMetrics compute_episode(const sim::Trajectory& t) {
+  EpisodeMetrics m;
+  const auto& h = t.header;
+  const auto& res = h.at("result");
+  const int n = t.n_uav;
+  const size_t frames = t.n_frames();
+  m.n_uav = n;
+  m.end = res.at("end").get<std::string>();
+  m.success = res.at("success").get<bool>();
+  m.uavs_done = res.at("uavs_done").get<int>();
+  m.uavs_crashed = res.at("uavs_crashed").get<int>();
+  m.uavs_timed_out = res.value("uavs_timed_out", 0);
+  for (auto& [cause, count] : res.at("crashes").items()) m.crashes[cause] = count.get<int>();
+  m.duration_s = frames ? t.time.back() : 0.0;
+
+  // Eq. 14: the slowest UAV's completion time.
+  m.completion_time_s = kNaN;
+  if (m.success) {
+    double ct = 0;
+    for (const auto& v : res.at("done_time_s")) ct = std::max(ct, v.get<double>());
+    m.completion_time_s = ct;
+  }
+
+  std::vector<Vector3d> goals, offsets;
+  for (const auto& g : h.at("goals")) goals.push_back(vec3(g));
+  for (const auto& o : h.at("formation").at("offsets")) offsets.push_back(vec3(o));
+
+  // A UAV's recorded points run while it flies plus the frame it stopped at.
+  auto flying = [&](size_t k, int i) { return t.status(k, i) == 0; };
+  auto included = [&](size_t k, int i) { return k == 0 || flying(k - 1, i); };
+
+  // Eq. 15: path length - straight line, and Eq. 16 per-point curvature.
+  m.swarm_curvature.assign(frames, kNaN);
+  std::vector<double> sum_k(frames, 0.0);
+  std::vector<int> cnt_k(frames, 0);
+  double all_k = 0;
+  int all_n = 0;
+  for (int i = 0; i < n; ++i) {
+    double path = 0;
+    for (size_t k = 1; k < frames && included(k, i); ++k) path += (t.pos(k, i) - t.pos(k - 1, i)).norm();
+    const double straight = (goals[static_cast<size_t>(i)] - t.pos(0, i)).norm();
+    m.path_length_m += path;
+    m.extra_distance_m += path - straight;
+    for (size_t k = 1; k + 1 < frames && included(k + 1, i); ++k) {
+      const double kap = menger_curvature(t.pos(k - 1, i), t.pos(k, i), t.pos(k + 1, i));
+      if (std::isnan(kap)) continue;
+      sum_k[k] += kap;
+      ++cnt_k[k];
+      all_k += kap;
+      ++all_n;
+    }
+  }
+  m.extra_distance_per_uav_m = m.extra_distance_m / n;
+  m.curvature_mean_inv_m = all_n ? all_k / all_n : kNaN;
+  double kmin = std::numeric_limits<double>::infinity(), kmax = -kmin;
+  for (size_t k = 0; k < frames; ++k) {
+    if (cnt_k[k] == 0) continue;
+    m.swarm_curvature[k] = sum_k[k] / cnt_k[k];
+    kmin = std::min(kmin, m.swarm_curvature[k]);
+    kmax = std::max(kmax, m.swarm_curvature[k]);
+  }
+  // Eq. 17: normalized to [-1, 1] by the run's min and max.
+  m.swarm_curvature_normalized.assign(frames, kNaN);
+  double nsum = 0;
+  int ncount = 0;
+  for (size_t k = 0; k < frames; ++k) {
+    if (std::isnan(m.swarm_curvature[k])) continue;
+    // A series constant up to rounding normalizes to 0, not to amplified noise.
+    const bool flat = kmax - kmin <= 1e-9 * std::max(1e-12, std::abs(kmax));
+    const double v = flat ? 0.0 : 2.0 * (m.swarm_curvature[k] - kmin) / (kmax - kmin) - 1.0;
+    m.swarm_curvature_normalized[k] = v;
+    nsum += v;
+    ++ncount;
+  }
+  m.curvature_normalized_mean = ncount ? nsum / ncount : kNaN;
+
+  // Eq. 18 and formation RMSE over the frames where every UAV flies; minimum
+  // separation over pairs of flying UAVs.
+  std::vector<double> ref, cur;
+  pairwise_distances(offsets, ref);
+  std::vector<Vector3d> p(static_cast<size_t>(n));
+  double ssim_sum = 0, err2 = 0, min_sep = std::numeric_limits<double>::infinity();
+  for (size_t k = 0; k < frames; ++k) {
+    bool all = true;
+    for (int i = 0; i < n; ++i) {
+      p[static_cast<size_t>(i)] = t.pos(k, i);
+      all &= flying(k, i);
+      if (!flying(k, i)) continue;
+      for (int j = 0; j < i; ++j) {
+        if (flying(k, j)) min_sep = std::min(min_sep, (t.pos(k, i) - t.pos(k, j)).norm());
+      }
+    }
+    if (!all || n < 2) continue;
+    pairwise_distances(p, cur);
+    ssim_sum += ssim(cur, ref);
+    Vector3d centre = Vector3d::Zero();
+    for (int i = 0; i < n; ++i) centre += p[static_cast<size_t>(i)] - offsets[static_cast<size_t>(i)];
+    centre /= n;
+    for (int i = 0; i < n; ++i) {
+      err2 += (p[static_cast<size_t>(i)] - centre - offsets[static_cast<size_t>(i)]).squaredNorm();
+    }
+    ++m.formation_frames;
+  }
+  m.ssim = m.formation_frames ? ssim_sum / m.formation_frames : kNaN;
+  m.vssim = 1.0 - m.ssim;
+  m.formation_rmse_m = m.formation_frames ? std::sqrt(err2 / (m.formation_frames * n)) : kNaN;
+  m.min_separation_m = min_sep;
+  return m;
+}
+
+MeanCi mean_ci(const std::vector<double>& values) {
+  MeanCi r;
+  double s = 0;
+  for (double v : values) {
+    if (std::isnan(v) || std::isinf(v)) continue;
+    s += v;
+    ++r.n;
+  }
+  if (r.n == 0) {
+    r.mean = kNaN;
+    return r;
+  }
+  r.mean = s / r.n;
+  if (r.n < 2) return r;
+  double ss = 0;
+  for (double v : values) {
+    if (std::isnan(v) || std::isinf(v)) continue;
+    ss += (v - r.mean) * (v - r.mean);
+  }
+  r.ci95 = t95(r.n - 1) * std::sqrt(ss / (r.n - 1) / r.n);
+  return r;
+}
+
+AggregateMetrics aggregate(const std::vector<EpisodeMetrics>& eps) {
+  AggregateMetrics a;
+  a.episodes = static_cast<int>(eps.size());
+  std::vector<double> ct, ext, extu, curv, curvn, vs, ss, rmse, sep;
+  int crash_eps = 0, uavs = 0;
+  std::map<std::string, int> crashed;
+  for (const auto& e : eps) {
+    a.successes += e.success;
+    crash_eps += e.uavs_crashed > 0;
+    uavs += e.n_uav;
+    for (const auto& [cause, c] : e.crashes) crashed[cause] += c;
+    crashed["timeout"] += e.uavs_timed_out;
+    if (e.success) {
+      ct.push_back(e.completion_time_s);
+      ext.push_back(e.extra_distance_m);
+      extu.push_back(e.extra_distance_per_uav_m);
+    }
+    curv.push_back(e.curvature_mean_inv_m);
+    curvn.push_back(e.curvature_normalized_mean);
+    vs.push_back(e.vssim);
+    ss.push_back(e.ssim);
+    rmse.push_back(e.formation_rmse_m);
+    sep.push_back(e.min_separation_m);
+  }
+  if (a.episodes > 0) {
+    a.success_rate = static_cast<double>(a.successes) / a.episodes;
+    a.crash_episode_rate = static_cast<double>(crash_eps) / a.episodes;
+    for (const auto& [cause, c] : crashed) a.crash_rate[cause] = static_cast<double>(c) / uavs;
+  }
+  a.completion_time_s = mean_ci(ct);
+  a.extra_distance_m = mean_ci(ext);
+  a.extra_distance_per_uav_m = mean_ci(extu);
+  a.curvature_mean_inv_m = mean_ci(curv);
+  a.curvature_normalized_mean = mean_ci(curvn);
+  a.vssim = mean_ci(vs);
+  a.ssim = mean_ci(ss);
+  a.formation_rmse_m = mean_ci(rmse);
+  a.min_separation_m = mean_ci(sep);
+  return a;
+}
+
+namespace {
+nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+}  // namespace
+
+nlohmann::json to_json(const MeanCi& m) { return {{"mean", num(m.mean)}, {"ci95", num(m.ci95)}, {"n", m.n}}; }
+
+nlohmann::json to_json(const EpisodeMetrics& m, bool with_series) {
+  nlohmann::json j = {{"end", m.end},
+                      {"success", m.success},
+                      {"n_uav", m.n_uav},
+                      {"uavs_done", m.uavs_done},
+                      {"uavs_crashed", m.uavs_crashed},
+                      {"uavs_timed_out", m.uavs_timed_out},
+                      {"crashes", m.crashes},
+                      {"duration_s", m.duration_s},
+                      {"completion_time_s", num(m.completion_time_s)},
+                      {"extra_distance_m", num(m.extra_distance_m)},
+                      {"extra_distance_per_uav_m", num(m.extra_distance_per_uav_m)},
+                      {"path_length_m", num(m.path_length_m)},
+                      {"curvature_mean_inv_m", num(m.curvature_mean_inv_m)},
+                      {"curvature_normalized_mean", num(m.curvature_normalized_mean)},
+                      {"vssim", num(m.vssim)},
+                      {"ssim", num(m.ssim)},
+                      {"formation_frames", m.formation_frames},
+                      {"min_separation_m", num(m.min_separation_m)},
+                      {"formation_rmse_m", num(m.formation_rmse_m)}};
+  if (with_series) {
+    nlohmann::json k = nlohmann::json::array(), kn = nlohmann::json::array();
+    for (double v : m.swarm_curvature) k.push_back(num(v));
+    for (double v : m.swarm_curvature_normalized) kn.push_back(num(v));
+    j["swarm_curvature"] = k;
+    j["swarm_curvature_normalized"] = kn;
+  }
+  return j;
+}
+
+nlohmann::json to_json(const AggregateMetrics& a) {
+  return {{"episodes", a.episodes},
+          {"successes", a.successes},
+          {"success_rate", a.success_rate},
+          {"crash_episode_rate", a.crash_episode_rate},
+          {"crash_rate", a.crash_rate},
+          {"completion_time_s", to_json(a.completion_time_s)},
+          {"extra_distance_m", to_json(a.extra_distance_m)},
+          {"extra_distance_per_uav_m", to_json(a.extra_distance_per_uav_m)},
+          {"curvature_mean_inv_m", to_json(a.curvature_mean_inv_m)},
+          {"curvature_normalized_mean", to_json(a.curvature_normalized_mean)},
+          {"vssim", to_json(a.vssim)},
+          {"ssim", to_json(a.ssim)},
+          {"formation_rmse_m", to_json(a.formation_rmse_m)},
+          {"min_separation_m", to_json(a.min_separation_m)}};
+}
+
+}  // namespace coadm::metrics

@@ -1,0 +1,1 @@
+coadm_add_test(metrics_test.cpp coadm_metrics)
