@@ -14,6 +14,7 @@ void add_sim_command(CLI::App& app);
 void add_describe_obs_command(CLI::App& app);
 void add_check_config_command(CLI::App& app);
 void add_traj_command(CLI::App& app);
+void add_metrics_command(CLI::App& app);
 
 // Draws a trajectory file as PNG beside it (scripts/plot_trajectory.py);
 // returns false (and logs a warning) if plotting is not available.

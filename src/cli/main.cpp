@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   coadm::cli::add_describe_obs_command(app);
   coadm::cli::add_check_config_command(app);
   coadm::cli::add_traj_command(app);
+  coadm::cli::add_metrics_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

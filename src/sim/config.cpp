@@ -168,6 +168,7 @@ void read_episode(YamlMap m, EpisodeConfig& e) {
   m.get("goal_radius_m", e.goal_radius_m, Positive{});
   m.get("waypoint_radius_m", e.waypoint_radius_m, Positive{});
   m.get("record_dt_s", e.record_dt_s, Positive{});
+  m.get("start_jitter_m", e.start_jitter_m, NonNegative{});
   m.finish();
 }
 
@@ -266,14 +267,21 @@ void validate(const WorldConfig& c, const std::string& src) {
          "slot count must equal episode.n_uav = " + std::to_string(e.n_uav));
   }
   const double body = c.airframe.body_radius();
+  double min_slot_gap = 1e9;
   for (size_t i = 0; i < slots.size(); ++i) {
     for (size_t j = i + 1; j < slots.size(); ++j) {
+      min_slot_gap = std::min(min_slot_gap, (slots[i] - slots[j]).norm());
       if ((slots[i] - slots[j]).norm() < 2.0 * body + 0.1) {
         fail("formation.spacing_m", fmt::format("{}", c.formation.spacing_m),
              fmt::format("slots {} and {} are closer than two body radii ({:.2f} m)", i, j,
                          2 * body));
       }
     }
+  }
+  if (e.start_jitter_m > 0 && 2.0 * e.start_jitter_m >= min_slot_gap - 2.0 * body - 0.1) {
+    fail("episode.start_jitter_m", fmt::format("{}", e.start_jitter_m),
+         fmt::format("UAVs could start touching: keep it below {:.2f} m (half the slot gap minus "
+                     "the bodies)", 0.5 * (min_slot_gap - 2.0 * body - 0.1)));
   }
   const ScenarioConfig& s = c.scenario;
   if (s.altitude_m + formation_radius(slots) >= c.airframe.max_altitude()) {

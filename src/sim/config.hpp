@@ -60,6 +60,8 @@ struct EpisodeConfig {
   double goal_radius_m = 1.0;    // a UAV is done within this of its goal slot
   double waypoint_radius_m = 3.0;  // the swarm moves on when its centre is this close
   double record_dt_s = 0.1;      // trajectory sampling period
+  double start_jitter_m = 0.0;   // UAVs start at their slot + a random horizontal offset
+                                 // up to this (seeded per episode; a perturbed formation)
 };
 
 struct NoiseConfig {

@@ -155,8 +155,14 @@ void World::start_episode(uint64_t seed) {
   const NoiseConfig& nc = cfg_.sensor.noise;
   s.noise_scale = nc.enabled ? (nc.randomize_per_episode ? noise_rng_.uniform() : 1.0) : 0.0;
   const double heading = scenario_->heading;
+  Rng jitter_rng(seed ^ 0x717e7ULL);
   for (int i = 0; i < n_; ++i) {
-    const Vector3d p0 = scenario_->start + offsets_[static_cast<size_t>(i)];
+    Vector3d p0 = scenario_->start + offsets_[static_cast<size_t>(i)];
+    if (cfg_.episode.start_jitter_m > 0) {  // uniform in a horizontal disc
+      const double r = cfg_.episode.start_jitter_m * std::sqrt(jitter_rng.uniform());
+      const double a = jitter_rng.uniform(-M_PI, M_PI);
+      p0 += Vector3d(r * std::cos(a), r * std::sin(a), 0.0);
+    }
     if (mr_model_) {
       s.mr[i] = multirotor_hover_state(*mr_model_, p0, heading);
       s.mrc[i] = MultirotorControllerState{heading, Vector3d::Zero()};
