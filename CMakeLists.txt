@@ -37,6 +37,7 @@ if(NOT COADM_ONLY_GEOMETRY)
   add_subdirectory(src/metrics)
   add_subdirectory(src/planners)
   add_subdirectory(src/rl)
+  add_subdirectory(src/eval)
   add_subdirectory(src/cli)
 endif()
 

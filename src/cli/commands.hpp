@@ -15,6 +15,8 @@ void add_describe_obs_command(CLI::App& app);
 void add_check_config_command(CLI::App& app);
 void add_traj_command(CLI::App& app);
 void add_metrics_command(CLI::App& app);
+// command_line is recorded in the report.
+void add_eval_command(CLI::App& app, const std::string& command_line);
 
 // Draws a trajectory file as PNG beside it (scripts/plot_trajectory.py);
 // returns false (and logs a warning) if plotting is not available.

@@ -5,11 +5,6 @@
 
 namespace coadm::cli {
 
-namespace {
-bool is_yaml_path(const std::string& s) {
-  return s.ends_with(".yaml") || s.ends_with(".yml") || s.find('/') != std::string::npos;
-}
-}  // namespace
 
 void WorldOptions::add_to(CLI::App& cmd) {
   cmd.add_option("--uav", uav,
@@ -23,20 +18,7 @@ void WorldOptions::add_to(CLI::App& cmd) {
 }
 
 sim::WorldConfig WorldOptions::resolve() const {
-  const sim::AirframeParams airframe =
-      is_yaml_path(uav) ? sim::load_airframe(uav)
-                        : sim::airframe_preset(sim::airframe_type_from_string(uav));
-  sim::WorldConfig c = is_yaml_path(scenario)
-                           ? sim::load_world_config(scenario, airframe)
-                           : sim::default_world_config(airframe.type,
-                                                       sim::scenario_type_from_string(scenario));
-  c.airframe = airframe;
-  if (obstacles >= 0) {
-    c.scenario.obstacles = obstacles;
-    c.scenario.density_per_1000m2 = 0;
-  }
-  sim::validate(c, "command line");
-  return c;
+  return sim::resolve_world_config(uav, scenario, obstacles);
 }
 
 }  // namespace coadm::cli

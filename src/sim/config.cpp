@@ -246,6 +246,28 @@ WorldConfig load_world_config(const std::string& file, const AirframeParams& air
   return c;
 }
 
+namespace {
+bool is_yaml_path(const std::string& s) {
+  return s.ends_with(".yaml") || s.ends_with(".yml") || s.find('/') != std::string::npos;
+}
+}  // namespace
+
+WorldConfig resolve_world_config(const std::string& uav, const std::string& scenario,
+                                 int obstacles) {
+  const AirframeParams airframe =
+      is_yaml_path(uav) ? load_airframe(uav) : airframe_preset(airframe_type_from_string(uav));
+  WorldConfig c = is_yaml_path(scenario)
+                      ? load_world_config(scenario, airframe)
+                      : default_world_config(airframe.type, scenario_type_from_string(scenario));
+  c.airframe = airframe;
+  if (obstacles >= 0) {
+    c.scenario.obstacles = obstacles;
+    c.scenario.density_per_1000m2 = 0;
+  }
+  validate(c, "command line");
+  return c;
+}
+
 void validate(const WorldConfig& c, const std::string& src) {
   auto fail = [&](const std::string& key, const std::string& value, const std::string& why) {
     throw ConfigError(src, key, value, why);

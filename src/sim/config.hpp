@@ -134,6 +134,12 @@ WorldConfig load_world_config(const std::string& file, const AirframeParams& air
 // messages (a file or "command line").
 void validate(const WorldConfig& c, const std::string& source);
 
+// The world of a command line: uav is multirotor | fixedwing | airframe YAML,
+// scenario is forest | mine | ruins | open | world YAML; obstacles >= 0
+// overrides the generated obstacle count. Validated.
+WorldConfig resolve_world_config(const std::string& uav, const std::string& scenario,
+                                 int obstacles = -1);
+
 // Simulation steps per decision (decision_dt / sim_dt, validated integer).
 int substeps(const EpisodeConfig& e);
 

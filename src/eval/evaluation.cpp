@@ -1,0 +1,282 @@
+#include "eval/evaluation.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <tuple>
+
+#include "core/error.hpp"
+#include "core/files.hpp"
+#include "core/progress.hpp"
+#include "core/thread_pool.hpp"
+#include "eval/registry.hpp"
+#include "sim/rollout.hpp"
+#include "sim/trajectory.hpp"
+
+namespace coadm::eval {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kCauses[] = {"obstacle", "uav", "ground", "altitude", "numerical"};
+
+std::string num(double v) {
+  if (!std::isfinite(v)) return "nan";
+  return fmt::format("{:.6g}", v);
+}
+
+std::vector<std::string> split(const std::string& line, char sep) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::stringstream ss(line);
+  while (std::getline(ss, cell, sep)) out.push_back(cell);
+  if (!line.empty() && line.back() == sep) out.emplace_back();
+  return out;
+}
+
+double parse_num(const std::string& s) {
+  if (s == "nan" || s.empty()) return std::nan("");
+  return std::stod(s);
+}
+
+using Key = std::tuple<std::string, std::string, int, int>;
+Key key_of(const EpisodeRow& r) { return {r.method, r.airframe, r.obstacles, r.episode}; }
+
+}  // namespace
+
+std::string episodes_csv_header() {
+  std::string h =
+      "method,airframe,obstacles,episode,scenario_seed,end,success,uavs_done,uavs_crashed,"
+      "uavs_timed_out";
+  for (const char* c : kCauses) h += std::string(",crash_") + c;
+  h += ",duration_s,completion_time_s,extra_distance_m,extra_distance_per_uav_m,path_length_m,"
+       "curvature_mean_inv_m,curvature_normalized_mean,vssim,ssim,min_separation_m,"
+       "formation_rmse_m,decision_us_per_uav,wall_s";
+  return h;
+}
+
+std::string to_csv(const EpisodeRow& r) {
+  const metrics::EpisodeMetrics& m = r.m;
+  std::string s = fmt::format("{},{},{},{},{},{},{},{},{},{}", r.method, r.airframe, r.obstacles,
+                              r.episode, r.scenario_seed, m.end, m.success ? 1 : 0, m.uavs_done,
+                              m.uavs_crashed, m.uavs_timed_out);
+  for (const char* c : kCauses) {
+    const auto it = m.crashes.find(c);
+    s += fmt::format(",{}", it == m.crashes.end() ? 0 : it->second);
+  }
+  for (double v : {m.duration_s, m.completion_time_s, m.extra_distance_m, m.extra_distance_per_uav_m,
+                   m.path_length_m, m.curvature_mean_inv_m, m.curvature_normalized_mean, m.vssim,
+                   m.ssim, m.min_separation_m, m.formation_rmse_m, r.decision_us_per_uav, r.wall_s}) {
+    s += "," + num(v);
+  }
+  return s;
+}
+
+std::vector<EpisodeRow> read_episodes_csv(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw UserError("cannot read " + path);
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  std::vector<EpisodeRow> rows;
+  size_t pos = 0, line_no = 0;
+  while (pos < text.size()) {
+    const size_t nl = text.find('\n', pos);
+    if (nl == std::string::npos) break;  // incomplete last line: an interrupted write
+    const std::string line = text.substr(pos, nl - pos);
+    pos = nl + 1;
+    ++line_no;
+    if (line_no == 1) {
+      if (line != episodes_csv_header()) {
+        throw UserError(path + ": not an episodes.csv of this version (header differs); use "
+                               "another --out directory");
+      }
+      continue;
+    }
+    const auto c = split(line, ',');
+    if (c.size() != 10 + std::size(kCauses) + 13) {
+      throw UserError(fmt::format("{}:{}: expected {} columns, found {}", path, line_no,
+                                  10 + std::size(kCauses) + 13, c.size()));
+    }
+    try {
+      EpisodeRow r;
+      size_t k = 0;
+      r.method = c[k++];
+      r.airframe = c[k++];
+      r.obstacles = std::stoi(c[k++]);
+      r.episode = std::stoi(c[k++]);
+      r.scenario_seed = std::stoull(c[k++]);
+      metrics::EpisodeMetrics& m = r.m;
+      m.end = c[k++];
+      m.success = c[k++] == "1";
+      m.uavs_done = std::stoi(c[k++]);
+      m.uavs_crashed = std::stoi(c[k++]);
+      m.uavs_timed_out = std::stoi(c[k++]);
+      for (const char* cause : kCauses) m.crashes[cause] = std::stoi(c[k++]);
+      m.n_uav = m.uavs_done + m.uavs_crashed + m.uavs_timed_out;
+      for (double* v : {&m.duration_s, &m.completion_time_s, &m.extra_distance_m,
+                        &m.extra_distance_per_uav_m, &m.path_length_m, &m.curvature_mean_inv_m,
+                        &m.curvature_normalized_mean, &m.vssim, &m.ssim, &m.min_separation_m,
+                        &m.formation_rmse_m, &r.decision_us_per_uav, &r.wall_s}) {
+        *v = parse_num(c[k++]);
+      }
+      rows.push_back(r);
+    } catch (const std::logic_error&) {
+      throw UserError(fmt::format("{}:{}: malformed row", path, line_no));
+    }
+  }
+  return rows;
+}
+
+void validate_spec(const EvalSpec& s) {
+  if (s.methods.empty()) throw UserError("--method: give at least one method");
+  if (s.airframes.empty()) throw UserError("--uav: give at least one airframe");
+  if (s.obstacles.empty()) throw UserError("--obstacles: the obstacle list is empty");
+  if (s.episodes < 1) throw UserError("--episodes must be at least 1");
+  std::set<std::string> seen;
+  for (const auto& m : s.methods) {
+    if (!seen.insert(m).second) throw UserError("--method lists '" + m + "' twice");
+    methods().find(m);  // throws for unknown methods
+    MethodArgs a;
+    a.policy_file = s.policy_file;
+    const auto p = s.params.find(m);
+    if (p != s.params.end()) a.params_file = p->second;
+    methods().make(m, a);  // files readable, parameters valid
+  }
+  for (const auto& [m, f] : s.params) {
+    if (!seen.count(m)) throw UserError("--params given for '" + m + "', which is not evaluated");
+  }
+  for (const auto& a : s.airframes) {
+    for (int n : s.obstacles) {
+      if (n < 0) throw UserError(fmt::format("--obstacles: negative count {}", n));
+      const sim::WorldConfig c = sim::resolve_world_config(a, s.scenario, n);
+      sim::generate_scenario(c, s.seed);  // obstacles placeable at all
+    }
+  }
+}
+
+namespace {
+
+EpisodeRow run_episode(const EvalSpec& s, const std::string& method, const std::string& airframe,
+                       int obstacles, int episode) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const sim::WorldConfig c = sim::resolve_world_config(airframe, s.scenario, obstacles);
+  const uint64_t scenario_seed = s.seed + static_cast<uint64_t>(episode);
+  sim::World w(c, scenario_seed);
+  sim::TrajectoryRecorder rec;
+  w.set_observer(&rec);
+  w.reset(scenario_seed);
+  MethodArgs a;
+  a.airframe = c.airframe.type;
+  a.policy_file = s.policy_file;
+  if (auto p = s.params.find(method); p != s.params.end()) a.params_file = p->second;
+  auto policy = methods().make(method, a);
+  policy->configure(w.policy_spec());
+  const sim::RolloutStats st = sim::rollout(w, *policy);
+  const sim::Trajectory traj = rec.trajectory(w);
+  EpisodeRow r;
+  r.method = method;
+  r.airframe = airframe;
+  r.obstacles = obstacles;
+  r.episode = episode;
+  r.scenario_seed = scenario_seed;
+  r.m = metrics::compute_episode(traj);
+  r.decision_us_per_uav = st.uav_decisions ? 1e6 * st.policy_seconds / st.uav_decisions : 0.0;
+  if (s.save_trajectories) {
+    const fs::path dir = fs::path(s.out) / "trajectories";
+    sim::write_trajectory(
+        (dir / fmt::format("{}_{}_{}_{:03d}.ctraj", method, airframe, obstacles, episode)).string(),
+        traj);
+  }
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+}  // namespace
+
+EvalSummary run_evaluation(const EvalSpec& s) {
+  validate_spec(s);
+  ensure_directory(s.out);
+  if (s.save_trajectories) ensure_directory(fs::path(s.out) / "trajectories");
+  const fs::path csv = fs::path(s.out) / "episodes.csv";
+
+  // Resume: keep the complete rows of an earlier run, drop a torn last line.
+  std::vector<EpisodeRow> rows;
+  if (fs::exists(csv)) {
+    rows = read_episodes_csv(csv.string());
+    std::string text = episodes_csv_header() + "\n";
+    for (const auto& r : rows) text += to_csv(r) + "\n";
+    write_text_atomic(csv, text);
+  } else {
+    write_text_atomic(csv, episodes_csv_header() + "\n");
+  }
+  std::set<Key> done;
+  for (const auto& r : rows) done.insert(key_of(r));
+
+  struct Job {
+    std::string method, airframe;
+    int obstacles, episode;
+  };
+  std::vector<Job> jobs;
+  int total = 0;
+  for (const auto& a : s.airframes) {
+    for (int n : s.obstacles) {
+      for (int e = 0; e < s.episodes; ++e) {
+        for (const auto& m : s.methods) {
+          ++total;
+          if (!done.count(Key{m, a, n, e})) jobs.push_back({m, a, n, e});
+        }
+      }
+    }
+  }
+  EvalSummary summary;
+  summary.total = total;
+  summary.resumed = total - static_cast<int>(jobs.size());
+  if (summary.resumed > 0) {
+    spdlog::info("eval: resuming, {} of {} episodes already in {}", summary.resumed, total, csv.string());
+  }
+
+  std::FILE* out = std::fopen(csv.c_str(), "ab");
+  if (!out) throw UserError("cannot append to " + csv.string());
+  std::mutex mu;
+  Progress progress("eval", static_cast<uint64_t>(jobs.size()), "episodes");
+  int finished = 0, successes = 0;
+  ThreadPool pool(std::max(1, s.threads));
+  try {
+    pool.parallel_for(jobs.size(), [&](size_t j) {
+      const Job& job = jobs[j];
+      EpisodeRow r = run_episode(s, job.method, job.airframe, job.obstacles, job.episode);
+      const std::string line = to_csv(r) + "\n";
+      std::lock_guard<std::mutex> lock(mu);
+      // One write per complete row, flushed: an interruption loses at most
+      // the row being written, which the resume drops.
+      std::fwrite(line.data(), 1, line.size(), out);
+      std::fflush(out);
+      rows.push_back(std::move(r));
+      ++finished;
+      successes += rows.back().m.success;
+      progress.update(static_cast<uint64_t>(finished),
+                      fmt::format("last {} {} n={} ep {}: {}", job.method, job.airframe,
+                                  job.obstacles, job.episode, rows.back().m.end));
+    });
+  } catch (...) {
+    std::fclose(out);
+    throw;
+  }
+  std::fclose(out);
+  progress.finish(fmt::format("{}/{} successful", successes, finished));
+  summary.ran = finished;
+  write_reports(s, rows);
+  summary.report = (fs::path(s.out) / "report.md").string();
+  return summary;
+}
+
+}  // namespace coadm::eval

@@ -1,0 +1,189 @@
+// aggregate.csv, report.md and the plots of an evaluation.
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <map>
+
+#include "core/files.hpp"
+#include "eval/evaluation.hpp"
+
+namespace coadm::eval {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Group {
+  std::vector<metrics::EpisodeMetrics> eps;
+  std::vector<double> decision_us;
+};
+
+std::string cell(const metrics::MeanCi& m, int prec) {
+  if (m.n == 0 || !std::isfinite(m.mean)) return "-";
+  return fmt::format("{:.{}f} ± {:.{}f}", m.mean, prec, m.ci95, prec);
+}
+std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "nan"; }
+
+// The metrics of the report and plots: name, column stem, unit, precision.
+struct MetricDef {
+  const char* title;
+  const char* stem;
+  const char* unit;
+  int prec;
+  metrics::MeanCi metrics::AggregateMetrics::*field;
+};
+const MetricDef kMetrics[] = {
+    {"Task completion time CT (Eq. 14)", "completion_time_s", "s", 1,
+     &metrics::AggregateMetrics::completion_time_s},
+    {"Extra flight distance, swarm sum (Eq. 15)", "extra_distance_m", "m", 1,
+     &metrics::AggregateMetrics::extra_distance_m},
+    {"Extra flight distance per UAV (Eq. 15)", "extra_distance_per_uav_m", "m", 2,
+     &metrics::AggregateMetrics::extra_distance_per_uav_m},
+    {"Mean trajectory curvature (Eq. 16)", "curvature_mean_inv_m", "1/m", 4,
+     &metrics::AggregateMetrics::curvature_mean_inv_m},
+    {"Normalized curvature (Eq. 17)", "curvature_normalized_mean", "", 3,
+     &metrics::AggregateMetrics::curvature_normalized_mean},
+    {"Formation dissimilarity VSSIM = 1 - SSIM (Eq. 18)", "vssim", "", 4,
+     &metrics::AggregateMetrics::vssim},
+    {"Formation SSIM", "ssim", "", 4, &metrics::AggregateMetrics::ssim},
+    {"Minimum separation", "min_separation_m", "m", 2, &metrics::AggregateMetrics::min_separation_m},
+    {"Formation RMSE to the slots", "formation_rmse_m", "m", 2,
+     &metrics::AggregateMetrics::formation_rmse_m},
+};
+
+}  // namespace
+
+void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
+  // Only the rows this spec asks for (an output directory may hold more).
+  std::map<std::tuple<std::string, std::string, int>, Group> groups;
+  std::map<std::pair<std::string, std::string>, Group> overall;
+  auto wanted = [&](const EpisodeRow& r) {
+    auto in = [](const auto& v, const auto& x) { return std::find(v.begin(), v.end(), x) != v.end(); };
+    return in(s.methods, r.method) && in(s.airframes, r.airframe) && in(s.obstacles, r.obstacles) &&
+           r.episode < s.episodes;
+  };
+  for (const auto& r : all_rows) {
+    if (!wanted(r)) continue;
+    Group& g = groups[{r.method, r.airframe, r.obstacles}];
+    g.eps.push_back(r.m);
+    g.decision_us.push_back(r.decision_us_per_uav);
+    Group& o = overall[{r.method, r.airframe}];
+    o.eps.push_back(r.m);
+    o.decision_us.push_back(r.decision_us_per_uav);
+  }
+
+  // aggregate.csv: one row per method, airframe, obstacle count.
+  std::string csv = "method,airframe,obstacles,episodes,success_rate,crash_episode_rate";
+  for (const char* c : {"obstacle", "uav", "ground", "altitude", "numerical", "timeout"}) {
+    csv += std::string(",crash_rate_") + c;
+  }
+  for (const MetricDef& d : kMetrics) csv += fmt::format(",{0}_mean,{0}_ci95,{0}_n", d.stem);
+  csv += ",decision_us_mean,decision_us_ci95\n";
+  for (const auto& a : s.airframes) {
+    for (const auto& m : s.methods) {
+      for (int n : s.obstacles) {
+        const auto it = groups.find({m, a, n});
+        if (it == groups.end()) continue;
+        const metrics::AggregateMetrics ag = metrics::aggregate(it->second.eps);
+        csv += fmt::format("{},{},{},{},{},{}", m, a, n, ag.episodes, num(ag.success_rate),
+                           num(ag.crash_episode_rate));
+        for (const char* c : {"obstacle", "uav", "ground", "altitude", "numerical", "timeout"}) {
+          const auto r = ag.crash_rate.find(c);
+          csv += "," + num(r == ag.crash_rate.end() ? 0.0 : r->second);
+        }
+        for (const MetricDef& d : kMetrics) {
+          const metrics::MeanCi& v = ag.*(d.field);
+          csv += fmt::format(",{},{},{}", num(v.mean), num(v.ci95), v.n);
+        }
+        const metrics::MeanCi us = metrics::mean_ci(it->second.decision_us);
+        csv += fmt::format(",{},{}\n", num(us.mean), num(us.ci95));
+      }
+    }
+  }
+  write_text_atomic(fs::path(s.out) / "aggregate.csv", csv);
+
+  // report.md
+  std::string md = "# COADM evaluation report\n\n";
+  const std::time_t now = std::time(nullptr);
+  char date[64];
+  std::strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+  md += fmt::format("- command: `{}`\n- date: {}\n", s.command_line.empty() ? "coadm eval" : s.command_line, date);
+  md += fmt::format("- scenario: {}, obstacle counts: {}, {} episode(s) per cell, scenario seeds {}..{} "
+                    "(identical for every method)\n",
+                    s.scenario, fmt::join(s.obstacles, ", "), s.episodes, s.seed,
+                    s.seed + static_cast<uint64_t>(s.episodes) - 1);
+  md += "- values are mean ± 95% confidence half-width; CT and extra distance average the "
+        "successful episodes only (n in aggregate.csv)\n\n";
+
+  md += "## Average formation similarity (Table 5 layout)\n\n";
+  md += "VSSIM = 1 - SSIM of the pairwise-distance vectors against the reference formation: closer "
+        "to 0 is better. Averaged over all obstacle counts.\n\n";
+  md += "| Type | Algorithm | VSSIM | SSIM | success | episodes with a crash | decision time per UAV [us] |\n";
+  md += "|---|---|---|---|---|---|---|\n";
+  for (const auto& a : s.airframes) {
+    for (const auto& m : s.methods) {
+      const auto it = overall.find({m, a});
+      if (it == overall.end()) continue;
+      const metrics::AggregateMetrics ag = metrics::aggregate(it->second.eps);
+      md += fmt::format("| {} | {} | {} | {} | {:.0f}% | {:.0f}% | {} |\n", a, m, cell(ag.vssim, 3),
+                        cell(ag.ssim, 3), 100 * ag.success_rate, 100 * ag.crash_episode_rate,
+                        cell(metrics::mean_ci(it->second.decision_us), 1));
+    }
+  }
+
+  auto per_obstacle_table = [&](const std::string& title, auto value) {
+    md += "\n### " + title + "\n\n";
+    for (const auto& a : s.airframes) {
+      md += fmt::format("**{}**\n\n| method | {} |\n|---|", a, fmt::join(s.obstacles, " | "));
+      for (size_t k = 0; k < s.obstacles.size(); ++k) md += "---|";
+      md += "\n";
+      for (const auto& m : s.methods) {
+        md += "| " + m + " |";
+        for (int n : s.obstacles) {
+          const auto it = groups.find({m, a, n});
+          md += " " + (it == groups.end() ? std::string("-") : value(it->second)) + " |";
+        }
+        md += "\n";
+      }
+      md += "\n";
+    }
+  };
+  md += "\n## Against the number of obstacles\n";
+  per_obstacle_table("Success rate", [](const Group& g) {
+    return fmt::format("{:.0f}%", 100 * metrics::aggregate(g.eps).success_rate);
+  });
+  per_obstacle_table("Crashed UAVs by cause (share of all UAVs)", [](const Group& g) {
+    const metrics::AggregateMetrics ag = metrics::aggregate(g.eps);
+    std::string out;
+    for (const auto& [cause, rate] : ag.crash_rate) {
+      if (rate > 0) out += fmt::format("{}{} {:.0f}%", out.empty() ? "" : ", ", cause, 100 * rate);
+    }
+    return out.empty() ? std::string("none") : out;
+  });
+  for (const MetricDef& d : kMetrics) {
+    per_obstacle_table(std::string(d.title) + (d.unit[0] ? fmt::format(" [{}]", d.unit) : ""),
+                       [&](const Group& g) { return cell(metrics::aggregate(g.eps).*(d.field), d.prec); });
+  }
+
+  // Plots (Fig. 7-10 layout), drawn by scripts/plot_eval.py.
+  bool plotted = false;
+  if (s.plots) {
+    const std::string cmd = fmt::format("/usr/bin/python3 '{}/plot_eval.py' '{}' >/dev/null",
+                                        COADM_SCRIPTS_DIR, s.out);
+    plotted = std::system(cmd.c_str()) == 0;
+    if (!plotted) spdlog::warn("plots skipped: /usr/bin/python3 with matplotlib not available");
+  }
+  if (plotted) {
+    md += "\n## Plots\n\n";
+    for (const char* p : {"completion_time", "extra_distance", "curvature", "vssim", "success"}) {
+      md += fmt::format("![{0}]({0}.png)\n", p);
+    }
+  }
+  write_text_atomic(fs::path(s.out) / "report.md", md);
+}
+
+}  // namespace coadm::eval

@@ -1,0 +1,1 @@
+coadm_add_test(evaluation_test.cpp coadm_eval)
