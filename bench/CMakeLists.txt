@@ -13,6 +13,7 @@ endfunction()
 coadm_add_bench(geometry_bench.cpp coadm_geometry)
 if(NOT COADM_ONLY_GEOMETRY)
   coadm_add_bench(sim_bench.cpp coadm_sim)
+  coadm_add_bench(metrics_bench.cpp coadm_metrics)
   # One benchmark file per planner: planner_NAME_bench.cpp.
   file(GLOB COADM_PLANNER_BENCHES CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}
        planner_*_bench.cpp)

@@ -3,9 +3,11 @@
 # Results also go to build/bench/results/*.json.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/build.sh geometry_bench sim_bench
+benches=(geometry_bench sim_bench metrics_bench)
+for f in bench/planner_*_bench.cpp; do benches+=("$(basename "$f" .cpp)"); done
+bash scripts/build.sh "${benches[@]}"
 mkdir -p build/bench/results
-for b in geometry_bench sim_bench; do
+for b in "${benches[@]}"; do
   ./build/bench/$b --benchmark_min_time="${BENCH_MIN_TIME:-0.5}" \
     --benchmark_out=build/bench/results/$b.json --benchmark_out_format=json
 done
