@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # The main job on its embedded default, one process on one machine: installs
-# the dependencies, builds coadm, and flies the default simulator demo
-# (7 multi-rotors in a 30-tree forest, scripted reference controller),
-# writing trajectories and a summary to out/sim/.
+# the dependencies, builds coadm and runs a short comparison of the classical
+# baselines (APFCP, APPATT, PICO, ORCA-3D) on both airframes in the forest
+# with 10, 30 and 50 obstacles, writing out/eval/report.md, CSVs and plots.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 bash scripts/build.sh coadm
-./build/src/cli/coadm sim --out out/sim "$@"
+./build/src/cli/coadm eval --out out/eval "$@"
