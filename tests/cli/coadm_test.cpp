@@ -101,11 +101,53 @@ TEST(Coadm, BadInputGivesClearErrorAndExitCode2) {
 TEST(Coadm, HelpAndDescribeObs) {
   Result r = run("--help");
   EXPECT_EQ(r.code, 0);
-  for (const char* sub : {"sim", "describe-obs", "check-config", "traj"}) {
+  for (const char* sub : {"sim", "describe-obs", "check-config", "traj", "metrics", "eval"}) {
     EXPECT_NE(r.output.find(sub), std::string::npos) << sub;
   }
   r = run("describe-obs --uav fixedwing");
   EXPECT_EQ(r.code, 0);
   EXPECT_NE(r.output.find("local observation: 93 floats"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("global state: 148 floats"), std::string::npos) << r.output;
+}
+
+TEST(Coadm, EvalWritesCsvReportAndPlotsAndMetricsReadsTrajectories) {
+  const fs::path out = tmpdir("eval");
+  Result r = run("eval --method apfcp,reference --uav multirotor --obstacles 5,10 --episodes 1 "
+                 "--save-trajectories --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* f : {"episodes.csv", "aggregate.csv", "report.md", "vssim.png",
+                        "completion_time.png", "extra_distance.png", "curvature.png"}) {
+    EXPECT_TRUE(fs::exists(out / f)) << f << "\n" << r.output;
+  }
+  EXPECT_NE(r.output.find("4 episodes (4 run now, 0 from an earlier run)"), std::string::npos) << r.output;
+  // Running it again resumes: nothing left to run.
+  r = run("eval --method apfcp,reference --uav multirotor --obstacles 5,10 --episodes 1 --no-plots "
+          "--out " + out.string());
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("4 episodes (0 run now, 4 from an earlier run)"), std::string::npos) << r.output;
+  // coadm metrics on the saved trajectories.
+  const fs::path traj = out / "trajectories" / "apfcp_multirotor_5_000.ctraj";
+  ASSERT_TRUE(fs::exists(traj));
+  r = run("metrics " + traj.string() + " --json " + (out / "m.json").string());
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("VSSIM (Eq. 18, 1 - SSIM)"), std::string::npos) << r.output;
+  std::ifstream in(out / "m.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["aggregate"]["episodes"].get<int>(), 1);
+}
+
+TEST(Coadm, EvalAndMetricsRejectBadInput) {
+  Result r = run("eval --method apfcp,nosuch --out /tmp/coadm_cli_bad_eval");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("unknown method 'nosuch'"), std::string::npos) << r.output;
+  r = run("eval --method apfcp --params apfcp=/nonexistent.yaml --out /tmp/coadm_cli_bad_eval");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("/nonexistent.yaml"), std::string::npos) << r.output;
+  r = run("eval --method apfcp --params apfcp --out /tmp/coadm_cli_bad_eval");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("METHOD=FILE"), std::string::npos) << r.output;
+  r = run("metrics /nonexistent.ctraj");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("/nonexistent.ctraj"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists("/tmp/coadm_cli_bad_eval/episodes.csv"));
 }
