@@ -2,7 +2,9 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 
 #include "sim/actions.hpp"
 
@@ -165,6 +167,61 @@ Vector3d right_of(const Vector3d& a) {
   return r.normalized();
 }
 
+// ORCA half-space of a vertical box (rotated about z) beside the UAV, in
+// the horizontal plane: its velocity obstacle is the cone between the two
+// tangents ("legs") to the footprint inflated by pad, truncated where the
+// approach toward the closest point would take tau. The complement of the
+// VO is the union of three half-spaces: left of the left leg, right of the
+// right leg, and the cut-off v . n >= -clearance / tau (n the horizontal
+// normal at the closest point). As in ORCA, the one nearest to the current
+// velocity is taken. False when the UAV is inside the inflated footprint or
+// too close for legs (the caller then uses the plain cut-off half-space).
+bool box_plane(const geom::Box& b, double pad, const Vector3d& pos, const Vector3d& vel,
+               const Vector3d& closest, double clearance, double tau, double head_on_rad, Plane& out) {
+  Vector3d n(pos.x() - closest.x(), pos.y() - closest.y(), 0.0);
+  const double n_len = n.norm();
+  if (clearance <= 0.0 || n_len < 1e-9) return false;
+  n /= n_len;
+  // Angular extent of the inflated footprint: the four corner discs.
+  const double c = std::cos(b.yaw), s = std::sin(b.yaw);
+  const double hx = b.half_extent.x(), hy = b.half_extent.y();
+  const double h0 = std::atan2(b.center.y() - pos.y(), b.center.x() - pos.x());
+  double left = -M_PI, right = M_PI;
+  for (double sx : {-1.0, 1.0}) {
+    for (double sy : {-1.0, 1.0}) {
+      const double dx = b.center.x() + c * sx * hx - s * sy * hy - pos.x();
+      const double dy = b.center.y() + s * sx * hx + c * sy * hy - pos.y();
+      const double d = std::hypot(dx, dy);
+      if (d <= pad) return false;
+      const double rel = std::remainder(std::atan2(dy, dx) - h0, 2.0 * M_PI);
+      const double widen = std::asin(pad / d);
+      left = std::max(left, rel + widen);
+      right = std::min(right, rel - widen);
+    }
+  }
+  if (left - right >= M_PI - 1e-3) return false;
+  const double hl = h0 + left, hr = h0 + right;
+  // Normals pointing out of the cone: left of the left leg, right of the right.
+  const Vector3d n_left(-std::sin(hl), std::cos(hl), 0.0);
+  const Vector3d n_right(std::sin(hr), -std::cos(hr), 0.0);
+  const double s_cut = vel.dot(n) + clearance / tau;
+  const double s_left = vel.dot(n_left), s_right = vel.dot(n_right);
+  Plane cut{-(clearance / tau) * n, n}, leg_left{Vector3d::Zero(), n_left}, leg_right{Vector3d::Zero(), n_right};
+  if (s_cut >= 0.0) {
+    out = cut;  // no contact within tau on the current velocity
+  } else if (s_left >= 0.0) {
+    out = leg_left;  // passing left of it
+  } else if (s_right >= 0.0) {
+    out = leg_right;
+  } else {
+    // Inside the VO: the least violated; near-symmetric legs pass on the right.
+    const double tie = std::tan(std::max(head_on_rad, 1e-6)) * vel.head<2>().norm();
+    out = s_right >= s_left - tie ? leg_right : leg_left;
+    if (s_cut > std::max(s_left, s_right)) out = cut;
+  }
+  return true;
+}
+
 }  // namespace
 
 OrcaLpResult solve_orca_lp(std::span<const Plane> planes, double max_speed,
@@ -261,6 +318,9 @@ void OrcaParams::read(YamlMap& m) {
   m.get("head_on_deg", head_on_deg, Range{0.0, 45.0});
   m.get("ground_clearance_m", ground_clearance_m, NonNegative{});
   m.get("detour", detour);
+  m.get("static_neighbour_frac", static_neighbour_frac, Range{0.0, 1.0});
+  m.get("parked_radius_m", parked_radius_m, NonNegative{});
+  m.get("fixedwing_min_speed_repair", fixedwing_min_speed_repair);
   multirotor.read(m.child("multirotor"));
   fixedwing.read(m.child("fixedwing"));
 }
@@ -270,6 +330,7 @@ void OrcaParams::read(YamlMap& m) {
 OrcaPolicy::OrcaPolicy(OrcaParams p) : p_(p) {
   obstacles_.reserve(256);
   circles_.reserve(256);
+  rects_.reserve(256);
   planes_.reserve(320);
   lp_scratch_.reserve(320);
 }
@@ -279,46 +340,44 @@ Vector3d OrcaPolicy::detour_direction(const sim::LocalView& v, const OrcaAirfram
   const double dir_h = dir.head<2>().norm();
   if (dir_h < 1e-6) return dir;  // vertical: nothing to go around
   const double body = v.airframe->body_radius();
-  // Inflated footprints of the sensed obstacles that reach the flight level.
+  // Inflated footprints of the sensed obstacles that reach the flight level:
+  // discs for cylinders and spheres, rectangles for boxes.
   circles_.clear();
+  rects_.clear();
   for (const ObstaclePoint& op : obstacles_) {
     const geom::Obstacle& o = v.field->obstacle(op.id);
-    const double pad = op.margin + body;
+    const double pad = op.margin + body + ap.detour_margin_m;
     if (o.bounds.hi.z() + pad < v.pos.z() || o.bounds.lo.z() - pad > v.pos.z()) continue;
-    double cx = 0.0, cy = 0.0, r = 0.0;
     switch (o.kind) {
       case geom::ShapeKind::kCylinder: {
         const geom::Cylinder& c = v.field->cylinders()[static_cast<size_t>(o.shape_index)];
-        cx = c.base.x();
-        cy = c.base.y();
-        r = c.radius;
+        circles_.push_back({c.base.x(), c.base.y(), c.radius + pad});
         break;
       }
       case geom::ShapeKind::kSphere: {
-        const geom::Sphere& s = v.field->spheres()[static_cast<size_t>(o.shape_index)];
-        cx = s.center.x();
-        cy = s.center.y();
-        r = s.radius;
+        const geom::Sphere& sp = v.field->spheres()[static_cast<size_t>(o.shape_index)];
+        circles_.push_back({sp.center.x(), sp.center.y(), sp.radius + pad});
         break;
       }
       case geom::ShapeKind::kBox: {
-        const geom::Box& b = v.field->boxes()[static_cast<size_t>(o.shape_index)];
-        cx = b.center.x();
-        cy = b.center.y();
-        r = b.half_extent.head<2>().norm();
+        const geom::Box& bx = v.field->boxes()[static_cast<size_t>(o.shape_index)];
+        // Walls (longer than the sensing range) would block every way
+        // along them; they are left to the half-spaces.
+        if (bx.half_extent.head<2>().maxCoeff() > 0.5 * v.sensing_range) break;
+        rects_.push_back({bx.center.x(), bx.center.y(), std::cos(bx.yaw), std::sin(bx.yaw),
+                          bx.half_extent.x() + pad, bx.half_extent.y() + pad});
         break;
       }
       case geom::ShapeKind::kMesh:
-        continue;  // terrain and rubble: left to the half-spaces
+        break;  // terrain and rubble: left to the half-spaces
     }
-    if (r > 0.5 * v.sensing_range) continue;  // walls: a circle would block everything
-    circles_.push_back({cx, cy, r + pad + ap.detour_margin_m});
   }
-  if (circles_.empty()) return dir;
+  if (circles_.empty() && rects_.empty()) return dir;
 
   const double px = v.pos.x(), py = v.pos.y();
   const double look = std::min(v.sensing_range, (v.goal - v.pos).head<2>().norm());
-  // Free distance along heading (c, s) within the look-ahead.
+  // Free distance along heading (c, s) within the look-ahead (0 when inside
+  // a footprint and heading further in).
   auto free_along = [&](double c, double s) {
     double free = look;
     for (const Circle& k : circles_) {
@@ -327,7 +386,7 @@ Vector3d OrcaPolicy::detour_direction(const sim::LocalView& v, const OrcaAirfram
       const double d_sq = rx * rx + ry * ry;
       const double r_sq = k.r * k.r;
       if (d_sq < r_sq) {
-        if (along > 0.0) return 0.0;  // inside the inflated circle, heading in
+        if (along > 0.0) return 0.0;
         continue;
       }
       if (along <= 0.0) continue;
@@ -335,39 +394,76 @@ Vector3d OrcaPolicy::detour_direction(const sim::LocalView& v, const OrcaAirfram
       if (perp_sq >= r_sq) continue;
       free = std::min(free, along - std::sqrt(r_sq - perp_sq));
     }
+    for (const Rect& r : rects_) {
+      // Ray in the box frame, slab test.
+      const double ox = r.c * (px - r.x) + r.s * (py - r.y), oy = -r.s * (px - r.x) + r.c * (py - r.y);
+      const double dx = r.c * c + r.s * s, dy = -r.s * c + r.c * s;
+      const double ex = std::abs(ox) - r.hx, ey = std::abs(oy) - r.hy;
+      if (ex < 0.0 && ey < 0.0) {
+        // Inside: blocked when heading further in through the nearest face.
+        const bool x_face = ex > ey;
+        if ((x_face ? dx * ox : dy * oy) < 0.0) return 0.0;
+        continue;
+      }
+      double t0 = 0.0, t1 = free;
+      for (auto [o, d, h] : {std::array<double, 3>{ox, dx, r.hx}, std::array<double, 3>{oy, dy, r.hy}}) {
+        if (std::abs(d) < 1e-12) {
+          if (std::abs(o) > h) t0 = t1 + 1.0;  // parallel and outside the slab
+          continue;
+        }
+        double ta = (-h - o) / d, tb = (h - o) / d;
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::max(t0, ta);
+        t1 = std::min(t1, tb);
+      }
+      if (t0 <= t1) free = std::min(free, t0);
+    }
     return free;
   };
   const double hg = std::atan2(dir.y(), dir.x());
   if (free_along(std::cos(hg), std::sin(hg)) >= look) return dir;
 
-  // Tangents to every circle on both sides; the best free one wins, scored
-  // by closeness to the wanted heading, to the current heading (hysteresis)
-  // and a hair to the right (symmetric ties).
+  // Candidate headings: tangents to every disc on both sides, just outside
+  // every rectangle corner. The best free one wins,
+  // scored by closeness to the wanted heading, to the current heading
+  // (hysteresis; the fixed-wing cannot turn fast) and a hair to the right
+  // (symmetric ties); if none is free, the one that is free longest.
   const double speed_h = v.vel.head<2>().norm();
   const double hv = speed_h > 0.3 ? std::atan2(v.vel.y(), v.vel.x()) : hg;
-  double best_score = -1e9, best_h = hg;
+  double best_score = -1e9, best_h = hg, best_dist = -1.0;
   bool best_free = false;
-  double best_dist = -1.0;
+  auto consider = [&](double h) {
+    const double free = free_along(std::cos(h), std::sin(h));
+    const bool is_free = free >= look;
+    const double score = std::cos(h - hg) + 0.5 * std::cos(h - hv) + 1e-3 * std::sin(hg - h);
+    const bool better = is_free ? (!best_free || score > best_score)
+                                : (!best_free && (free > best_dist + 1e-9 ||
+                                                  (free > best_dist - 1e-9 && score > best_score)));
+    if (better) {
+      best_free = is_free;
+      best_score = score;
+      best_dist = free;
+      best_h = h;
+    }
+  };
   for (const Circle& k : circles_) {
     const double rx = k.x - px, ry = k.y - py;
     const double d = std::hypot(rx, ry);
-    const double rt = 1.02 * k.r + 0.01;  // just outside, so the tangent is free of its own circle
+    const double rt = 1.02 * k.r + 0.01;  // just outside, so the tangent is free of its own disc
     const double alpha = d > rt ? std::asin(rt / d) : 0.5 * M_PI;
     const double hc = std::atan2(ry, rx);
-    for (double side : {-1.0, 1.0}) {
-      const double h = hc + side * alpha;
-      const double c = std::cos(h), s = std::sin(h);
-      const double free = free_along(c, s);
-      const bool is_free = free >= look;
-      const double score = std::cos(h - hg) + 0.5 * std::cos(h - hv) + 1e-3 * std::sin(hg - h);
-      const bool better = is_free ? (!best_free || score > best_score)
-                                  : (!best_free && (free > best_dist + 1e-9 ||
-                                                    (free > best_dist - 1e-9 && score > best_score)));
-      if (better) {
-        best_free = is_free;
-        best_score = score;
-        best_dist = free;
-        best_h = h;
+    consider(hc - alpha);
+    consider(hc + alpha);
+  }
+  for (const Rect& r : rects_) {
+    for (double sx : {-1.0, 1.0}) {
+      for (double sy : {-1.0, 1.0}) {
+        const double cx = r.x + r.c * sx * r.hx - r.s * sy * r.hy - px;
+        const double cy = r.y + r.s * sx * r.hx + r.c * sy * r.hy - py;
+        const double h = std::atan2(cy, cx);
+        const double widen = std::atan2(0.02 * (r.hx + r.hy) + 0.05, std::hypot(cx, cy));
+        consider(h - widen);
+        consider(h + widen);
       }
     }
   }
@@ -411,12 +507,22 @@ void OrcaPolicy::add_obstacle_planes(const sim::LocalView& v, const OrcaAirframe
         continue;
       }
     }
+    if (o.kind == geom::ShapeKind::kBox) {
+      const geom::Box& b = v.field->boxes()[static_cast<size_t>(o.shape_index)];
+      Plane bp;
+      if (std::abs(v.pos.z() - b.center.z()) < b.half_extent.z() &&
+          box_plane(b, pad, v.pos, v.vel, op.closest, op.clearance, tau, head_on, bp)) {
+        planes_.push_back(bp);
+        continue;
+      }
+    }
     if (o.kind == geom::ShapeKind::kSphere) {
       const geom::Sphere& s = v.field->spheres()[static_cast<size_t>(o.shape_index)];
       planes_.push_back(orca_plane(s.center - v.pos, v.vel, v.vel, s.radius + pad, tau, 1.0, tau, head_on));
       continue;
     }
-    // Any other surface: the half-space at the closest point,
+    // Any other surface (and boxes from above or too close for legs): the
+    // half-space at the closest point,
     // v . n >= -clearance / tau_obs with n the unit normal away from it.
     Vector3d n = v.pos - op.closest;
     const double len = n.norm();
@@ -436,6 +542,19 @@ void OrcaPolicy::add_obstacle_planes(const sim::LocalView& v, const OrcaAirframe
     g.point = Vector3d(0.0, 0.0, -h / tau);
     planes_.push_back(g);
   }
+  // The airframe's climb and descent limits, so that the program does not
+  // pick a way out the UAV cannot fly (multi-rotor: climb-rate command
+  // limit; fixed-wing: flight-path angle limits at max speed).
+  double up = 0.0, down = 0.0;
+  if (v.airframe->type == sim::AirframeType::kMultirotor) {
+    up = down = v.airframe->multirotor.max_climb_rate_mps;
+  } else {
+    const sim::FixedWingParams& fw = v.airframe->fixedwing;
+    up = fw.max_speed_mps * std::sin(fw.max_climb_angle_rad);
+    down = fw.max_speed_mps * std::sin(fw.max_descent_angle_rad);
+  }
+  if (up < vmax) planes_.push_back(Plane{Vector3d(0.0, 0.0, up), -Vector3d::UnitZ()});
+  if (down < vmax) planes_.push_back(Plane{Vector3d(0.0, 0.0, -down), Vector3d::UnitZ()});
 }
 
 void OrcaPolicy::add_neighbour_planes(const sim::LocalView& v, const OrcaAirframeParams& ap) {
@@ -444,12 +563,61 @@ void OrcaPolicy::add_neighbour_planes(const sim::LocalView& v, const OrcaAirfram
   const double tau = ap.time_horizon_s;
   const double reach = 2.0 * v.airframe->max_speed() * tau + radius;
   const double head_on = p_.head_on_deg * sim::kDegToRad;
+  const double slow = p_.static_neighbour_frac * v.airframe->max_speed();
+  // The formation centre of the current target, from the own goal slot.
+  const Vector3d target = v.goal - v.offset;
+  const double parked_sq = p_.parked_radius_m * p_.parked_radius_m;
   for (const sim::NeighbourInfo& n : v.neighbours) {
     if (n.rel_pos.squaredNorm() > reach * reach) continue;  // cannot meet within tau
+    // Reciprocal half share, growing to the full avoidance for a neighbour
+    // that hovers, and all of it for one parked at its final goal slot
+    // (a UAV that has arrived holds its slot and does not avoid).
+    const double nb_speed = (v.vel + n.rel_vel).norm();
+    double share = slow > 0.0 ? 0.5 + 0.5 * std::max(0.0, 1.0 - nb_speed / slow) : 0.5;
+    const auto id = static_cast<size_t>(n.id);
+    if (v.final_target && id < v.formation_offsets.size() &&
+        (v.pos + n.rel_pos - target - v.formation_offsets[id]).squaredNorm() < parked_sq) {
+      share = 1.0;
+    }
     // rel_vel of the view is neighbour - self; ORCA's is self - neighbour.
-    planes_.push_back(orca_plane(n.rel_pos, -n.rel_vel, v.vel, radius, tau, 0.5,
+    planes_.push_back(orca_plane(n.rel_pos, -n.rel_vel, v.vel, radius, tau, share,
                                  spec_.decision_dt_s, head_on));
   }
+}
+
+Vector3d OrcaPolicy::min_speed_repair(const sim::LocalView& v, const Vector3d& vel,
+                                      const Vector3d& preferred, size_t n_hard) const {
+  const sim::FixedWingParams& fw = v.airframe->fixedwing;
+  if (vel.head<2>().norm() >= fw.min_speed_mps - 1e-6) return vel;
+  // The convex program answered with a speed the airframe cannot fly (most
+  // often "stop"). Among headings at minimum airspeed (tightest turns), take
+  // the one that violates the hard planes least, then the neighbour planes,
+  // then is closest to preferred.
+  constexpr int kHeadings = 36;
+  const double s = fw.min_speed_mps;
+  const double h0 = v.rpy.z();
+  const double vmax = fw.max_speed_mps;
+  Vector3d best = vel;
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < kHeadings; ++k) {
+    const double h = h0 + 2.0 * M_PI * k / kHeadings;
+    const Vector3d c(s * std::cos(h), s * std::sin(h), vel.z());
+    double hard = 0.0, soft = 0.0;
+    for (size_t i = 0; i < planes_.size(); ++i) {
+      const double viol = violation(planes_[i], c);
+      if (i < n_hard) {
+        hard = std::max(hard, viol);
+      } else {
+        soft = std::max(soft, viol);
+      }
+    }
+    const double cost = 4.0 * hard + soft + 0.05 * (c - preferred).norm() / vmax;
+    if (cost < best_cost) {
+      best_cost = cost;
+      best = c;
+    }
+  }
+  return best;
 }
 
 void OrcaPolicy::act(const sim::Observation& obs, std::span<float>, std::span<float> action) {
@@ -466,9 +634,12 @@ void OrcaPolicy::act(const sim::Observation& obs, std::span<float>, std::span<fl
   add_obstacle_planes(v, ap);
   const size_t n_hard = planes_.size();
   add_neighbour_planes(v, ap);
-  const OrcaLpResult r = solve_orca_lp(planes_, af.max_speed(), preferred, n_hard, lp_scratch_);
+  OrcaLpResult r = solve_orca_lp(planes_, af.max_speed(), preferred, n_hard, lp_scratch_);
+  if (fixedwing && p_.fixedwing_min_speed_repair) r.velocity = min_speed_repair(v, r.velocity, preferred, n_hard);
   last_vel_ = r.velocity;
+  last_pref_ = preferred;
   last_feasible_ = r.feasible;
+  last_hard_ = n_hard;
 
   // Multi-rotors turn their nose toward the way they fly.
   double yaw_rate = 0.0;

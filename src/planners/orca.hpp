@@ -6,24 +6,32 @@
 //  1. Preferred velocity: toward the own goal slot (view.goal) at cruise speed,
 //     blended with formation keeping toward view.slot. When the straight way
 //     is blocked by a sensed obstacle within sensing range, the direction is
-//     replaced by the best free tangent to the obstacles' inflated circles
-//     (a local "visibility" guidance: ORCA alone stops in front of an obstacle
-//     met head-on, its well-known local minimum).
+//     replaced by the best free tangent to the obstacles' inflated footprints
+//     (discs, rectangles; a local "visibility" guidance: ORCA alone stops in
+//     front of an obstacle met head-on, its well-known local minimum).
 //  2. One ORCA half-space per neighbour: the velocity obstacle of the
 //     neighbour (combined radius, time horizon tau) truncated at tau; u is the
 //     smallest change of the relative velocity that leaves it, and the UAV
 //     takes half of it (reciprocity): { v : (v - (v_A + u/2)) . n >= 0 }.
+//     A hovering neighbour, or one parked at its final slot (it does not
+//     avoid), gets up to all of u instead.
 //  3. One half-space per sensed obstacle (full responsibility): vertical
 //     cylinders and spheres through their exact velocity obstacle (horizon
-//     tau_obs), other shapes through the closest point,
-//     v . n >= -clearance / tau_obs with n the unit normal away from the
-//     obstacle; plus the ground plane. Obstacle planes are hard constraints.
+//     tau_obs), boxes beside the UAV through the tangent legs of their
+//     inflated footprint and the cut-off below; other shapes through the
+//     closest point, v . n >= -clearance / tau_obs with n the unit normal
+//     away from the obstacle. Plus the ground plane and the airframe's climb
+//     and descent limits. These planes are hard constraints.
 //  4. The velocity closest to preferred inside every half-space and the speed
-//     ball |v| <= v_max: the incremental randomized LP of RVO2-3D (1-D, 2-D,
-//     3-D programs); when infeasible, the velocity that minimizes the largest
-//     violation of the neighbour planes while keeping the obstacle planes.
+//     ball |v| <= v_max: the incremental LP of RVO2-3D (1-D, 2-D, 3-D
+//     programs, Seidel-style, planes taken in their given order rather than
+//     shuffled so that rollouts stay deterministic); when infeasible, the
+//     velocity that minimizes the largest violation of the neighbour planes
+//     while keeping the hard planes.
 //  5. sim::action_from_velocity maps it to the action; the fixed-wing's
-//     feasible set (6.0 .. 8.33 m/s, 25 deg/s) is applied there.
+//     feasible set (6.0 .. 8.33 m/s, 25 deg/s) is applied there. The
+//     fixed-wing cannot take an answer slower than 6 m/s (most often "stop"):
+//     that one is replaced by the least-violating heading at 6 m/s.
 //
 // Symmetric head-on encounters (relative velocity exactly along the line of
 // centres) have no preferred side in 3-D; both ORCA and the guidance then
@@ -95,7 +103,8 @@ struct OrcaAirframeParams {
   // in clutter.
   double obstacle_time_horizon_s = 1.5;
   // Combined radius of a neighbour's velocity obstacle (the centre distance
-  // ORCA keeps) [m]; 0: 3 body radii (two bodies + one body radius margin).
+  // ORCA keeps; collision is at 2 body radii) [m]; 0: 3 body radii (two
+  // bodies + one body radius of margin).
   double neighbour_radius_m = 0.0;
   // Cruise speed as a fraction of the airframe's max speed, in (0, 1].
   double cruise_speed_frac = 0.8;
@@ -112,8 +121,16 @@ struct OrcaAirframeParams {
 };
 
 struct OrcaParams {
-  OrcaAirframeParams multirotor;
-  OrcaAirframeParams fixedwing{.time_horizon_s = 8.0,
+  // Multi-rotor: neighbour radius 1.3 m (2 bodies + 0.85 m): its velocity
+  // loop lags ~1 s, and parked neighbours do not avoid.
+  OrcaAirframeParams multirotor{.time_horizon_s = 3.0,
+                                .obstacle_time_horizon_s = 1.5,
+                                .neighbour_radius_m = 1.3,
+                                .cruise_speed_frac = 0.8,
+                                .formation_gain = 0.5,
+                                .detour_margin_m = 0.3,
+                                .goal_approach_s = 1.5};
+  OrcaAirframeParams fixedwing{.time_horizon_s = 5.0,
                                .obstacle_time_horizon_s = 5.0,
                                .neighbour_radius_m = 0.0,
                                .cruise_speed_frac = 0.85,
@@ -128,6 +145,20 @@ struct OrcaParams {
   // Keep at least this height above the ground plane z = 0 (approach speed
   // limited as for obstacles) [m].
   double ground_clearance_m = 1.0;
+  // A neighbour slower than this fraction of max speed is taken to not
+  // avoid (e.g. parked at its goal): the UAV's share of the avoidance grows
+  // linearly from the reciprocal 1/2 at this speed to all of it at rest, in
+  // [0, 1]; 0 keeps 1/2 always.
+  double static_neighbour_frac = 0.1;
+  // A neighbour within this distance of its own final goal slot (known from
+  // the formation offsets in the view) counts as parked there and gets no
+  // share of the avoidance [m], >= 0; 0 disables.
+  double parked_radius_m = 1.0;
+  // Fixed-wing: when the program's answer is slower than the minimum
+  // airspeed (it cannot stop), replace it by the heading at minimum airspeed
+  // that violates the half-spaces least (hard first), instead of only
+  // raising the speed along the same direction (false: raise only).
+  bool fixedwing_min_speed_repair = true;
   // Use the tangent guidance for blocked preferred directions (off: plain ORCA).
   bool detour = true;
 
@@ -149,24 +180,39 @@ class OrcaPolicy : public sim::Policy {
   const Vector3d& last_velocity() const { return last_vel_; }
   // Whether the last LP was feasible (false: least-violation fallback).
   bool last_feasible() const { return last_feasible_; }
+  // The half-spaces of the last act(): [0, last_hard_planes()) obstacles,
+  // ground and climb limits, then one per neighbour in range.
+  std::span<const Plane> last_planes() const { return planes_; }
+  size_t last_hard_planes() const { return last_hard_; }
+  // The preferred velocity of the last act() [m/s].
+  const Vector3d& last_preferred() const { return last_pref_; }
 
  private:
-  // An obstacle's footprint for the guidance: inflated circle in x-y.
+  // Obstacle footprints for the guidance, inflated, in x-y: discs and
+  // rectangles (centre, cos/sin of yaw, half sizes) [m].
   struct Circle {
     double x, y, r;
+  };
+  struct Rect {
+    double x, y, c, s, hx, hy;
   };
   Vector3d preferred_velocity(const sim::LocalView& v, const OrcaAirframeParams& ap);
   Vector3d detour_direction(const sim::LocalView& v, const OrcaAirframeParams& ap,
                             const Vector3d& dir);
   void add_obstacle_planes(const sim::LocalView& v, const OrcaAirframeParams& ap);
   void add_neighbour_planes(const sim::LocalView& v, const OrcaAirframeParams& ap);
+  Vector3d min_speed_repair(const sim::LocalView& v, const Vector3d& vel, const Vector3d& preferred,
+                            size_t n_hard) const;
 
   OrcaParams p_;
   Vector3d last_vel_ = Vector3d::Zero();
+  Vector3d last_pref_ = Vector3d::Zero();
   bool last_feasible_ = true;
+  size_t last_hard_ = 0;
   // Scratch reused across decisions and UAVs (no allocation in steady state).
   std::vector<ObstaclePoint> obstacles_;
   std::vector<Circle> circles_;
+  std::vector<Rect> rects_;
   std::vector<Plane> planes_;
   std::vector<Plane> lp_scratch_;
 };
