@@ -5,11 +5,14 @@
 // Seven multi-rotors fly the policy through a 30-obstacle forest (a new random
 // layout every 300 decisions or episode end). Only Policy::act is timed
 // (manual time); items are UAV decisions. Counters: us_per_decision (mean),
-// max_us (slowest single decision), reached/crashed (UAVs per finished episode).
+// p99_us / max_us (99th percentile / slowest single decision; the maximum
+// includes buffer growth and scheduler noise), reached / crashed (UAVs per
+// finished episode), replans_per_decision.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <chrono>
+#include <vector>
 
 #include "planners/appatt.hpp"
 #include "sim/world.hpp"
@@ -23,7 +26,8 @@ void BM_AppattDecision(benchmark::State& st) {
   planners::AppattParams p;
   p.replan_period = static_cast<int>(st.range(0));
   planners::AppattPolicy policy(p);
-  sim::WorldConfig c = sim::default_world_config(sim::AirframeType::kMultirotor, sim::ScenarioType::kForest);
+  sim::WorldConfig c =
+      sim::default_world_config(sim::AirframeType::kMultirotor, sim::ScenarioType::kForest);
   c.scenario.obstacles = 30;
   sim::World w(c, 1);
   const int n_uav = w.n_uav();
@@ -35,7 +39,8 @@ void BM_AppattDecision(benchmark::State& st) {
   restart();
   std::vector<float> acts(static_cast<size_t>(n_uav * sim::kActionDim));
   int64_t decisions = 0, episodes = 0, reached = 0, crashed = 0;
-  double total_s = 0.0, worst_s = 0.0;
+  double total_s = 0.0;
+  std::vector<double> times_s;  // every decision, for the percentiles (outside the timed region)
   for (auto _ : st) {
     if (w.episode_over() || w.state().decision >= 300) {
       ++episodes;
@@ -56,7 +61,7 @@ void BM_AppattDecision(benchmark::State& st) {
       const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
       benchmark::DoNotOptimize(a.data());
       iter_s += dt;
-      worst_s = std::max(worst_s, dt);
+      times_s.push_back(dt);
       ++decisions;
     }
     st.SetIterationTime(iter_s);
@@ -64,8 +69,15 @@ void BM_AppattDecision(benchmark::State& st) {
     w.step(acts);
   }
   st.SetItemsProcessed(decisions);
-  st.counters["us_per_decision"] = decisions > 0 ? 1e6 * total_s / static_cast<double>(decisions) : 0.0;
-  st.counters["max_us"] = 1e6 * worst_s;
+  st.counters["us_per_decision"] =
+      decisions > 0 ? 1e6 * total_s / static_cast<double>(decisions) : 0.0;
+  if (!times_s.empty()) {
+    const size_t p99 = times_s.size() * 99 / 100;
+    std::nth_element(times_s.begin(), times_s.begin() + static_cast<std::ptrdiff_t>(p99),
+                     times_s.end());
+    st.counters["p99_us"] = 1e6 * times_s[p99];
+    st.counters["max_us"] = 1e6 * *std::max_element(times_s.begin(), times_s.end());
+  }
   const double eps = static_cast<double>(std::max<int64_t>(episodes, 1));
   st.counters["reached"] = static_cast<double>(reached) / eps;
   st.counters["crashed"] = static_cast<double>(crashed) / eps;

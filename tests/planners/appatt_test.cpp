@@ -16,7 +16,9 @@ namespace {
 namespace fs = std::filesystem;
 using sim::AirframeType;
 
-double cross2(const Vector2d& u, const Vector2d& w) { return u.x() * w.y() - u.y() * w.x(); }
+double cross2(const Vector2d& u, const Vector2d& w) {
+  return u.x() * w.y() - u.y() * w.x();
+}
 
 double polyline_length(const std::vector<Vector2d>& p) {
   double len = 0.0;
@@ -90,8 +92,8 @@ TEST_P(AppattFlight, SingleObstacleAllReachGoal) {
   const auto c = testing::single_obstacle_world(GetParam());
   const testing::Outcome o = testing::fly(c, *policy);
   testing::expect_all_reach_goal(o, "single obstacle");
-  // The tangent paths keep the UAVs out of most of the threat zone.
-  EXPECT_GT(o.min_obstacle_clearance, 0.5 * c.scenario.threat_margin_m);
+  // The ellipses include the threat margin: the UAVs stay out of the threat zone.
+  EXPECT_GT(o.min_obstacle_clearance, c.scenario.threat_margin_m);
 }
 
 INSTANTIATE_TEST_SUITE_P(Airframes, AppattFlight,
@@ -189,14 +191,52 @@ TEST(Appatt, TangentPathTakesTheShorterSide) {
 TEST(Appatt, TangentPathAroundOverlappingEllipses) {
   // A wall of overlapping circles from y = -4 to 2.5 and a box ellipse behind it:
   // the tangent to the group goes round its short (upper) end.
-  const std::vector<Ellipse> wall{Ellipse::circle({10.0, -3.0}, 1.0), Ellipse::circle({10.0, -1.5}, 1.0),
-                                  Ellipse::circle({10.0, 0.0}, 1.0), Ellipse::circle({10.4, 1.5}, 1.0),
-                                  Ellipse::make({14.0, 1.0}, 2.0, 0.8, 0.3)};
+  const std::vector<Ellipse> wall{
+      Ellipse::circle({10.0, -3.0}, 1.0), Ellipse::circle({10.0, -1.5}, 1.0),
+      Ellipse::circle({10.0, 0.0}, 1.0), Ellipse::circle({10.4, 1.5}, 1.0),
+      Ellipse::make({14.0, 1.0}, 2.0, 0.8, 0.3)};
   const auto path = plan_tangent_path({0.0, 0.0}, {20.0, 0.0}, wall);
   EXPECT_TRUE(path_free(path, wall));
   ASSERT_GE(path.size(), 3u);
   EXPECT_EQ(path.back(), Vector2d(20.0, 0.0));
   EXPECT_GT(path[1].y(), 2.5);
+}
+
+TEST(Appatt, TangentPathKeepsThePreviousSideUnlessSwitchingIsFree) {
+  // The circle sits slightly above the line: passing below is shorter.
+  const Vector2d start(0.0, 0.0), goal(20.0, 0.0);
+  const std::vector<Ellipse> circle{Ellipse::circle({10.0, 0.2}, 2.0)};
+  const std::vector<Vector2d> previous{{-2.0, 0.0}, {10.0, 3.0}, {20.0, 0.0}};  // passed above
+  TangentPlanHint hint;
+  hint.previous = previous;
+  TangentPlanParams p;
+  EXPECT_LT(plan_tangent_path(start, goal, circle, p, hint)[1].y(), 0.0);
+  p.switch_cost_m = 2.0;
+  EXPECT_GT(plan_tangent_path(start, goal, circle, p, hint)[1].y(), 0.0);
+  // Flying downward makes the lower side cheaper again.
+  p.turn_cost_s = 3.0;
+  hint.velocity = {1.0, -3.0};
+  EXPECT_LT(plan_tangent_path(start, goal, circle, p, hint)[1].y(), 0.0);
+}
+
+TEST(Appatt, TangentPathDoesNotCycleInAPocket) {
+  // A UAV in a pocket between three box ellipses (recorded in a ruins scene),
+  // where alternating tangents used to bounce between two points.
+  const auto ellipse = [](double x, double y, double a, double b, double c, double s) {
+    Ellipse e = Ellipse::make({x, y}, a, b);
+    e.cos_angle = c;
+    e.sin_angle = s;
+    return e;
+  };
+  const std::vector<Ellipse> pocket{ellipse(66.3289, 2.3897, 2.3094, 2.9321, -0.8951, -0.4459),
+                                    ellipse(79.5884, 10.4533, 4.5399, 4.3315, 0.6839, -0.7296),
+                                    ellipse(72.2225, 6.2838, 4.3622, 3.5552, -0.0951, 0.9955),
+                                    ellipse(70.7007, 14.9257, 3.0852, 2.0562, -0.4452, 0.8954)};
+  const auto path = plan_tangent_path({71.0621, 11.2537}, {81.5, 2.5981}, pocket);
+  for (size_t i = 0; i < path.size(); ++i) {
+    for (size_t j = 0; j + 1 < i; ++j)
+      EXPECT_GT((path[i] - path[j]).norm(), 0.2) << i << " revisits " << j;
+  }
 }
 
 TEST(Appatt, ShrinkToExcludeFreesStartAndGoal) {
