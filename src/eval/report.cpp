@@ -156,7 +156,7 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
   per_obstacle_table("Success rate", [](const Group& g) {
     return fmt::format("{:.0f}%", 100 * metrics::aggregate(g.eps).success_rate);
   });
-  per_obstacle_table("Crashed UAVs by cause (share of all UAVs)", [](const Group& g) {
+  per_obstacle_table("UAVs lost (crashes by cause) or late (timeout), share of all UAVs", [](const Group& g) {
     const metrics::AggregateMetrics ag = metrics::aggregate(g.eps);
     std::string out;
     for (const auto& [cause, rate] : ag.crash_rate) {

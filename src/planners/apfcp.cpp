@@ -19,6 +19,7 @@ void ApfcpParams::read(YamlMap& m) {
   m.get("separation_frac", separation_frac, Range{0.0, 2.0});
   m.get("separation_gain", separation_gain, NonNegative{});
   m.get("yaw_gain", yaw_gain, NonNegative{});
+  m.get("fixedwing_lookahead_s", fixedwing_lookahead_s, NonNegative{});
 }
 
 Vector3d ApfcpPolicy::acceleration(const sim::LocalView& v) {
@@ -37,7 +38,21 @@ Vector3d ApfcpPolicy::acceleration(const sim::LocalView& v) {
   const double rho0 = p_.influence_frac * v.sensing_range;
   const double sigma = p_.sigma_frac * rho0;
   const double goal_scale = std::min(1.0, rho_g / rho0);
+  // The fixed-wing cannot brake: it sees obstacles from where it will be
+  // after its look-ahead time (a predictive field), the multi-rotor from here.
   sensed_obstacle_points(v, obstacles_);
+  const double lookahead = fixedwing ? p_.fixedwing_lookahead_s : 0.0;
+  if (lookahead > 0) {
+    const Vector3d ahead_pos = v.pos + lookahead * v.vel;
+    for (ObstaclePoint& o : obstacles_) {
+      Vector3d c;
+      const double d = v.field->distance(o.id, ahead_pos, &c) - v.airframe->body_radius() - o.margin;
+      if (d < o.clearance) {
+        o.clearance = d;
+        o.closest = c + (v.pos - ahead_pos);  // direction as seen from the predicted point
+      }
+    }
+  }
   Vector3d f_rep = Vector3d::Zero();
   for (const ObstaclePoint& o : obstacles_) {
     if (o.clearance >= rho0) continue;

@@ -17,6 +17,8 @@
 //   a_ij = 1 for neighbours in communication range
 // The velocity command integrates u over the horizon T: v_cmd = v_i + T u_i,
 // clamped to max speed (k_v = 1/T makes it v_ref + T (F_rep + consensus)).
+// The fixed-wing, which cannot brake, measures obstacle clearances from its
+// predicted position p + v t_la (t_la = fixedwing_lookahead_s) as well.
 // Neighbours whose predicted closest approach within T is nearer than the
 // separation distance add a repulsion too.
 #pragma once
@@ -41,6 +43,7 @@ struct ApfcpParams {
   double separation_frac = 0.6;     // neighbour repulsion inside this * formation spacing
   double separation_gain = 2.0;     // [m/s^2]
   double yaw_gain = 1.0;            // multi-rotor yaw toward velocity [1/s]
+  double fixedwing_lookahead_s = 2.0;  // fixed-wing: obstacles seen from p + v t [s]
   void read(YamlMap& m);
 };
 
