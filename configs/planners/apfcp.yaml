@@ -13,4 +13,4 @@ horizon_s: 1.0           # T: v_cmd = v + T u; k_v = 1/T
 separation_frac: 0.6     # neighbour repulsion inside this * formation spacing
 separation_gain: 2.0     # [m/s^2]
 yaw_gain: 1.0            # multi-rotor yaw toward the velocity [1/s]
-fixedwing_lookahead_s: 2.0  # fixed-wing (cannot brake): obstacles seen from p + v t [s]
+fixedwing_lookahead_s: 1.0  # fixed-wing (cannot brake): obstacles seen from p + v t [s]

@@ -29,7 +29,7 @@ struct EvalSpec {
   std::vector<std::string> airframes = {"multirotor", "fixedwing"};
   std::string scenario = "forest";
   std::vector<int> obstacles = {10, 30, 50};
-  int episodes = 2;
+  int episodes = 5;
   uint64_t seed = 1;
   int threads = 2;
   std::string out = "out/eval";

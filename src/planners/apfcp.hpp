@@ -43,7 +43,7 @@ struct ApfcpParams {
   double separation_frac = 0.6;     // neighbour repulsion inside this * formation spacing
   double separation_gain = 2.0;     // [m/s^2]
   double yaw_gain = 1.0;            // multi-rotor yaw toward velocity [1/s]
-  double fixedwing_lookahead_s = 2.0;  // fixed-wing: obstacles seen from p + v t [s]
+  double fixedwing_lookahead_s = 1.0;  // fixed-wing: obstacles seen from p + v t [s]
   void read(YamlMap& m);
 };
 
