@@ -5,7 +5,7 @@ usage: plot_eval.py OUT_DIR
 
 Reads OUT_DIR/aggregate.csv (written by `coadm eval`) and writes, per metric,
 OUT_DIR/<metric>.png: one panel per airframe, the metric against the number of
-obstacles, one line per method with 95% confidence bars.
+obstacles, one line per method with 95% confidence bars (drawn where n >= 3).
 """
 import csv
 import math
@@ -57,7 +57,10 @@ def main():
                     y, e = [number(r[stem]) for r in pts], [0.0] * len(pts)
                 else:
                     y = [number(r[f"{stem}_mean"]) for r in pts]
-                    e = [number(r[f"{stem}_ci95"]) for r in pts]
+                    # 95% bars only from 3 samples on: with n = 2 the t factor
+                    # (12.7) draws bars that say nothing and swamp the axis.
+                    e = [number(r[f"{stem}_ci95"]) if number(r[f"{stem}_n"]) >= 3 else 0.0
+                         for r in pts]
                 e = [0.0 if math.isnan(v) else v for v in e]
                 if all(math.isnan(v) for v in y):
                     ax.plot([], [], marker="o", label=f"{method} (no successful episode)")
