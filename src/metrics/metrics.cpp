@@ -95,23 +95,42 @@ EpisodeMetrics compute_episode(const sim::Trajectory& t) {
   auto flying = [&](size_t k, int i) { return t.status(k, i) == 0; };
   auto included = [&](size_t k, int i) { return k == 0 || flying(k - 1, i); };
 
-  // Eq. 15: path length - straight line, and Eq. 16 per-point curvature.
+  // Eq. 15: path length - straight line, and Eq. 16 curvature on the path
+  // thinned so kept points are at least ds apart (half the distance flown at
+  // max speed in one recording period): near-hover jitter then adds no
+  // points, instead of centimetre scribbles with curvatures of 1/cm.
+  double ds = 0.0;
+  if (h.contains("airframe") && h.contains("episode")) {
+    ds = 0.5 * h["airframe"].value("max_speed_mps", 0.0) * h["episode"].value("record_dt_s", 0.0);
+  }
   m.swarm_curvature.assign(frames, kNaN);
   std::vector<double> sum_k(frames, 0.0);
   std::vector<int> cnt_k(frames, 0);
   double all_k = 0;
   int all_n = 0;
+  std::vector<Vector3d> pts;
+  std::vector<size_t> tags;
   for (int i = 0; i < n; ++i) {
     double path = 0;
-    for (size_t k = 1; k < frames && included(k, i); ++k) path += (t.pos(k, i) - t.pos(k - 1, i)).norm();
+    pts.assign(1, t.pos(0, i));
+    tags.assign(1, 0);
+    for (size_t k = 1; k < frames && included(k, i); ++k) {
+      const Vector3d b = t.pos(k, i);
+      path += (b - t.pos(k - 1, i)).norm();
+      // Keep a recorded point once it is at least ds from the last kept one.
+      if ((b - pts.back()).norm() >= ds) {
+        pts.push_back(b);
+        tags.push_back(k);
+      }
+    }
     const double straight = (goals[static_cast<size_t>(i)] - t.pos(0, i)).norm();
     m.path_length_m += path;
     m.extra_distance_m += path - straight;
-    for (size_t k = 1; k + 1 < frames && included(k + 1, i); ++k) {
-      const double kap = menger_curvature(t.pos(k - 1, i), t.pos(k, i), t.pos(k + 1, i));
+    for (size_t q = 1; q + 1 < pts.size(); ++q) {
+      const double kap = menger_curvature(pts[q - 1], pts[q], pts[q + 1]);
       if (std::isnan(kap)) continue;
-      sum_k[k] += kap;
-      ++cnt_k[k];
+      sum_k[tags[q]] += kap;
+      ++cnt_k[tags[q]];
       all_k += kap;
       ++all_n;
     }

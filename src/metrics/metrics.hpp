@@ -10,11 +10,14 @@
 //    straight-line distance from its start to its goal slot), path length
 //    from the recorded frames while the UAV was flying; also per-UAV mean.
 //  - trajectory curvature (Eq. 16): Menger curvature of each three
-//    consecutive recorded points of a flying UAV,
+//    consecutive points of a flying UAV's path,
 //        k = 2 |(p1 - p0) x (p2 - p0)| / (|p1 - p0| |p2 - p1| |p2 - p0|)
 //          = 2 sin(theta) / chord   [1/m],
-//    points closer than 1 mm skipped (hover); swarm curvature per time point
-//    = mean over UAVs; Eq. 17 normalizes that series by its min and max to
+//    over the recorded points thinned so that kept points are at least
+//    ds = 0.5 v_max record_dt apart (from the header; every point when it
+//    lacks them), so hovering jitter adds no points; swarm curvature per
+//    time point = mean over UAVs of the points kept at that frame;
+//    Eq. 17 normalizes that series by its min and max to
 //    [-1, 1]: k_n = 2 (k - min) / (max - min) - 1 (0 when max = min). Also
 //    the mean curvature over all points in 1/m, comparable across runs.
 //  - formation similarity (Eq. 18): at every frame where all UAVs fly, SSIM

@@ -226,3 +226,33 @@ TEST(Metrics, RealRecordedEpisode) {
 }
 
 }  // namespace coadm::metrics
+
+namespace coadm::metrics {
+
+TEST(Metrics, CurvatureIsResampledByArcLengthSoHoverJitterDoesNotCount) {
+  // A circle of radius 5 flown at 1 m/s, then hovering with 1 cm jitter.
+  Builder b = straight_flight();
+  b.frames = 400;
+  b.stop_frame.clear();
+  b.end = "timeout";
+  b.pos = [o = b.offsets](int k, int i) -> Vector3d {
+    if (k < 200) {
+      const double a = 0.02 * k;  // 0.1 m per frame on r = 5
+      return o[i] + Vector3d(5 * std::sin(a), 5 - 5 * std::cos(a), 10);
+    }
+    const double a = 0.02 * 199;
+    const Vector3d end(5 * std::sin(a), 5 - 5 * std::cos(a), 10);
+    return o[i] + end + 0.01 * Vector3d(std::sin(1.7 * k), std::cos(2.3 * k), 0);
+  };
+  sim::Trajectory t = b.build();
+  // Without timing in the header every recorded point counts: the jitter dominates.
+  const double raw = compute_episode(t).curvature_mean_inv_m;
+  EXPECT_GT(raw, 2.0);
+  // With airframe and recording period (ds = 0.5 * 4.17 * 0.1 = 0.21 m) it does not.
+  t.header["airframe"]["max_speed_mps"] = 15.0 / 3.6;
+  t.header["episode"]["record_dt_s"] = 0.1;
+  const EpisodeMetrics m = compute_episode(t);
+  EXPECT_NEAR(m.curvature_mean_inv_m, 0.2, 0.2 * 0.02);
+}
+
+}  // namespace coadm::metrics
