@@ -13,6 +13,9 @@
 #include "sim/scripted.hpp"
 
 // Counts heap allocations while g_count_allocs is set (no-allocation test).
+// The replacement operator new/delete use malloc/free as a pair; g++ 12
+// cannot see that across the inlined allocator calls and would warn.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 namespace {
 std::atomic<bool> g_count_allocs{false};
 std::atomic<long> g_allocs{0};
