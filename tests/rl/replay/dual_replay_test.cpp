@@ -1,0 +1,143 @@
+#include "rl/replay/dual_replay.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+namespace coadm::rl {
+
+namespace {
+
+ReplayConfig small(int safe = 100, int danger = 100) {
+  ReplayConfig c;
+  c.safe_capacity = safe;
+  c.danger_capacity = danger;
+  c.refresh_every = 1;  // exact recency in tests
+  return c;
+}
+
+std::vector<float> key_of(float a, float b) { return {a, b, 0.0f}; }
+
+}  // namespace
+
+TEST(SumTree, SamplingFrequenciesMatchPriorities) {
+  SumTree t(5);
+  const double p[5] = {1, 2, 3, 0, 4};
+  for (size_t i = 0; i < 5; ++i) t.set(i, p[i]);
+  EXPECT_DOUBLE_EQ(t.total(), 10.0);
+  Rng rng(3);
+  std::vector<int> count(5, 0);
+  const int n = 100000;
+  for (int k = 0; k < n; ++k) count[t.find(rng.uniform() * t.total())]++;
+  for (size_t i = 0; i < 5; ++i) {
+    const double expected = n * p[i] / 10.0;
+    // 5 standard deviations of a binomial count.
+    EXPECT_NEAR(count[i], expected, 5 * std::sqrt(expected * (1 - p[i] / 10.0)) + 1) << i;
+  }
+  EXPECT_EQ(count[3], 0);
+  t.set(3, 6);
+  EXPECT_DOUBLE_EQ(t.total(), 16.0);
+  EXPECT_EQ(t.find(6.5), 3u);  // [6, 12) is leaf 3
+}
+
+TEST(DualReplay, RoutesByEventAndByEq9Similarity) {
+  DualReplay r(small(), 2, 3, 1);
+  const std::vector<float> payload = {1, 2};
+  EXPECT_EQ(r.insert(payload, key_of(1, 0), false), PoolId::kSafe);   // no danger keys yet
+  EXPECT_EQ(r.insert(payload, key_of(1, 0), true), PoolId::kDanger);  // crash / near miss
+  // Similar to the stored danger key (cosine 0.995 >= 0.95): danger.
+  EXPECT_NEAR(r.danger_similarity(key_of(1, 0.1f)), 1.0 / std::sqrt(1.01), 1e-6);
+  EXPECT_EQ(r.insert(payload, key_of(1, 0.1f), false), PoolId::kDanger);
+  // Orthogonal: safe.
+  EXPECT_EQ(r.insert(payload, key_of(0, 1), false), PoolId::kSafe);
+  EXPECT_EQ(r.pool(PoolId::kSafe).size(), 2u);
+  EXPECT_EQ(r.pool(PoolId::kDanger).size(), 2u);
+}
+
+TEST(DualReplay, EvictsTheOldestAtCapacity) {
+  DualReplay r(small(4, 4), 1, 3, 1);
+  for (int k = 0; k < 10; ++k) r.insert(std::vector<float>{static_cast<float>(k)}, key_of(0, 1), false);
+  const PriorityPool& p = r.pool(PoolId::kSafe);
+  EXPECT_EQ(p.size(), 4u);
+  std::vector<float> kept;
+  for (size_t s = 0; s < 4; ++s) kept.push_back(p.payload(s)[0]);
+  std::sort(kept.begin(), kept.end());
+  EXPECT_EQ(kept, (std::vector<float>{6, 7, 8, 9}));
+}
+
+TEST(DualReplay, UseCountAndRecencyChangePrioritiesAsEq10Says) {
+  ReplayConfig c = small(10, 10);
+  DualReplay r(c, 1, 3, 1);
+  for (int k = 0; k < 4; ++k) r.insert(std::vector<float>{static_cast<float>(k)}, key_of(0, 1), false);
+  const PriorityPool& p = r.pool(PoolId::kSafe);
+  // Recency: stamps 1..4 -> t = 1/4 .. 4/4; unused: 1/(1+0).
+  for (size_t s = 0; s < 4; ++s) {
+    const double t = (s + 1) / 4.0;
+    EXPECT_NEAR(p.eq10_weight(s), c.eps0 * t + c.eps1 * 1.0 + c.eps2, 1e-12) << s;
+  }
+  EXPECT_LT(p.priority(0), p.priority(3));  // newer is preferred
+  // Using an item lowers its weight by eps1 (1 - 1/2).
+  const double before = p.eq10_weight(2);
+  const_cast<PriorityPool&>(p).mark_used(2);  // what sample() does to each drawn item
+  EXPECT_NEAR(p.eq10_weight(2), before - c.eps1 * 0.5, 1e-12);
+  // The danger weight has no base term: eps3 t + eps4 / (1 + num).
+  r.insert(std::vector<float>{9}, key_of(1, 0), true);
+  const PriorityPool& d = r.pool(PoolId::kDanger);
+  EXPECT_NEAR(d.eq10_weight(0), c.eps3 * 1.0 + c.eps4 * 1.0, 1e-12);
+  // TD priority (Eq. 3): p = w (|delta| + eps)^alpha.
+  r.update_td(SampledBatch{{PoolId::kSafe}, {1}, {1}}, std::vector<float>{-2.0f});
+  EXPECT_NEAR(p.priority(1), p.eq10_weight(1) * std::pow(2.0 + c.td_eps, c.alpha), 1e-12);
+}
+
+TEST(DualReplay, BatchesHaveTheConfiguredDangerShareAndWeights) {
+  ReplayConfig c = small(500, 500);
+  c.danger_share = 0.25;
+  DualReplay r(c, 1, 3, 7);
+  for (int k = 0; k < 300; ++k) {
+    r.insert(std::vector<float>{static_cast<float>(k)}, key_of(0, 1), false);
+    r.insert(std::vector<float>{static_cast<float>(k)}, key_of(1, 0), true);
+  }
+  const SampledBatch b = r.sample(64);
+  ASSERT_EQ(b.slot.size(), 64u);
+  EXPECT_EQ(std::count(b.pool.begin(), b.pool.end(), PoolId::kDanger), 16);
+  EXPECT_NEAR(*std::max_element(b.weight.begin(), b.weight.end()), 1.0f, 1e-6);
+  for (float w : b.weight) EXPECT_GT(w, 0.0f);
+}
+
+TEST(DualReplay, SamplingFrequenciesFollowTdPriorities) {
+  ReplayConfig c = small(4, 4);
+  c.eps0 = 0;  // isolate the TD term: weight = eps1/(1+num) + eps2, use counts equalized below
+  c.eps1 = 0;
+  c.eps2 = 1;
+  c.alpha = 1;
+  c.td_eps = 0;
+  DualReplay r(c, 1, 3, 11);
+  for (int k = 0; k < 4; ++k) r.insert(std::vector<float>{static_cast<float>(k)}, key_of(0, 1), false);
+  SampledBatch all{{PoolId::kSafe, PoolId::kSafe, PoolId::kSafe, PoolId::kSafe}, {0, 1, 2, 3}, {1, 1, 1, 1}};
+  r.update_td(all, std::vector<float>{1, 2, 3, 4});
+  std::map<size_t, int> count;
+  const int batches = 5000;
+  for (int k = 0; k < batches; ++k) {
+    for (size_t s : r.sample(4).slot) count[s]++;
+  }
+  const double n = 4.0 * batches;
+  for (size_t s = 0; s < 4; ++s) {
+    const double p = (s + 1) / 10.0;
+    EXPECT_NEAR(count[s] / n, p, 0.01) << s;  // stratified sampling is tighter than binomial
+  }
+}
+
+TEST(DualReplay, SinglePoolIsAConfigurationOfTheSameCode) {
+  ReplayConfig c = small(50, 50);
+  c.dual = false;
+  DualReplay r(c, 1, 3, 1);
+  for (int k = 0; k < 20; ++k) {
+    EXPECT_EQ(r.insert(std::vector<float>{1}, key_of(1, 0), k % 2 == 0), PoolId::kSafe);
+  }
+  EXPECT_EQ(r.pool(PoolId::kDanger).size(), 0u);
+  const SampledBatch b = r.sample(10);
+  EXPECT_EQ(std::count(b.pool.begin(), b.pool.end(), PoolId::kSafe), 10);
+}
+
+}  // namespace coadm::rl
