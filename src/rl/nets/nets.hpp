@@ -1,0 +1,84 @@
+// COADM networks (DESIGN.md section 4), libtorch modules as Impl + TORCH_MODULE.
+//
+// Actor: parameters shared across UAVs; input = z-score-normalized local
+// observation (normalization outside) concatenated with a one-hot agent id;
+// Linear(in, H) -> ReLU -> GRUCell(H, H) -> Linear(H, 2A) giving the mean and
+// log standard deviation (clamped to [-5, 2]) of a Gaussian over u; the
+// action is a = tanh(u) (soft actor-critic). H = rnn_hidden_dim (128).
+//   log pi(a) = log N(u; mu, sigma) - sum_k log(1 - tanh(u_k)^2)
+// with the stable form log(1 - tanh(u)^2) = 2 (log 2 - u - softplus(-2u)).
+//
+// Utility critic: Q_n(o_n, id_n, a_n), an MLP 256-256-1 on the concatenation,
+// shared across agents; two of them form the twin critics.
+//
+// Mixer (QMIX): Q_tot = elu(q^T W1(s) + b1(s)) W2(s) + V(s), with
+// W1 = |hyper_w1(s)| (n x E), W2 = |hyper_w2(s)| (E x 1), b1 = hyper_b1(s),
+// V = Linear(s, E) -> ReLU -> Linear(E, 1); E = qmix_hidden_dim (128).
+// Non-negative weights and a monotone activation make Q_tot monotone in
+// every q_n.
+#pragma once
+
+#include <torch/torch.h>
+
+namespace coadm::rl {
+
+struct ActorOutput {
+  torch::Tensor mean, log_std, hidden;  // (B, A), (B, A), (B, H)
+};
+
+struct ActorSample {
+  torch::Tensor action;    // tanh(u), (B, A)
+  torch::Tensor log_prob;  // (B, 1)
+};
+
+class ActorImpl : public torch::nn::Module {
+ public:
+  ActorImpl(int64_t obs_dim, int64_t n_agents, int64_t hidden = 128, int64_t action_dim = 4);
+  // obs (B, obs_dim), agent ids (B) int64, hidden (B, H).
+  ActorOutput forward(const torch::Tensor& obs, const torch::Tensor& agent, const torch::Tensor& hidden);
+  torch::Tensor initial_hidden(int64_t batch) const;
+  int64_t hidden_size() const { return hidden_; }
+
+ private:
+  int64_t obs_dim_, n_agents_, hidden_, action_dim_;
+  torch::nn::Linear in_{nullptr}, out_{nullptr};
+  torch::nn::GRUCell gru_{nullptr};
+};
+TORCH_MODULE(Actor);
+
+// Reparameterized tanh-Gaussian sample (deterministic: a = tanh(mean)).
+ActorSample sample_tanh_gaussian(const torch::Tensor& mean, const torch::Tensor& log_std,
+                                 bool deterministic = false);
+// log pi(a) for the pre-tanh value u (B, A) -> (B, 1).
+torch::Tensor tanh_gaussian_log_prob(const torch::Tensor& u, const torch::Tensor& mean,
+                                     const torch::Tensor& log_std);
+
+class UtilityCriticImpl : public torch::nn::Module {
+ public:
+  UtilityCriticImpl(int64_t obs_dim, int64_t n_agents, int64_t action_dim = 4, int64_t width = 256);
+  // (B, obs_dim), (B) ids, (B, A) -> (B, 1)
+  torch::Tensor forward(const torch::Tensor& obs, const torch::Tensor& agent, const torch::Tensor& action);
+
+ private:
+  int64_t n_agents_;
+  torch::nn::Sequential net_{nullptr};
+};
+TORCH_MODULE(UtilityCritic);
+
+class MixerImpl : public torch::nn::Module {
+ public:
+  MixerImpl(int64_t n_agents, int64_t state_dim, int64_t embed = 128);
+  // q (B, n), state (B, state_dim) -> Q_tot (B, 1)
+  torch::Tensor forward(const torch::Tensor& q, const torch::Tensor& state);
+
+ private:
+  int64_t n_, embed_;
+  torch::nn::Linear w1_{nullptr}, b1_{nullptr}, w2_{nullptr};
+  torch::nn::Sequential v_{nullptr};
+};
+TORCH_MODULE(Mixer);
+
+// Soft target update theta_target <- tau theta + (1 - tau) theta_target.
+void soft_update(torch::nn::Module& target, const torch::nn::Module& source, double tau);
+
+}  // namespace coadm::rl

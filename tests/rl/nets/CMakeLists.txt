@@ -1,0 +1,2 @@
+coadm_add_test(nets_test.cpp coadm_rl_nets)
+target_precompile_headers(rl_nets_nets_test REUSE_FROM coadm_rl_nets)
