@@ -28,6 +28,7 @@ function(coadm_add_test source)
   string(REPLACE "/" "_" name ${stem})
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE
     COADM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" COADM_BINARY_DIR="${PROJECT_BINARY_DIR}")
   coadm_warnings(${name})

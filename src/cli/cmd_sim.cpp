@@ -11,6 +11,7 @@
 #include "core/error.hpp"
 #include "core/files.hpp"
 #include "core/progress.hpp"
+#include "sim/rollout.hpp"
 #include "sim/scripted.hpp"
 #include "sim/trajectory.hpp"
 #include "sim/world.hpp"
@@ -58,23 +59,15 @@ void run_sim(const SimOptions& o) {
   Progress progress("sim", static_cast<uint64_t>(o.episodes) * static_cast<uint64_t>(max_decisions),
                     "decisions");
   nlohmann::json episodes = nlohmann::json::array();
-  std::vector<float> actions(static_cast<size_t>(cfg.episode.n_uav * sim::kActionDim));
   uint64_t decisions = 0;
   int successes = 0;
   for (int e = 0; e < o.episodes; ++e) {
     // Episode e flies scenario seed + e, so any episode can be replayed alone.
     world.reset(o.seed + static_cast<uint64_t>(e));
-    int steps = 0;
-    while (!world.episode_over()) {
-      for (int i = 0; i < world.n_uav(); ++i) {
-        std::span<float> a(&actions[static_cast<size_t>(i * sim::kActionDim)], sim::kActionDim);
-        policy.act(world.observation(i), {}, a);
-      }
-      world.step(actions);
-      ++steps;
-      progress.update(decisions + static_cast<uint64_t>(steps),
-                      fmt::format("episode {}/{} t={:.1f}s", e + 1, o.episodes, world.state().time_s));
-    }
+    sim::rollout(world, policy, INT64_MAX, [&](const sim::World& w) {
+      progress.update(decisions + static_cast<uint64_t>(w.state().decision),
+                      fmt::format("episode {}/{} t={:.1f}s", e + 1, o.episodes, w.state().time_s));
+    });
     decisions += static_cast<uint64_t>(max_decisions);
     const std::string name = fmt::format("episode_{:04d}.ctraj", e);
     sim::write_trajectory((std::filesystem::path(o.out) / name).string(),

@@ -15,23 +15,10 @@
 #include "core/error.hpp"
 #include "planner_test_util.hpp"
 
-// Counts heap allocations while g_count_allocs is set (no-allocation test).
-namespace {
-std::atomic<bool> g_count_allocs{false};
-std::atomic<long> g_allocs{0};
-}  // namespace
-void* operator new(size_t n) {
-  if (g_count_allocs.load(std::memory_order_relaxed)) g_allocs.fetch_add(1);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-// g++ 12 flags free() on memory from the (replaced) operator new once both
-// are inlined; here they are the matching pair by construction.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, size_t) noexcept { std::free(p); }
-#pragma GCC diagnostic pop
+#include "support/count_allocations.hpp"
+
+using coadm::test_support::g_allocs;
+using coadm::test_support::g_count_allocs;
 
 namespace coadm::planners {
 namespace {

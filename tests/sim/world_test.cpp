@@ -10,23 +10,13 @@
 #include <filesystem>
 #include <fstream>
 
+#include "sim/rollout.hpp"
 #include "sim/scripted.hpp"
 
-// Counts heap allocations while g_count_allocs is set (no-allocation test).
-// The replacement operator new/delete use malloc/free as a pair; g++ 12
-// cannot see that across the inlined allocator calls and would warn.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<bool> g_count_allocs{false};
-std::atomic<long> g_allocs{0};
-}  // namespace
-void* operator new(size_t n) {
-  if (g_count_allocs.load(std::memory_order_relaxed)) g_allocs.fetch_add(1);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, size_t) noexcept { std::free(p); }
+#include "support/count_allocations.hpp"
+
+using coadm::test_support::g_allocs;
+using coadm::test_support::g_count_allocs;
 
 namespace coadm::sim {
 
@@ -50,16 +40,10 @@ void fly(World& w, std::array<float, 4> a, int max_decisions = 100000) {
   for (int k = 0; k < max_decisions && !w.episode_over(); ++k) w.step(acts);
 }
 
-// Flies the scripted controller; returns the number of decisions.
-int fly_scripted(World& w, int max_decisions = 100000) {
+// Flies the scripted controller to the end of the episode.
+void fly_scripted(World& w) {
   PotentialFieldPolicy pol;
-  std::vector<float> acts(static_cast<size_t>(w.n_uav()) * 4);
-  int k = 0;
-  for (; k < max_decisions && !w.episode_over(); ++k) {
-    for (int i = 0; i < w.n_uav(); ++i) pol.act(w.observation(i), {}, std::span<float>(&acts[4 * i], 4));
-    w.step(acts);
-  }
-  return k;
+  rollout(w, pol);
 }
 
 std::string write_obj() {
