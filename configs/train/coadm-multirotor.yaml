@@ -20,6 +20,7 @@ net_update_rate: 0.001
 stepsize: 3000000
 simulation_stepsize: 0.01
 # --- not in Table 4 ---
+critic_hidden_dim: 128
 batch_size: 256
 sequence_length: 8
 burn_in: 4

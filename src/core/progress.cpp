@@ -10,7 +10,7 @@ Progress::Progress(std::string label, uint64_t total, std::string unit, std::FIL
       unit_(std::move(unit)),
       total_(total),
       out_(out),
-      tty_(isatty(fileno(out)) != 0),
+      tty_(out != nullptr && isatty(fileno(out)) != 0),
       start_(std::chrono::steady_clock::now()),
       last_draw_(start_) {}
 
@@ -45,6 +45,7 @@ void Progress::finish(const std::string& extra) {
 }
 
 void Progress::draw(bool final_line, const std::string& extra) {
+  if (out_ == nullptr) return;
   const double t = elapsed_s();
   const double rate = t > 0 ? static_cast<double>(done_) / t : 0.0;
   const double eta = rate > 0 ? static_cast<double>(total_ - std::min(done_, total_)) / rate : -1;

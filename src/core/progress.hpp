@@ -1,6 +1,6 @@
 // A one-line progress display for long work: "label  done/total  rate/s  ETA".
 // Redraws in place on a terminal (at most every 0.25 s), prints a plain line
-// every few seconds otherwise, so logs stay readable.
+// every few seconds otherwise, so logs stay readable. out = nullptr: silent.
 #pragma once
 
 #include <chrono>

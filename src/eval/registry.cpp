@@ -8,6 +8,7 @@
 #include "planners/appatt.hpp"
 #include "planners/orca.hpp"
 #include "planners/pico.hpp"
+#include "rl/actor_model.hpp"
 #include "sim/scripted.hpp"
 
 namespace coadm::eval {
@@ -65,6 +66,8 @@ MethodRegistry& methods() {
            false, [](const MethodArgs& a) { return planners::make_pico(a.params_file); }});
     m.add({"orca", "ORCA-3D reciprocal velocity obstacles, one LP per UAV", false,
            [](const MethodArgs& a) { return planners::make_orca(a.params_file); }});
+    m.add({"coadm", "the learned COADM actor: --policy runs/NAME/actor.pt from coadm train", true,
+           [](const MethodArgs& a) { return rl::load_actor_policy(a.policy_file, a.airframe); }});
     m.add({"reference", "the scripted potential-field controller of coadm sim", false,
            [](const MethodArgs&) { return std::make_unique<sim::PotentialFieldPolicy>(); }});
     return m;

@@ -1,6 +1,9 @@
-# Learner, torch-free part: training configuration, observation normalizer
-# and the dual prioritized experience pool (rl/replay). The libtorch networks
-# are their own library in rl/nets; the algorithms join with the learner issue.
+# Learner, torch-free part: training configuration, observation normalizer,
+# the dual prioritized experience pool (rl/replay), training sequences, the
+# experience/policy transport, the collector (edge role) and the deployed
+# actor (Eigen inference, actor file format). libtorch stays in rl/nets and
+# rl/learn.
 coadm_add_library(rl
   SOURCES train_config.cpp normalizer.cpp replay/sum_tree.cpp replay/dual_replay.cpp
+          bundle.cpp actor_model.cpp sequence.cpp transport.cpp collector.cpp
   DEPS coadm_sim Threads::Threads nlohmann_json::nlohmann_json fmt::fmt)

@@ -9,7 +9,19 @@
 namespace coadm::rl {
 
 RunningNormalizer::RunningNormalizer(size_t dim, double clip, double eps)
-    : clip_(clip), eps_(eps), mean_(dim, 0.0), m2_(dim, 0.0) {}
+    : clip_(clip), eps_(eps), mean_(dim, 0.0), m2_(dim, 0.0) {
+  refresh();
+}
+
+void RunningNormalizer::refresh() {
+  const std::vector<double> var = variance();
+  mean_f_.resize(dim());
+  inv_std_f_.resize(dim());
+  for (size_t k = 0; k < dim(); ++k) {
+    mean_f_[k] = static_cast<float>(mean_[k]);
+    inv_std_f_[k] = static_cast<float>(1.0 / std::sqrt(var[k] + eps_));
+  }
+}
 
 void RunningNormalizer::update(std::span<const float> batch) {
   const size_t d = dim();
@@ -23,6 +35,7 @@ void RunningNormalizer::update(std::span<const float> batch) {
       m2_[k] += delta * (x - mean_[k]);
     }
   }
+  refresh();
 }
 
 void RunningNormalizer::merge(const RunningNormalizer& o) {
@@ -35,6 +48,7 @@ void RunningNormalizer::merge(const RunningNormalizer& o) {
     m2_[k] += o.m2_[k] + delta * delta * count_ * o.count_ / n;
   }
   count_ = n;
+  refresh();
 }
 
 std::vector<double> RunningNormalizer::variance() const {
@@ -48,11 +62,11 @@ std::vector<double> RunningNormalizer::variance() const {
 void RunningNormalizer::normalize(std::span<const float> in, std::span<float> out) const {
   const size_t d = dim();
   COADM_CHECK(in.size() == out.size() && in.size() % d == 0, "normalize: size mismatch");
-  const std::vector<double> var = variance();
-  for (size_t i = 0; i < in.size(); ++i) {
-    const size_t k = i % d;
-    const double z = (in[i] - mean_[k]) / std::sqrt(var[k] + eps_);
-    out[i] = static_cast<float>(std::clamp(z, -clip_, clip_));
+  const auto c = static_cast<float>(clip_);
+  for (size_t r = 0; r < in.size(); r += d) {
+    for (size_t k = 0; k < d; ++k) {
+      out[r + k] = std::clamp((in[r + k] - mean_f_[k]) * inv_std_f_[k], -c, c);
+    }
   }
 }
 
@@ -70,6 +84,7 @@ RunningNormalizer RunningNormalizer::from_json(const nlohmann::json& j, size_t e
     if (expect_dim > 0 && n.dim() != expect_dim) {
       throw UserError(fmt::format("normalizer has dimension {}, the observation has {}", n.dim(), expect_dim));
     }
+    n.refresh();
     return n;
   } catch (const nlohmann::json::exception& e) {
     throw UserError(std::string("normalizer statistics malformed: ") + e.what());

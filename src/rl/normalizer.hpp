@@ -30,8 +30,11 @@ class RunningNormalizer {
   static RunningNormalizer from_json(const nlohmann::json& j, size_t expect_dim = 0);
 
  private:
+  void refresh();  // recomputes the float mean / inverse std used by normalize()
+
   double count_ = 0, clip_, eps_;
   std::vector<double> mean_, m2_;
+  std::vector<float> mean_f_, inv_std_f_;
 };
 
 }  // namespace coadm::rl

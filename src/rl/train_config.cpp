@@ -1,5 +1,6 @@
 #include "rl/train_config.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <fmt/format.h>
 
@@ -28,17 +29,26 @@ void apply_preset(TrainConfig& c, Preset p) {
   switch (p) {
     case Preset::kPaper: break;
     case Preset::kDemo:
-      c.episodes = 2000;
-      c.stepsize = 200000;
+      c.episodes = 100000;
+      c.stepsize = 150000;
       c.safety_buffer = 20000;
       c.danger_buffer = 20000;
+      c.eval_every = 100000;
+      // A short budget has few updates: the targets must follow faster than
+      // Table 4's tau = 0.001 (horizon 1 / tau updates) or nothing is learned.
+      c.net_update_rate = std::max(c.net_update_rate, 0.005);
       break;
     case Preset::kSmoke:
       c.episodes = 20;
-      c.stepsize = 2000;
+      c.stepsize = 600;
       c.safety_buffer = 2000;
       c.danger_buffer = 2000;
-      c.batch_size = 16;
+      c.batch_size = 64;
+      c.learning_starts = 200;
+      c.random_steps = 100;
+      c.eval_every = 0;
+      c.eval_episodes = 2;
+      c.net_update_rate = std::max(c.net_update_rate, 0.005);
       break;
   }
 }
@@ -65,6 +75,7 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
   c.stepsize = static_cast<int64_t>(steps);
   m.get("net_update_rate", c.net_update_rate, Range{1e-9, 1.0});
   m.get("simulation_stepsize", c.simulation_stepsize, Range{1e-4, 0.1});
+  m.get("critic_hidden_dim", c.critic_hidden_dim, Range{1, 4096});
   m.get("batch_size", c.batch_size, Range{1, 1e6});
   m.get("sequence_length", c.sequence_length, Range{1, 1000});
   m.get("burn_in", c.burn_in, Range{0, 1000});
@@ -72,6 +83,29 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
   m.get("num_envs", c.num_envs, Range{1, 4096});
   m.get("threads", c.threads, Range{1, 256});
   m.get("seed", c.seed);
+  m.get("replay_ratio", c.replay_ratio, Positive{});
+  double ls = static_cast<double>(c.learning_starts), rs = static_cast<double>(c.random_steps),
+         ee = static_cast<double>(c.eval_every);
+  m.get("learning_starts", ls, Range{0, 1e12});
+  m.get("random_steps", rs, Range{0, 1e12});
+  m.get("eval_every", ee, Range{0, 1e12});
+  c.learning_starts = static_cast<int64_t>(ls);
+  c.random_steps = static_cast<int64_t>(rs);
+  c.eval_every = static_cast<int64_t>(ee);
+  m.get("publish_every", c.publish_every, Range{1, 1e9});
+  m.get("eval_episodes", c.eval_episodes, Range{1, 1e6});
+  m.get("checkpoint_every_s", c.checkpoint_every_s, Positive{});
+  m.get("log_every_s", c.log_every_s, Positive{});
+  m.get("target_entropy", c.target_entropy, Range{-1e3, 1e3});
+  m.get("reward_scale", c.reward_scale, Positive{});
+  m.get("grad_clip", c.grad_clip, Positive{});
+  m.get("device", c.device);
+  if (c.device != "cpu" && c.device != "cuda" && c.device != "auto") {
+    throw ConfigError(file, "device", c.device, "expected cpu, cuda or auto");
+  }
+  m.get("learner_threads", c.learner_threads, Range{1, 256});
+  m.get("dual_pool", c.dual_pool);
+  m.get("max_minutes", c.max_minutes, NonNegative{});
   m.get("airframe", c.airframe);
   m.get("scenario", c.scenario);
   std::string description;
@@ -98,9 +132,14 @@ void validate(const TrainConfig& t, const sim::WorldConfig& w) {
     throw ConfigError(t.source, "simulation_stepsize", fmt::format("{}", t.simulation_stepsize),
                       fmt::format("must equal the world's episode.sim_dt_s = {}", w.episode.sim_dt_s));
   }
-  if (t.burn_in >= t.sequence_length + t.burn_in && t.sequence_length < 1) {
-    throw ConfigError(t.source, "sequence_length", std::to_string(t.sequence_length),
-                      "must be at least 1");
+  if (t.batch_size < t.sequence_length) {
+    throw ConfigError(t.source, "batch_size", std::to_string(t.batch_size),
+                      fmt::format("must be at least sequence_length = {} (a batch holds whole sequences)",
+                                  t.sequence_length));
+  }
+  if (t.safety_buffer < t.sequence_length || (t.dual_pool && t.danger_buffer < t.sequence_length)) {
+    throw ConfigError(t.source, "safety_buffer", std::to_string(t.safety_buffer),
+                      "pools must hold at least one sequence (sequence_length transitions)");
   }
 }
 

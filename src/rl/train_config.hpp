@@ -35,13 +35,31 @@ struct TrainConfig {
   double simulation_stepsize = 0.01;  // [s], must equal the world's sim_dt_s
 
   // --- not in Table 4 ---
-  int batch_size = 256;        // sequences per update
+  int critic_hidden_dim = 128; // width of the twin utility critics (two layers)
+  int batch_size = 256;        // transitions per update (batch_size / sequence_length sequences)
   int sequence_length = 8;     // decisions per training sequence
   int burn_in = 4;             // GRU warm-up decisions before the loss
   double danger_share = 0.3;   // fraction of each batch from the danger pool
   int num_envs = 8;            // vectorized worlds collecting experience
   int threads = 2;             // collection threads
   uint64_t seed = 1;
+  double replay_ratio = 8.0;       // at most this many sampled per collected transition
+                                   // (the learner waits for data above it)
+  int64_t learning_starts = 2000;  // transitions in the pool before the first update
+  int64_t random_steps = 1000;     // first world decisions with uniform actions in
+                                   // [-network_noise, network_noise] (exploration warm-up)
+  int publish_every = 10;          // learner updates between actor publications
+  int64_t eval_every = 20000;      // world decisions between evaluations (0: only at the end)
+  int eval_episodes = 10;          // deterministic evaluation episodes on fixed seeds
+  double checkpoint_every_s = 300; // wall seconds between checkpoints
+  double log_every_s = 5;          // wall seconds between CSV log rows
+  double target_entropy = -4.0;    // per agent (Eq. 13); -action_dim
+  double reward_scale = 1.0;       // r_tot = reward_scale * mean over UAVs of r_n
+  double grad_clip = 10.0;         // max gradient norm (actor and critic)
+  std::string device = "cpu";      // cpu | cuda | auto
+  int learner_threads = 1;         // torch intra-op threads of the learner
+  bool dual_pool = true;           // false: one prioritized pool (ablation)
+  double max_minutes = 0;          // wall-clock budget (0: none)
 
   // World the policy is trained in (airframe and scenario files).
   std::string airframe = "multirotor";   // name or YAML path

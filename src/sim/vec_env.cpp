@@ -24,6 +24,8 @@ VecEnv::VecEnv(const WorldConfig& config, int num_envs, uint64_t seed, int num_t
   reward_.resize(M * n);
   returns_.resize(M * n);
   done_.resize(M * n);
+  danger_.resize(M * n);
+  safe_distance_ = config.reward.safe_distance_m;
   ended_.resize(M);
   per_env_.resize(M);
   finished_.reserve(M);
@@ -38,6 +40,7 @@ VecEnv::VecEnv(const WorldConfig& config, int num_envs, uint64_t seed, int num_t
 void VecEnv::reset() {
   pool_.parallel_for(worlds_.size(), [&](size_t m) { worlds_[m]->reset(); });
   std::fill(done_.begin(), done_.end(), 0);
+  std::fill(danger_.begin(), danger_.end(), 0);
   std::fill(ended_.begin(), ended_.end(), 0);
   std::fill(returns_.begin(), returns_.end(), 0.0f);
   finished_.clear();
@@ -54,6 +57,8 @@ void VecEnv::step(std::span<const float> actions) {
       reward_[m * n + i] = s.reward[i];
       returns_[m * n + i] += s.reward[i];
       done_[m * n + i] = s.status[i] != UavStatus::kFlying;
+      danger_[m * n + i] = (s.just_finished[i] && s.status[i] == UavStatus::kCrashed) ||
+                           s.clearance_m[i] < safe_distance_;
     }
     ended_[m] = w.episode_over();
     if (!ended_[m]) return;

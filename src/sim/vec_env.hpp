@@ -9,6 +9,9 @@
 //   state    (M x global_size)   global state, same convention
 //   reward   (M x n)             reward of the decision just taken
 //   done     (M x n)             1 once UAV i is not flying (done or crashed)
+//   danger   (M x n)             1 when UAV i crashed during the decision or came
+//                                closer than the safe distance c0 to an obstacle
+//                                or UAV (a near miss; DESIGN.md section 4)
 //   ended    (M)                 1 when env m's episode ended at this step; its
 //                                final observation/state are in final_obs /
 //                                final_state and its summary in finished()
@@ -53,6 +56,7 @@ class VecEnv {
   std::span<const float> state() const { return state_; }
   std::span<const float> reward() const { return reward_; }
   std::span<const uint8_t> done() const { return done_; }
+  std::span<const uint8_t> danger() const { return danger_; }
   std::span<const uint8_t> ended() const { return ended_; }
   std::span<const float> final_obs() const { return final_obs_; }
   std::span<const float> final_state() const { return final_state_; }
@@ -65,9 +69,10 @@ class VecEnv {
   std::vector<std::unique_ptr<World>> worlds_;
   ThreadPool pool_;
   std::vector<float> obs_, state_, reward_, final_obs_, final_state_, returns_;
-  std::vector<uint8_t> done_, ended_;
+  std::vector<uint8_t> done_, danger_, ended_;
   std::vector<EpisodeSummary> per_env_, finished_;
   int64_t total_steps_ = 0;
+  double safe_distance_ = 1.0;
 };
 
 }  // namespace coadm::sim

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "core/error.hpp"
 #include "sim/actions.hpp"
@@ -91,6 +92,7 @@ World::World(const WorldConfig& config, uint64_t seed) : cfg_(config), rng_(seed
   s.reward.resize(un);
   s.reward_terms.resize(un * kNumRewardTerms);
   s.just_finished.resize(un);
+  s.clearance_m.assign(un, std::numeric_limits<double>::infinity());
   s.events.reserve(2 * un);
   s.received.resize(un * un);
   s.history.assign(static_cast<size_t>(cfg_.comm.latency_decisions + 1),
@@ -184,6 +186,7 @@ void World::start_episode(uint64_t seed) {
   std::fill(s.action.begin(), s.action.end(), 0.0f);
   std::fill(s.reward.begin(), s.reward.end(), 0.0f);
   std::fill(s.reward_terms.begin(), s.reward_terms.end(), 0.0f);
+  std::fill(s.clearance_m.begin(), s.clearance_m.end(), std::numeric_limits<double>::infinity());
   for (auto& p : s.received) p = WorldState::Packet{Vector3d::Zero(), Vector3d::Zero(), -1e9};
   for (auto& h : s.history) {
     for (auto& p : h) p = WorldState::Packet{Vector3d::Zero(), Vector3d::Zero(), -1e9};
@@ -580,7 +583,7 @@ void World::compute_rewards() {
       // Potential field force and clearance to obstacles and neighbours.
       Vector3d force = attraction_force(s.pos[i], goal, rc.attraction_gain);
       const double goal_factor = std::pow(to_goal.norm() / len, rc.goal_exponent);
-      double clearance = 1e9;
+      double clearance = std::numeric_limits<double>::infinity();
       const geom::Nearest& nr = nearest_[ui];
       if (nr.obstacle >= 0) {
         const double c = nr.distance - body;
@@ -599,6 +602,7 @@ void World::compute_rewards() {
         }
         clearance = std::min(clearance, c);
       }
+      s.clearance_m[ui] = clearance;
       const double rate_dps = s.omega[i].norm() * 180.0 / M_PI;
       t[kRSpeed] = static_cast<float>(rc.w_speed * speed_reward(speed, v_des, v_opt));
       t[kRAngular] = static_cast<float>(rc.w_angular * angular_reward(rate_dps, 0.0));

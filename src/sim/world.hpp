@@ -78,6 +78,8 @@ struct WorldState {
   std::vector<double> done_time_s;     // (n) time the UAV reached its goal or crashed
   std::vector<double> path_length_m;   // (n) flown distance
   std::vector<double> goal_dist_m;     // (n) distance to goal slot at the last decision
+  std::vector<double> clearance_m;     // (n) clearance to the nearest obstacle or UAV at the
+                                       //     last decision (infinity when nothing is sensed)
   std::vector<float> action;           // (n x 4) last applied, sanitized actions
   std::vector<float> reward;           // (n) reward of the last decision
   std::vector<float> reward_terms;     // (n x kNumRewardTerms) its weighted terms

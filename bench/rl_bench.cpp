@@ -1,0 +1,137 @@
+// Learner benchmarks (issue 4): learner update, actor inference, collection.
+//   BM_LearnerUpdate/agents/threads: one update on 256 transitions (32 sequences of 8
+//     decisions + 4 burn-in) for 7 agents, full-size observation and state.
+//   BM_ActorInference/B: the deployed (Eigen) actor, one decision for B UAVs.
+//   BM_Collection: collector step of 8 worlds x 7 UAVs (physics, sensing,
+//     rewards, batched inference, sequence building); UAV-decisions/s.
+#include <benchmark/benchmark.h>
+
+#include <malloc.h>
+
+#include "core/rng.hpp"
+#include "rl/actor_model.hpp"
+#include "rl/collector.hpp"
+#include "rl/learn/learner.hpp"
+#include "sim/config.hpp"
+#include "sim/world.hpp"
+
+using namespace coadm;
+
+namespace {
+
+rl::SequenceLayout full_layout(int n) {
+  const sim::WorldConfig w = sim::resolve_world_config("multirotor", "forest", 20);
+  sim::World world(w, 1);
+  rl::SequenceLayout L;
+  L.n = n;
+  L.obs_dim = world.layout().size;
+  L.state_dim = 21 * n + 1;
+  L.hidden = 128;
+  L.burn_in = 4;
+  L.length = 8;
+  L.ray_offset = world.layout().ray_offset;
+  L.rays = world.layout().rays;
+  return L;
+}
+
+std::vector<float> random_items(const rl::SequenceLayout& L, int count, Rng& rng) {
+  std::vector<float> items(static_cast<size_t>(count) * L.size());
+  for (float& x : items) x = static_cast<float>(rng.normal() * 0.5);
+  for (int s = 0; s < count; ++s) {
+    float* it = items.data() + static_cast<size_t>(s) * L.size();
+    for (int f = 0; f < L.frames(); ++f) {
+      float* fr = it + L.frame_begin(f);
+      for (int k = 0; k < L.n * L.action_dim; ++k) fr[L.action_off() + static_cast<size_t>(k)] = std::tanh(fr[L.action_off() + static_cast<size_t>(k)]);
+      for (int i = 0; i < L.n; ++i) fr[L.alive_off() + static_cast<size_t>(i)] = 1.0f;
+      fr[L.frame_ok_off()] = 1.0f;
+      fr[L.step_ok_off()] = f + 1 < L.frames() ? 1.0f : 0.0f;
+      fr[L.terminal_off()] = 0.0f;
+    }
+  }
+  return items;
+}
+
+void BM_LearnerUpdate(benchmark::State& state) {
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  const int n = static_cast<int>(state.range(0));
+  const rl::SequenceLayout L = full_layout(n);
+  rl::LearnerConfig cfg;
+  cfg.threads = static_cast<int>(state.range(1));
+  rl::Learner learner(cfg, L);
+  Rng rng(3);
+  const int S = 256 / L.length;
+  const std::vector<float> items = random_items(L, S, rng);
+  const std::vector<float> w(static_cast<size_t>(S), 1.0f);
+  std::vector<float> td(static_cast<size_t>(S));
+  rl::RunningNormalizer on(static_cast<size_t>(L.obs_dim)), sn(static_cast<size_t>(L.state_dim));
+  for (auto _ : state) {
+    const rl::UpdateStats st = learner.update(items, w, on, sn, td);
+    benchmark::DoNotOptimize(st.critic_loss);
+  }
+  state.counters["updates/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["transitions/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * S * L.length, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_LearnerUpdate)->ArgNames({"agents", "threads"})->Args({7, 1})->Args({7, 2})->Args({2, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_ActorInference(benchmark::State& state) {
+  const int B = static_cast<int>(state.range(0));
+  const rl::SequenceLayout L = full_layout(7);
+  rl::ActorModel m(rl::ActorShape{L.obs_dim, 7, 128, 4});
+  Rng rng(5);
+  std::vector<float> p(m.parameters().size());
+  for (float& x : p) x = static_cast<float>(rng.normal() * 0.05);
+  m.set_parameters(p);
+  std::vector<float> obs(static_cast<size_t>(B * L.obs_dim)), h(static_cast<size_t>(B * 128)),
+      act(static_cast<size_t>(B * 4));
+  for (float& x : obs) x = static_cast<float>(rng.normal());
+  std::vector<int> ids(static_cast<size_t>(B));
+  for (int b = 0; b < B; ++b) ids[static_cast<size_t>(b)] = b % 7;
+  for (auto _ : state) {
+    m.act(obs, ids, h, act, nullptr);
+    benchmark::DoNotOptimize(act.data());
+  }
+  state.counters["UAV-decisions/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * B, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_ActorInference)->Arg(1)->Arg(7)->Arg(56)->Unit(benchmark::kMicrosecond);
+
+// A sink that drops what it gets and a source with one fixed actor.
+struct NullSink : rl::ExperienceSink {
+  bool push(rl::ExperienceChunk&&) override { return true; }
+};
+struct FixedSource : rl::PolicySource {
+  rl::PolicySnapshot snap;
+  std::optional<rl::PolicySnapshot> latest(uint64_t) override { return std::nullopt; }
+  std::optional<rl::PolicySnapshot> wait_first() override { return snap; }
+};
+
+void BM_Collection(benchmark::State& state) {
+  const sim::WorldConfig w = sim::resolve_world_config("multirotor", "forest", 20);
+  sim::World probe(w, 1);
+  rl::ActorModel m(rl::ActorShape{probe.layout().size, 7, 128, 4});
+  m.airframe = "multirotor";
+  Rng rng(5);
+  std::vector<float> p(m.parameters().size());
+  for (float& x : p) x = static_cast<float>(rng.normal() * 0.05);
+  m.set_parameters(p);
+  NullSink sink;
+  FixedSource src;
+  src.snap = rl::PolicySnapshot{1, m.to_bundle().serialize()};
+  rl::CollectorConfig cc;
+  cc.num_envs = 8;
+  cc.threads = static_cast<int>(state.range(0));
+  rl::Collector col(w, cc, sink, src);
+  int64_t decisions = 0;
+  for (auto _ : state) {
+    col.step();
+    decisions += 8 * 7;
+  }
+  state.counters["UAV-decisions/s"] = benchmark::Counter(static_cast<double>(decisions), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_Collection)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,97 @@
+#!/usr/bin/env python3
+"""Learning curves of a coadm train run: RUN_DIR/learning_curves.png from
+train_log.csv and eval.csv (success rate against world decisions and wall
+time, return, losses, temperature)."""
+import csv
+import math
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def read(path):
+    if not path.exists():
+        return []
+    with path.open() as f:
+        rows = []
+        for r in csv.DictReader(f):
+            try:
+                rows.append({k: float(v) for k, v in r.items()})
+            except (TypeError, ValueError):
+                pass  # a torn last row
+        return rows
+
+
+def col(rows, key):
+    return [r[key] for r in rows]
+
+
+def main():
+    run = Path(sys.argv[1])
+    log, ev = read(run / "train_log.csv"), read(run / "eval.csv")
+    if not log and not ev:
+        print(f"{run}: no rows to plot", file=sys.stderr)
+        return 1
+    fig, ax = plt.subplots(2, 3, figsize=(15, 8))
+    a = ax[0][0]
+    if log:
+        a.plot(col(log, "env_steps"), col(log, "success_rate"), label="training episodes (last 100)")
+    if ev:
+        a.plot(col(ev, "env_steps"), col(ev, "success_rate"), "o-", label="evaluation (swarm)")
+        a.plot(col(ev, "env_steps"), col(ev, "uav_done_rate"), "s--", label="evaluation (UAVs at goal)")
+    a.set_xlabel("world decisions")
+    a.set_ylabel("success rate")
+    a.set_ylim(-0.02, 1.02)
+    a.legend(fontsize=8)
+    a.set_title("success")
+    a = ax[0][1]
+    if ev:
+        a.plot([w / 60 for w in col(ev, "wall_s")], col(ev, "success_rate"), "o-", label="evaluation")
+    if log:
+        a.plot([w / 60 for w in col(log, "wall_s")], col(log, "success_rate"), label="training")
+    a.set_xlabel("wall time [min]")
+    a.set_ylabel("success rate")
+    a.set_ylim(-0.02, 1.02)
+    a.legend(fontsize=8)
+    a.set_title("success against wall time")
+    a = ax[0][2]
+    if log:
+        a.plot(col(log, "env_steps"), col(log, "return_mean"), label="training")
+    if ev:
+        a.plot(col(ev, "env_steps"), col(ev, "return_mean"), "o-", label="evaluation")
+    a.set_xlabel("world decisions")
+    a.set_ylabel("return per UAV")
+    a.legend(fontsize=8)
+    a.set_title("return")
+    for a, key, title in ((ax[1][0], "critic_loss", "critic loss (Eq. 12)"),
+                          (ax[1][1], "actor_loss", "actor loss (Eq. 11)")):
+        xs = [r["env_steps"] for r in log if math.isfinite(r[key])]
+        ys = [r[key] for r in log if math.isfinite(r[key])]
+        a.plot(xs, ys)
+        a.set_xlabel("world decisions")
+        a.set_title(title)
+        if key == "critic_loss" and ys and min(ys) > 0:
+            a.set_yscale("log")
+    a = ax[1][2]
+    xs = [r["env_steps"] for r in log if math.isfinite(r["alpha"])]
+    a.plot(xs, [r["alpha"] for r in log if math.isfinite(r["alpha"])], label="alpha (mean)")
+    a.plot(xs, [r["entropy"] for r in log if math.isfinite(r["alpha"])], label="entropy estimate")
+    a.set_xlabel("world decisions")
+    a.legend(fontsize=8)
+    a.set_title("temperature (Eq. 13)")
+    fig.suptitle(str(run))
+    fig.tight_layout()
+    out = run / "learning_curves.png"
+    tmp = run / "learning_curves.tmp.png"
+    fig.savefig(tmp, dpi=90)
+    tmp.replace(out)
+    print(out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,97 @@
+// coadm train: the COADM learner on vectorized worlds, one process (the
+// collector on its own thread, in-process transport).
+#include <fmt/format.h>
+
+#include <atomic>
+#include <csignal>
+#include <filesystem>
+
+#include "cli/commands.hpp"
+#include "core/error.hpp"
+#include "rl/learn/trainer.hpp"
+#include "rl/train_config.hpp"
+
+namespace coadm::cli {
+
+namespace {
+
+std::atomic<bool> g_interrupt{false};
+
+extern "C" void on_sigint(int) {
+  g_interrupt.store(true);
+  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C stops at once
+}
+
+struct TrainOptions {
+  std::string config, preset = "paper", out, device;
+  bool resume = false, no_plots = false, quiet = false;
+  int obstacles = -1, envs = 0;
+  double minutes = -1;
+  int64_t steps = 0;
+  uint64_t seed = 0;
+  bool seed_set = false;
+};
+
+}  // namespace
+
+void add_train_command(CLI::App& app) {
+  auto o = std::make_shared<TrainOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "train", "train COADM (multi-agent SAC, QMIX critic, dual replay); logs, checkpoints, actor.pt");
+  cmd->add_option("--config", o->config, "training YAML (configs/train/coadm-*.yaml)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--preset", o->preset, "budget: paper (Table 4), demo (minutes), smoke (seconds)")
+      ->check(CLI::IsMember({"paper", "demo", "smoke"}))
+      ->capture_default_str();
+  cmd->add_option("--out", o->out, "run directory (default runs/<config>-<preset>)");
+  cmd->add_flag("--resume", o->resume, "continue the run in --out from its checkpoint");
+  cmd->add_option("--device", o->device, "cpu, cuda or auto (default: the config's)")
+      ->check(CLI::IsMember({"cpu", "cuda", "auto"}));
+  cmd->add_option("--minutes", o->minutes, "wall-clock budget in minutes (0: none)")
+      ->check(CLI::Range(0.0, 1e6));
+  cmd->add_option("--steps", o->steps, "world-decision budget (overrides the preset's stepsize)")
+      ->check(CLI::Range(int64_t{1}, int64_t{1} << 50));
+  cmd->add_option("--obstacles", o->obstacles, "override the scenario's obstacle count")
+      ->check(CLI::Range(0, 10000));
+  cmd->add_option("--envs", o->envs, "vectorized worlds (overrides num_envs)")->check(CLI::Range(1, 4096));
+  cmd->add_option("--seed", o->seed, "seed (overrides the config's)")->each([o](const std::string&) {
+    o->seed_set = true;
+  });
+  cmd->add_flag("--no-plots", o->no_plots, "skip learning_curves.png");
+  cmd->add_flag("--quiet", o->quiet, "no progress line");
+  cmd->callback([o] {
+    const rl::Preset preset = rl::preset_from_string(o->preset);
+    rl::TrainRun run;
+    run.cfg = rl::load_train_config(o->config, preset);
+    if (!o->device.empty()) run.cfg.device = o->device;
+    if (o->minutes >= 0) run.cfg.max_minutes = o->minutes;
+    if (o->steps > 0) run.cfg.stepsize = o->steps;
+    if (o->envs > 0) run.cfg.num_envs = o->envs;
+    if (o->seed_set) run.cfg.seed = o->seed;
+    run.world = sim::resolve_world_config(run.cfg.airframe, run.cfg.scenario, o->obstacles);
+    run.out_dir = o->out.empty()
+                      ? "runs/" + std::filesystem::path(o->config).stem().string() + "-" + o->preset
+                      : o->out;
+    run.resume = o->resume;
+    run.plots = !o->no_plots;
+    run.progress = !o->quiet;
+    run.description = fmt::format("coadm train --config {} --preset {}", o->config, o->preset);
+    g_interrupt = false;
+    std::signal(SIGINT, on_sigint);
+    const rl::TrainSummary s = rl::train(run, &g_interrupt);
+    std::signal(SIGINT, SIG_DFL);
+    fmt::print("trained {} world decisions, {} episodes, {} updates ({} skipped) in {:.0f} s\n",
+               s.env_steps, s.episodes, s.updates, s.skipped, s.wall_s);
+    if (!s.evals.empty()) {
+      const rl::EvalResult& e = s.evals.back();
+      fmt::print("final evaluation ({} validation episodes): success {:.0f}%, UAVs at goal {:.0f}%, "
+                 "crashed {:.0f}%, return {:.1f}\n",
+                 e.episodes, 100 * e.success_rate, 100 * e.uav_done_rate, 100 * e.crash_rate, e.return_mean);
+    }
+    fmt::print("actor: {}\ncheckpoint: {}\nlogs: {}/train_log.csv, {}/eval.csv\n", s.actor_path,
+               s.checkpoint_path, run.out_dir, run.out_dir);
+  });
+}
+
+}  // namespace coadm::cli

@@ -1,0 +1,378 @@
+#include "rl/learn/learner.hpp"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "rl/nets/nets.hpp"
+
+namespace coadm::rl {
+
+namespace {
+
+torch::Device pick_device(const std::string& want) {
+  if (want == "cpu") return torch::kCPU;
+  if (want == "cuda") {
+    if (!torch::cuda::is_available()) {
+      throw UserError("device 'cuda' requested but no CUDA device is available to libtorch "
+                      "(Debian's libtorch-dev is CPU-only); use --device cpu or auto");
+    }
+    return torch::kCUDA;
+  }
+  if (want == "auto") return torch::cuda::is_available() ? torch::Device(torch::kCUDA) : torch::Device(torch::kCPU);
+  throw UserError("device '" + want + "': expected cpu, cuda or auto");
+}
+
+void set_requires_grad(torch::nn::Module& m, bool on) {
+  for (auto& p : m.parameters()) p.set_requires_grad(on);
+}
+
+void copy_params(torch::nn::Module& dst, const torch::nn::Module& src) {
+  torch::NoGradGuard g;
+  auto d = dst.parameters();
+  const auto s = src.parameters();
+  for (size_t i = 0; i < d.size(); ++i) d[i].copy_(s[i]);
+}
+
+}  // namespace
+
+struct Learner::Impl {
+  LearnerConfig cfg;
+  SequenceLayout L;
+  torch::Device dev;
+  Actor actor{nullptr};
+  UtilityCritic q1{nullptr}, q2{nullptr}, q1t{nullptr}, q2t{nullptr};
+  Mixer m1{nullptr}, m2{nullptr}, m1t{nullptr}, m2t{nullptr};
+  torch::Tensor log_alpha;
+  std::unique_ptr<torch::optim::Adam> actor_opt, critic_opt, alpha_opt;
+  std::vector<torch::Tensor> critic_params;
+  // Host staging buffers (reused between updates).
+  std::vector<float> obs, state, act, rew, alive, frame_ok, step_ok, term, h0, raw;
+
+  Impl(const LearnerConfig& c, const SequenceLayout& l) : cfg(c), L(l), dev(pick_device(c.device)) {
+    torch::manual_seed(c.seed);
+    if (c.threads > 0) torch::set_num_threads(c.threads);
+    const int64_t od = L.obs_dim, n = L.n, sd = L.state_dim;
+    actor = Actor(od, n, L.hidden, L.action_dim);
+    q1 = UtilityCritic(od, n, L.action_dim, c.critic_width);
+    q2 = UtilityCritic(od, n, L.action_dim, c.critic_width);
+    q1t = UtilityCritic(od, n, L.action_dim, c.critic_width);
+    q2t = UtilityCritic(od, n, L.action_dim, c.critic_width);
+    m1 = Mixer(n, sd, c.qmix_hidden);
+    m2 = Mixer(n, sd, c.qmix_hidden);
+    m1t = Mixer(n, sd, c.qmix_hidden);
+    m2t = Mixer(n, sd, c.qmix_hidden);
+    for (torch::nn::Module* m : std::initializer_list<torch::nn::Module*>{
+             actor.get(), q1.get(), q2.get(), q1t.get(), q2t.get(), m1.get(), m2.get(), m1t.get(), m2t.get()}) {
+      m->to(dev);
+    }
+    copy_params(*q1t, *q1);
+    copy_params(*q2t, *q2);
+    copy_params(*m1t, *m1);
+    copy_params(*m2t, *m2);
+    for (torch::nn::Module* m : std::initializer_list<torch::nn::Module*>{q1t.get(), q2t.get(), m1t.get(), m2t.get()}) {
+      set_requires_grad(*m, false);
+    }
+    log_alpha = torch::full({n}, std::log(c.initial_alpha), torch::TensorOptions().device(dev)).requires_grad_(true);
+    actor_opt = std::make_unique<torch::optim::Adam>(actor->parameters(), torch::optim::AdamOptions(c.actor_lr));
+    for (torch::nn::Module* m : std::initializer_list<torch::nn::Module*>{q1.get(), q2.get(), m1.get(), m2.get()}) {
+      for (auto& p : m->parameters()) critic_params.push_back(p);
+    }
+    critic_opt = std::make_unique<torch::optim::Adam>(critic_params, torch::optim::AdamOptions(c.critic_lr));
+    alpha_opt = std::make_unique<torch::optim::Adam>(std::vector<torch::Tensor>{log_alpha},
+                                                     torch::optim::AdamOptions(c.alpha_lr));
+  }
+
+  torch::Tensor tensor(std::vector<float>& v, std::vector<int64_t> shape) {
+    return torch::from_blob(v.data(), shape, torch::kFloat32).to(dev);
+  }
+};
+
+Learner::Learner(const LearnerConfig& cfg, const SequenceLayout& layout)
+    : impl_(std::make_unique<Impl>(cfg, layout)) {}
+
+Learner::~Learner() = default;
+
+std::string Learner::device() const { return impl_->dev.str(); }
+
+ActorShape Learner::actor_shape() const {
+  return ActorShape{impl_->L.obs_dim, impl_->L.n, impl_->L.hidden, impl_->L.action_dim};
+}
+
+std::vector<double> Learner::alphas() const {
+  torch::Tensor a = impl_->log_alpha.detach().exp().to(torch::kCPU).to(torch::kFloat64);
+  return std::vector<double>(a.data_ptr<double>(), a.data_ptr<double>() + a.numel());
+}
+
+UpdateStats Learner::update(std::span<const float> items, std::span<const float> weights,
+                            const RunningNormalizer& obs_norm, const RunningNormalizer& state_norm,
+                            std::span<float> td) {
+  Impl& I = *impl_;
+  const SequenceLayout& L = I.L;
+  const int64_t S = static_cast<int64_t>(weights.size()), n = L.n, T = L.frames(), B = L.burn_in,
+                K = L.length, od = L.obs_dim, sd = L.state_dim, A = L.action_dim, H = L.hidden;
+  COADM_CHECK(items.size() == static_cast<size_t>(S) * L.size() && td.size() == static_cast<size_t>(S),
+              "Learner::update: batch sizes");
+  // ---- host: gather (T, S, ...) arrays, normalizing inputs ----
+  const auto uT = static_cast<size_t>(T), uS = static_cast<size_t>(S), un = static_cast<size_t>(n);
+  I.obs.resize(uT * uS * un * static_cast<size_t>(od));
+  I.state.resize(uT * uS * static_cast<size_t>(sd));
+  I.act.resize(uT * uS * un * static_cast<size_t>(A));
+  I.rew.resize(uT * uS * un);
+  I.alive.resize(uT * uS * un);
+  I.frame_ok.resize(uT * uS);
+  I.step_ok.resize(uT * uS);
+  I.term.resize(uT * uS);
+  I.h0.resize(uS * un * static_cast<size_t>(H));
+  for (size_t s = 0; s < uS; ++s) {
+    const float* item = items.data() + s * L.size();
+    std::copy_n(item, L.h0_size(), I.h0.data() + s * L.h0_size());
+    for (size_t t = 0; t < uT; ++t) {
+      const float* f = item + L.frame_begin(static_cast<int>(t));
+      const size_t ts = t * uS + s;
+      const size_t on = un * static_cast<size_t>(od);
+      obs_norm.normalize(std::span<const float>(f + L.obs_off(), on), std::span<float>(I.obs.data() + ts * on, on));
+      state_norm.normalize(std::span<const float>(f + L.state_off(), static_cast<size_t>(sd)),
+                           std::span<float>(I.state.data() + ts * static_cast<size_t>(sd), static_cast<size_t>(sd)));
+      std::copy_n(f + L.action_off(), un * static_cast<size_t>(A), I.act.data() + ts * un * static_cast<size_t>(A));
+      std::copy_n(f + L.reward_off(), un, I.rew.data() + ts * un);
+      std::copy_n(f + L.alive_off(), un, I.alive.data() + ts * un);
+      I.frame_ok[ts] = f[L.frame_ok_off()];
+      I.step_ok[ts] = f[L.step_ok_off()];
+      I.term[ts] = f[L.terminal_off()];
+    }
+  }
+  std::vector<float> w(weights.begin(), weights.end());
+  torch::Tensor obs = I.tensor(I.obs, {T, S * n, od});
+  torch::Tensor state = I.tensor(I.state, {T, S, sd});
+  torch::Tensor act = I.tensor(I.act, {T, S * n, A});
+  torch::Tensor rew = I.tensor(I.rew, {T, S, n});
+  torch::Tensor alive = I.tensor(I.alive, {T, S, n});
+  torch::Tensor frame_ok = I.tensor(I.frame_ok, {T, S});
+  torch::Tensor step_ok = I.tensor(I.step_ok, {T, S});
+  torch::Tensor term = I.tensor(I.term, {T, S});
+  torch::Tensor h = I.tensor(I.h0, {S * n, H});
+  torch::Tensor isw = I.tensor(w, {1, S});
+  torch::Tensor ids = torch::arange(n, torch::TensorOptions().dtype(torch::kInt64).device(I.dev)).repeat({S});
+
+  // ---- actor unroll: burn-in without gradients, then K + 1 frames ----
+  auto keep = [&](int64_t t) { return frame_ok[t].repeat_interleave(n).unsqueeze(1); };  // (S*n, 1)
+  {
+    torch::NoGradGuard g;
+    for (int64_t t = 0; t < B; ++t) {
+      const ActorOutput o = I.actor->forward(obs[t], ids, h);
+      const torch::Tensor k = keep(t);
+      h = k * o.hidden + (1 - k) * h;
+    }
+  }
+  std::vector<torch::Tensor> means, log_stds;
+  for (int64_t t = B; t < T; ++t) {
+    const ActorOutput o = I.actor->forward(obs[t], ids, h);
+    const torch::Tensor k = keep(t);
+    h = k * o.hidden + (1 - k) * h;
+    means.push_back(o.mean);
+    log_stds.push_back(o.log_std);
+  }
+  const torch::Tensor mean = torch::stack(means), log_std = torch::stack(log_stds);  // (K+1, S*n, A)
+  const torch::Tensor u = mean + torch::exp(log_std) * torch::randn_like(mean);
+  const torch::Tensor a_pi = torch::tanh(u);
+  const torch::Tensor logp =
+      tanh_gaussian_log_prob(u.reshape({-1, A}), mean.reshape({-1, A}), log_std.reshape({-1, A}))
+          .view({K + 1, S, n});
+
+  const torch::Tensor alpha = I.log_alpha.exp();  // (n)
+  const torch::Tensor alive_c = alive.slice(0, B, B + K), alive_n = alive.slice(0, B + 1, T);
+  const torch::Tensor mask = step_ok.slice(0, B, B + K);  // (K, S)
+  const torch::Tensor count = mask.sum().clamp_min(1.0);
+  const torch::Tensor obs_c = obs.slice(0, B, B + K).reshape({K * S * n, od});
+  const torch::Tensor obs_n = obs.slice(0, B + 1, T).reshape({K * S * n, od});
+  const torch::Tensor st_c = state.slice(0, B, B + K).reshape({K * S, sd});
+  const torch::Tensor st_n = state.slice(0, B + 1, T).reshape({K * S, sd});
+  const torch::Tensor ids_k = ids.repeat({K});
+
+  auto q_tot = [&](UtilityCritic& q, Mixer& m, const torch::Tensor& o, const torch::Tensor& a,
+                   const torch::Tensor& alive_mask, const torch::Tensor& st) {
+    const torch::Tensor qn = q->forward(o, ids_k, a).view({K, S, n}) * alive_mask;
+    return m->forward(qn.view({K * S, n}), st).view({K, S});
+  };
+
+  // ---- critic (Eq. 12) ----
+  torch::Tensor y;
+  {
+    torch::NoGradGuard g;
+    const torch::Tensor a_n = a_pi.slice(0, 1, K + 1).reshape({K * S * n, A});
+    const torch::Tensor lp_n = logp.slice(0, 1, K + 1);
+    const torch::Tensor v1 = q_tot(I.q1t, I.m1t, obs_n, a_n, alive_n, st_n);
+    const torch::Tensor v2 = q_tot(I.q2t, I.m2t, obs_n, a_n, alive_n, st_n);
+    const torch::Tensor ent = (alpha.view({1, 1, n}) * lp_n * alive_n).sum(2);
+    const torch::Tensor v = torch::min(v1, v2) - ent;
+    const torch::Tensor r_tot = rew.slice(0, B, B + K).mean(2) * I.cfg.reward_scale;
+    y = r_tot + I.cfg.gamma * (1 - term.slice(0, B, B + K)) * v;
+  }
+  const torch::Tensor a_c = act.slice(0, B, B + K).reshape({K * S * n, A});
+  const torch::Tensor qt1 = q_tot(I.q1, I.m1, obs_c, a_c, alive_c, st_c);
+  const torch::Tensor qt2 = q_tot(I.q2, I.m2, obs_c, a_c, alive_c, st_c);
+  torch::Tensor critic_loss =
+      (mask * isw * ((qt1 - y).pow(2) + (qt2 - y).pow(2))).sum() / count;
+  if (inject_nan_) {
+    critic_loss = critic_loss * std::numeric_limits<float>::quiet_NaN();
+    inject_nan_ = false;
+  }
+  UpdateStats st;
+  st.critic_loss = critic_loss.item<double>();
+  if (!std::isfinite(st.critic_loss)) {
+    st.skipped = true;
+    ++skipped_;
+    return st;
+  }
+  I.critic_opt->zero_grad();
+  critic_loss.backward();
+  torch::nn::utils::clip_grad_norm_(I.critic_params, I.cfg.grad_clip);
+  I.critic_opt->step();
+
+  // ---- actor (Eq. 11) on the updated critics, which stay frozen ----
+  for (auto& p : I.critic_params) p.set_requires_grad(false);
+  const torch::Tensor a_now = a_pi.slice(0, 0, K).reshape({K * S * n, A});
+  const torch::Tensor lp_now = logp.slice(0, 0, K);
+  const torch::Tensor qp = torch::min(q_tot(I.q1, I.m1, obs_c, a_now, alive_c, st_c),
+                                      q_tot(I.q2, I.m2, obs_c, a_now, alive_c, st_c));
+  const torch::Tensor ent_now = (alpha.detach().view({1, 1, n}) * lp_now * alive_c).sum(2);
+  const torch::Tensor actor_loss = (mask * (ent_now - qp)).sum() / count;
+  // ---- temperature (Eq. 13) ----
+  const torch::Tensor agent_mask = alive_c * mask.unsqueeze(2);
+  const torch::Tensor alpha_loss =
+      -(I.log_alpha.view({1, 1, n}) * (lp_now.detach() + I.cfg.target_entropy) * agent_mask).sum() /
+      agent_mask.sum().clamp_min(1.0);
+  st.actor_loss = actor_loss.item<double>();
+  st.alpha_loss = alpha_loss.item<double>();
+  const bool actor_ok = std::isfinite(st.actor_loss) && std::isfinite(st.alpha_loss);
+  if (!actor_ok) {
+    // The critic step was finite and stays; actor and temperatures skip this batch.
+    for (auto& p : I.critic_params) p.set_requires_grad(true);
+    st.skipped = true;
+    ++skipped_;
+    return st;
+  }
+  I.actor_opt->zero_grad();
+  actor_loss.backward();
+  torch::nn::utils::clip_grad_norm_(I.actor->parameters(), I.cfg.grad_clip);
+  I.actor_opt->step();
+  for (auto& p : I.critic_params) p.set_requires_grad(true);
+  I.alpha_opt->zero_grad();
+  alpha_loss.backward();
+  I.alpha_opt->step();
+
+  // ---- targets, priorities, stats ----
+  soft_update(*I.q1t, *I.q1, I.cfg.tau);
+  soft_update(*I.q2t, *I.q2, I.cfg.tau);
+  soft_update(*I.m1t, *I.m1, I.cfg.tau);
+  soft_update(*I.m2t, *I.m2, I.cfg.tau);
+  {
+    torch::NoGradGuard g;
+    const torch::Tensor per = ((qt1.detach() - y).abs() * mask).sum(0) / mask.sum(0).clamp_min(1.0);
+    const torch::Tensor per_cpu = per.to(torch::kCPU).contiguous();
+    std::copy_n(per_cpu.data_ptr<float>(), S, td.data());
+    st.td_mean = per.mean().item<double>();
+    st.q_mean = ((qt1.detach() * mask).sum() / count).item<double>();
+    st.entropy = (-(lp_now.detach() * agent_mask).sum() / agent_mask.sum().clamp_min(1.0)).item<double>();
+    st.alpha_mean = alpha.detach().mean().item<double>();
+  }
+  ++updates_;
+  return st;
+}
+
+void Learner::export_actor(ActorModel& model) const {
+  COADM_CHECK(model.shape() == actor_shape(), "export_actor: shape mismatch");
+  torch::NoGradGuard g;
+  const auto named = impl_->actor->named_parameters();
+  std::vector<float> flat;
+  flat.reserve(model.shape().parameter_count());
+  for (const char* name : {"in.weight", "in.bias", "gru.weight_ih", "gru.weight_hh", "gru.bias_ih",
+                           "gru.bias_hh", "out.weight", "out.bias"}) {
+    const torch::Tensor t = named[name].detach().to(torch::kCPU).contiguous();
+    flat.insert(flat.end(), t.data_ptr<float>(), t.data_ptr<float>() + t.numel());
+  }
+  model.set_parameters(flat);
+}
+
+std::string Learner::save() const {
+  Impl& I = *impl_;
+  torch::serialize::OutputArchive ar;
+  auto sub = [&](const char* key, const torch::nn::Module& m) {
+    torch::serialize::OutputArchive a;
+    m.save(a);
+    ar.write(key, a);
+  };
+  sub("actor", *I.actor);
+  sub("q1", *I.q1);
+  sub("q2", *I.q2);
+  sub("q1t", *I.q1t);
+  sub("q2t", *I.q2t);
+  sub("m1", *I.m1);
+  sub("m2", *I.m2);
+  sub("m1t", *I.m1t);
+  sub("m2t", *I.m2t);
+  auto opt = [&](const char* key, const torch::optim::Optimizer& o) {
+    torch::serialize::OutputArchive a;
+    o.save(a);
+    ar.write(key, a);
+  };
+  opt("actor_opt", *I.actor_opt);
+  opt("critic_opt", *I.critic_opt);
+  opt("alpha_opt", *I.alpha_opt);
+  ar.write("log_alpha", I.log_alpha.detach());
+  ar.write("updates", torch::tensor(static_cast<int64_t>(updates_)));
+  ar.write("skipped", torch::tensor(static_cast<int64_t>(skipped_)));
+  std::ostringstream os;
+  ar.save_to(os);
+  return os.str();
+}
+
+void Learner::load(const std::string& bytes, const std::string& origin) {
+  Impl& I = *impl_;
+  try {
+    std::istringstream is(bytes);
+    torch::serialize::InputArchive ar;
+    ar.load_from(is, I.dev);
+    auto sub = [&](const char* key, torch::nn::Module& m) {
+      torch::serialize::InputArchive a;
+      ar.read(key, a);
+      m.load(a);
+    };
+    sub("actor", *I.actor);
+    sub("q1", *I.q1);
+    sub("q2", *I.q2);
+    sub("q1t", *I.q1t);
+    sub("q2t", *I.q2t);
+    sub("m1", *I.m1);
+    sub("m2", *I.m2);
+    sub("m1t", *I.m1t);
+    sub("m2t", *I.m2t);
+    auto opt = [&](const char* key, torch::optim::Optimizer& o) {
+      torch::serialize::InputArchive a;
+      ar.read(key, a);
+      o.load(a);
+    };
+    opt("actor_opt", *I.actor_opt);
+    opt("critic_opt", *I.critic_opt);
+    opt("alpha_opt", *I.alpha_opt);
+    torch::Tensor la, up, sk;
+    ar.read("log_alpha", la);
+    if (la.numel() != I.log_alpha.numel()) throw UserError(origin + ": temperature count differs");
+    {
+      torch::NoGradGuard g;
+      I.log_alpha.copy_(la);
+    }
+    ar.read("updates", up);
+    ar.read("skipped", sk);
+    updates_ = static_cast<uint64_t>(up.item<int64_t>());
+    skipped_ = static_cast<uint64_t>(sk.item<int64_t>());
+  } catch (const c10::Error& e) {
+    std::string what = e.what_without_backtrace();
+    throw UserError(origin + ": learner state does not fit this configuration: " +
+                    what.substr(0, what.find('\n')));
+  }
+}
+
+}  // namespace coadm::rl

@@ -1,0 +1,537 @@
+#include "rl/learn/trainer.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <exception>
+#include <filesystem>
+#include <fmt/format.h>
+#include <fstream>
+#include <malloc.h>
+#include <cstdlib>
+#include <sstream>
+#include <thread>
+
+#include "core/error.hpp"
+#include "core/files.hpp"
+#include "core/progress.hpp"
+#include "metrics/metrics.hpp"
+#include "rl/bundle.hpp"
+#include "rl/collector.hpp"
+#include "rl/learn/learner.hpp"
+#include "rl/replay/dual_replay.hpp"
+#include "rl/transport.hpp"
+#include "sim/rollout.hpp"
+#include "sim/trajectory.hpp"
+
+#ifndef COADM_SCRIPTS_DIR
+#define COADM_SCRIPTS_DIR "scripts"
+#endif
+
+namespace coadm::rl {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+constexpr int kCheckpointFormat = 1;
+constexpr uint64_t kValidationSeed0 = 1000001;
+
+const char* kLogHeader =
+    "wall_s,env_steps,episodes,updates,skipped,steps_per_s,updates_per_s,success_rate,"
+    "return_mean,crash_rate,critic_loss,actor_loss,alpha_loss,alpha,entropy,q_mean,td_mean,"
+    "replay_safe,replay_danger,policy_lag";
+const char* kEvalHeader =
+    "wall_s,env_steps,episodes,updates,eval_episodes,success_rate,uav_done_rate,crash_rate,"
+    "return_mean,completion_time_s,vssim";
+
+SequenceLayout make_layout(const TrainConfig& c, const sim::WorldConfig& world) {
+  sim::World w(world, 1);
+  SequenceLayout L;
+  L.n = w.n_uav();
+  L.obs_dim = w.layout().size;
+  L.state_dim = w.layout().global_size;
+  L.hidden = c.rnn_hidden_dim;
+  L.burn_in = c.burn_in;
+  L.length = c.sequence_length;
+  L.ray_offset = w.layout().ray_offset;
+  L.rays = w.layout().rays;
+  return L;
+}
+
+// Keeps the header and the rows whose env_steps (column 1) is at most limit.
+void cut_log(const fs::path& path, const char* header, int64_t limit) {
+  std::string out = std::string(header) + "\n";
+  if (fs::exists(path)) {
+    std::istringstream in(read_file(path));
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      const auto c1 = line.find(','), c2 = line.find(',', c1 + 1);
+      if (c1 == std::string::npos || c2 == std::string::npos) continue;  // torn row
+      try {
+        if (std::stoll(line.substr(c1 + 1, c2 - c1 - 1)) <= limit) out += line + "\n";
+      } catch (const std::exception&) {
+      }
+    }
+  }
+  write_text_atomic(path, out);
+}
+
+std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "nan"; }
+
+}  // namespace
+
+EvalResult evaluate_actor(const ActorModel& model, const sim::WorldConfig& world, int episodes,
+                          uint64_t seed0) {
+  EvalResult r;
+  r.episodes = episodes;
+  double ct_sum = 0, vs_sum = 0;
+  int ct_n = 0, vs_n = 0, uavs = 0, done = 0, crashed = 0, success = 0;
+  double ret = 0;
+  for (int e = 0; e < episodes; ++e) {
+    sim::World w(world, seed0);
+    sim::TrajectoryRecorder rec;
+    w.set_observer(&rec);
+    w.reset(seed0 + static_cast<uint64_t>(e));
+    ActorPolicy policy(model);
+    policy.configure(w.policy_spec());
+    double episode_return = 0;
+    sim::rollout(w, policy, INT64_MAX, [&](const sim::World& world_now) {
+      for (float x : world_now.state().reward) episode_return += x;
+    });
+    const metrics::EpisodeMetrics m = metrics::compute_episode(rec.trajectory(w));
+    uavs += m.n_uav;
+    done += m.uavs_done;
+    crashed += m.uavs_crashed;
+    success += m.success;
+    ret += episode_return / m.n_uav;
+    if (m.success && std::isfinite(m.completion_time_s)) ct_sum += m.completion_time_s, ++ct_n;
+    if (std::isfinite(m.vssim)) vs_sum += m.vssim, ++vs_n;
+  }
+  r.success_rate = static_cast<double>(success) / episodes;
+  r.uav_done_rate = static_cast<double>(done) / std::max(1, uavs);
+  r.crash_rate = static_cast<double>(crashed) / std::max(1, uavs);
+  r.return_mean = ret / episodes;
+  r.completion_time_s = ct_n ? ct_sum / ct_n : std::nan("");
+  r.vssim = vs_n ? vs_sum / vs_n : std::nan("");
+  return r;
+}
+
+namespace {
+
+struct Counters {
+  int64_t env_steps = 0, episodes = 0, collected = 0, sampled = 0, uav_decisions = 0;
+  int64_t next_eval = 0, evals = 0;
+  double wall_s = 0;  // wall time of earlier sessions of this run
+};
+
+nlohmann::json counters_json(const Counters& c) {
+  return {{"env_steps", c.env_steps}, {"episodes", c.episodes}, {"collected", c.collected},
+          {"sampled", c.sampled},     {"uav_decisions", c.uav_decisions},
+          {"next_eval", c.next_eval}, {"evals", c.evals},       {"wall_s", c.wall_s}};
+}
+
+class Job {
+ public:
+  Job(const TrainRun& run, const std::atomic<bool>* interrupt)
+      : run_(run), cfg_(run.cfg), interrupt_(interrupt), dir_(run.out_dir),
+        layout_(make_layout(run.cfg, run.world)),
+        replay_(replay_config(), layout_.size(), layout_.key_dim(), run.cfg.seed + 17),
+        learner_(learner_config(), layout_),
+        obs_norm_(static_cast<size_t>(layout_.obs_dim)),
+        state_norm_(static_cast<size_t>(layout_.state_dim)),
+        sequences_(std::max(1, cfg_.batch_size / cfg_.sequence_length)) {}
+
+  TrainSummary run();
+
+ private:
+  ReplayConfig replay_config() const {
+    ReplayConfig r;
+    r.dual = cfg_.dual_pool;
+    r.safe_capacity = std::max(1, cfg_.safety_buffer / cfg_.sequence_length);
+    r.danger_capacity = std::max(1, cfg_.danger_buffer / cfg_.sequence_length);
+    r.danger_share = cfg_.danger_share;
+    return r;
+  }
+  LearnerConfig learner_config() const {
+    LearnerConfig l;
+    l.actor_lr = cfg_.actor_learning_rate;
+    l.critic_lr = cfg_.critic_learning_rate;
+    l.alpha_lr = cfg_.alpha_learning_rate;
+    l.gamma = cfg_.gamma;
+    l.tau = cfg_.net_update_rate;
+    l.initial_alpha = cfg_.entropy;
+    l.target_entropy = cfg_.target_entropy;
+    l.reward_scale = cfg_.reward_scale;
+    l.grad_clip = cfg_.grad_clip;
+    l.qmix_hidden = cfg_.qmix_hidden_dim;
+    l.critic_width = cfg_.critic_hidden_dim;
+    l.device = cfg_.device;
+    l.threads = cfg_.learner_threads;
+    l.seed = cfg_.seed;
+    return l;
+  }
+
+  ActorModel current_actor() const {
+    ActorModel m(learner_.actor_shape());
+    learner_.export_actor(m);
+    m.normalizer() = obs_norm_;
+    m.airframe = sim::to_string(run_.world.airframe.type);
+    m.version = learner_.updates();
+    m.info = {{"env_steps", c_.env_steps}, {"episodes", c_.episodes}, {"updates", learner_.updates()},
+              {"scenario", cfg_.scenario}, {"config", cfg_.source}};
+    return m;
+  }
+  void publish() {
+    transport_.publish(PolicySnapshot{learner_.updates(), current_actor().to_bundle().serialize()});
+  }
+  void ingest(ExperienceChunk&& chunk);
+  void learn_once();
+  void write_checkpoint();
+  void load_checkpoint();
+  void write_log_row(double wall, double steps_rate, double upd_rate);
+  void run_eval(double wall);
+  double wall() const {
+    return c_.wall_s + std::chrono::duration<double>(Clock::now() - start_).count();
+  }
+
+  const TrainRun& run_;
+  const TrainConfig& cfg_;
+  const std::atomic<bool>* interrupt_;
+  fs::path dir_;
+  SequenceLayout layout_;
+  DualReplay replay_;
+  Learner learner_;
+  RunningNormalizer obs_norm_, state_norm_;
+  InProcessTransport transport_{8};
+  int sequences_;
+  Counters c_;
+  Clock::time_point start_ = Clock::now();
+  uint64_t collected_version_ = 0;
+  // Recent training episodes: success, return, crashed share.
+  std::deque<std::array<double, 3>> recent_;
+  UpdateStats last_{};
+  double loss_acc_[7] = {0, 0, 0, 0, 0, 0, 0};
+  int loss_n_ = 0;
+  std::vector<float> batch_, td_;
+  TrainSummary summary_;
+};
+
+void Job::ingest(ExperienceChunk&& chunk) {
+  c_.env_steps += chunk.env_steps;
+  c_.uav_decisions += chunk.uav_decisions;
+  collected_version_ = chunk.policy_version;
+  const SequenceItems& it = chunk.items;
+  const size_t P = layout_.size(), kd = layout_.key_dim();
+  for (size_t k = 0; k < it.count; ++k) {
+    const float* item = it.payload.data() + k * P;
+    // Normalizer statistics from loss frames only: every decision counted once.
+    for (int f = layout_.burn_in; f < layout_.burn_in + layout_.length; ++f) {
+      const float* fr = item + layout_.frame_begin(f);
+      if (fr[layout_.step_ok_off()] == 0.0f) continue;
+      for (int i = 0; i < layout_.n; ++i) {
+        if (fr[layout_.alive_off() + static_cast<size_t>(i)] == 0.0f) continue;
+        obs_norm_.update(std::span<const float>(fr + layout_.obs_off() + static_cast<size_t>(i * layout_.obs_dim),
+                                                static_cast<size_t>(layout_.obs_dim)));
+      }
+      state_norm_.update(std::span<const float>(fr + layout_.state_off(), static_cast<size_t>(layout_.state_dim)));
+    }
+    replay_.insert(std::span<const float>(item, P), std::span<const float>(it.keys.data() + k * kd, kd),
+                   it.danger[k] != 0);
+  }
+  c_.collected += it.loss_frames;
+  for (const sim::EpisodeSummary& e : chunk.episodes) {
+    ++c_.episodes;
+    const int n = layout_.n;
+    recent_.push_back({e.end == sim::EpisodeEnd::kSuccess ? 1.0 : 0.0, e.return_mean,
+                       static_cast<double>(e.uavs_crashed) / n});
+    if (recent_.size() > 100) recent_.pop_front();
+  }
+}
+
+void Job::learn_once() {
+  const SampledBatch b = replay_.sample(static_cast<size_t>(sequences_));
+  const size_t P = layout_.size(), S = b.slot.size();
+  batch_.resize(S * P);
+  td_.assign(S, 0.0f);
+  for (size_t s = 0; s < S; ++s) {
+    const auto src = replay_.payload(b.pool[s], b.slot[s]);
+    std::copy(src.begin(), src.end(), batch_.begin() + static_cast<std::ptrdiff_t>(s * P));
+  }
+  last_ = learner_.update(batch_, b.weight, obs_norm_, state_norm_, td_);
+  c_.sampled += static_cast<int64_t>(S) * layout_.length;
+  if (!last_.skipped) {
+    replay_.update_td(b, td_);
+    const double v[7] = {last_.critic_loss, last_.actor_loss, last_.alpha_loss, last_.alpha_mean,
+                         last_.entropy,     last_.q_mean,     last_.td_mean};
+    for (int k = 0; k < 7; ++k) loss_acc_[k] += v[k];
+    ++loss_n_;
+  }
+  if (learner_.updates() % static_cast<uint64_t>(cfg_.publish_every) == 0) publish();
+}
+
+void Job::write_log_row(double wall_s, double steps_rate, double upd_rate) {
+  double succ = 0, ret = 0, crash = 0;
+  for (const auto& r : recent_) succ += r[0], ret += r[1], crash += r[2];
+  const double nr = recent_.empty() ? std::nan("") : static_cast<double>(recent_.size());
+  double m[7];
+  for (int k = 0; k < 7; ++k) m[k] = loss_n_ ? loss_acc_[k] / loss_n_ : std::nan("");
+  std::ofstream f(dir_ / "train_log.csv", std::ios::app);
+  f << fmt::format("{:.2f},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", wall_s,
+                   c_.env_steps, c_.episodes, learner_.updates(), learner_.skipped(), num(steps_rate),
+                   num(upd_rate), num(succ / nr), num(ret / nr), num(crash / nr), num(m[0]), num(m[1]),
+                   num(m[2]), num(m[3]), num(m[4]), num(m[5]), num(m[6]),
+                   replay_.pool(PoolId::kSafe).size(), replay_.pool(PoolId::kDanger).size(),
+                   learner_.updates() - collected_version_);
+  for (double& a : loss_acc_) a = 0;
+  loss_n_ = 0;
+}
+
+void Job::run_eval(double wall_s) {
+  EvalResult r = evaluate_actor(current_actor(), run_.world, cfg_.eval_episodes, kValidationSeed0);
+  r.env_steps = c_.env_steps;
+  r.wall_s = wall_s;
+  ++c_.evals;
+  summary_.evals.push_back(r);
+  std::ofstream f(dir_ / "eval.csv", std::ios::app);
+  f << fmt::format("{:.2f},{},{},{},{},{},{},{},{},{},{}\n", wall_s, c_.env_steps, c_.episodes,
+                   learner_.updates(), r.episodes, num(r.success_rate), num(r.uav_done_rate),
+                   num(r.crash_rate), num(r.return_mean), num(r.completion_time_s), num(r.vssim));
+}
+
+void Job::write_checkpoint() {
+  Counters c = c_;
+  c.wall_s = wall();
+  nlohmann::json meta = {{"format", kCheckpointFormat},
+                         {"obs_dim", layout_.obs_dim},
+                         {"state_dim", layout_.state_dim},
+                         {"n_agents", layout_.n},
+                         {"hidden", layout_.hidden},
+                         {"burn_in", layout_.burn_in},
+                         {"sequence_length", layout_.length},
+                         {"airframe", sim::to_string(run_.world.airframe.type)},
+                         {"counters", counters_json(c)},
+                         {"obs_normalizer", obs_norm_.to_json()},
+                         {"state_normalizer", state_norm_.to_json()}};
+  Bundle b;
+  b.kind = "checkpoint";
+  b.sections["meta"] = meta.dump();
+  b.sections["learner"] = learner_.save();
+  b.write(dir_ / "checkpoint.bin");
+}
+
+void Job::load_checkpoint() {
+  const fs::path path = dir_ / "checkpoint.bin";
+  const std::string origin = path.string();
+  const Bundle b = Bundle::read(path, "checkpoint");
+  nlohmann::json meta;
+  try {
+    meta = nlohmann::json::parse(b.at("meta", origin));
+  } catch (const nlohmann::json::exception& e) {
+    throw UserError(origin + ": malformed checkpoint meta: " + e.what());
+  }
+  auto expect = [&](const char* key, const nlohmann::json& want) {
+    if (!meta.contains(key) || meta[key] != want) {
+      throw UserError(fmt::format("{}: checkpoint has {} = {}, this run has {} (other airframe, "
+                                  "sensors, swarm size or network settings)",
+                                  origin, key, meta.contains(key) ? meta[key].dump() : "nothing",
+                                  want.dump()));
+    }
+  };
+  expect("format", kCheckpointFormat);
+  expect("airframe", sim::to_string(run_.world.airframe.type));
+  expect("obs_dim", layout_.obs_dim);
+  expect("state_dim", layout_.state_dim);
+  expect("n_agents", layout_.n);
+  expect("hidden", layout_.hidden);
+  expect("burn_in", layout_.burn_in);
+  expect("sequence_length", layout_.length);
+  try {
+    const auto& c = meta.at("counters");
+    c_.env_steps = c.at("env_steps");
+    c_.episodes = c.at("episodes");
+    c_.collected = c.at("collected");
+    c_.sampled = c.at("sampled");
+    c_.uav_decisions = c.at("uav_decisions");
+    c_.next_eval = c.at("next_eval");
+    c_.evals = c.at("evals");
+    c_.wall_s = c.at("wall_s");
+  } catch (const nlohmann::json::exception& e) {
+    throw UserError(origin + ": checkpoint counters malformed: " + e.what());
+  }
+  obs_norm_ = RunningNormalizer::from_json(meta.at("obs_normalizer"), static_cast<size_t>(layout_.obs_dim));
+  state_norm_ = RunningNormalizer::from_json(meta.at("state_normalizer"), static_cast<size_t>(layout_.state_dim));
+  learner_.load(b.at("learner", origin), origin);
+}
+
+TrainSummary Job::run() {
+  ensure_directory(dir_);
+  const fs::path ckpt = dir_ / "checkpoint.bin";
+  if (run_.resume) {
+    if (!fs::exists(ckpt)) {
+      throw UserError(ckpt.string() + ": no checkpoint to resume (start the run without --resume)");
+    }
+    load_checkpoint();
+    cut_log(dir_ / "train_log.csv", kLogHeader, c_.env_steps);
+    cut_log(dir_ / "eval.csv", kEvalHeader, c_.env_steps);
+  } else {
+    if (fs::exists(ckpt)) {
+      throw UserError(dir_.string() + " already holds a training run; pass --resume to continue it "
+                      "or choose another --out");
+    }
+    write_text_atomic(dir_ / "train_log.csv", std::string(kLogHeader) + "\n");
+    write_text_atomic(dir_ / "eval.csv", std::string(kEvalHeader) + "\n");
+    c_.next_eval = cfg_.eval_every;
+  }
+  nlohmann::json run_json = {{"description", run_.description}, {"config", cfg_.source},
+                             {"airframe", sim::to_string(run_.world.airframe.type)},
+                             {"scenario", cfg_.scenario}, {"world", run_.world.source},
+                             {"n_agents", layout_.n}, {"obs_dim", layout_.obs_dim},
+                             {"state_dim", layout_.state_dim}, {"device", learner_.device()},
+                             {"episodes", cfg_.episodes}, {"stepsize", cfg_.stepsize},
+                             {"batch_transitions", cfg_.batch_size}, {"sequence_length", cfg_.sequence_length},
+                             {"burn_in", cfg_.burn_in}, {"dual_pool", cfg_.dual_pool},
+                             {"replay_ratio", cfg_.replay_ratio}, {"num_envs", cfg_.num_envs},
+                             {"seed", cfg_.seed}, {"max_minutes", cfg_.max_minutes}};
+  write_text_atomic(dir_ / "run.json", run_json.dump(2) + "\n");
+
+  publish();
+  CollectorConfig cc;
+  cc.num_envs = cfg_.num_envs;
+  cc.threads = cfg_.threads;
+  // A resumed run continues on fresh scenario seeds.
+  cc.seed = cfg_.seed * 1000003ull + static_cast<uint64_t>(c_.env_steps);
+  // random_steps counts world decisions, the collector counts VecEnv steps.
+  cc.random_steps = std::max<int64_t>(0, cfg_.random_steps - c_.env_steps) / std::max(1, cfg_.num_envs);
+  cc.random_scale = cfg_.network_noise;
+  cc.hidden = cfg_.rnn_hidden_dim;
+  cc.burn_in = cfg_.burn_in;
+  cc.length = cfg_.sequence_length;
+  std::exception_ptr collector_error;
+  std::atomic<bool> stop{false};
+  std::thread collector([&] {
+    try {
+      Collector col(run_.world, cc, transport_, transport_);
+      col.run(stop);
+    } catch (...) {
+      collector_error = std::current_exception();
+      transport_.close();
+    }
+  });
+
+  const int64_t start_steps = c_.env_steps;
+  const int64_t budget = cfg_.stepsize;
+  Progress progress("train", static_cast<uint64_t>(std::max<int64_t>(1, budget - start_steps)), "steps",
+                    run_.progress ? stderr : nullptr);
+  auto last_log = Clock::now(), last_ckpt = Clock::now();
+  int64_t log_steps = c_.env_steps;
+  uint64_t log_updates = learner_.updates();
+  std::string stop_reason;
+  try {
+    while (true) {
+      // Take what has arrived; wait briefly when there is nothing to learn from.
+      const bool warm = c_.collected >= cfg_.learning_starts && replay_.size() > 0;
+      const bool due = warm && static_cast<double>(c_.sampled) <
+                                   cfg_.replay_ratio * static_cast<double>(c_.collected);
+      // Backpressure: while updates are due nothing is taken, so the queue
+      // fills and the collector waits; the replay ratio holds either way.
+      if (!due) {
+        if (auto chunk = transport_.pop(std::chrono::milliseconds(20))) ingest(std::move(*chunk));
+      }
+      if (collector_error) std::rethrow_exception(collector_error);
+      if (due) learn_once();
+
+      const double w = wall();
+      if (c_.env_steps >= budget) stop_reason = "step budget";
+      else if (c_.episodes >= cfg_.episodes) stop_reason = "episode budget";
+      else if (cfg_.max_minutes > 0 && w >= cfg_.max_minutes * 60.0) stop_reason = "time budget";
+      else if (interrupt_ && interrupt_->load()) stop_reason = "interrupted";
+      const auto now = Clock::now();
+      const double since_log = std::chrono::duration<double>(now - last_log).count();
+      if (since_log >= cfg_.log_every_s || !stop_reason.empty()) {
+        const double sr = static_cast<double>(c_.env_steps - log_steps) / std::max(1e-9, since_log);
+        const double ur = static_cast<double>(learner_.updates() - log_updates) / std::max(1e-9, since_log);
+        write_log_row(w, sr, ur);
+        last_log = now;
+        log_steps = c_.env_steps;
+        log_updates = learner_.updates();
+      }
+      if (cfg_.eval_every > 0 && c_.env_steps >= c_.next_eval) {
+        run_eval(w);
+        c_.next_eval += cfg_.eval_every;
+      }
+      if (std::chrono::duration<double>(now - last_ckpt).count() >= cfg_.checkpoint_every_s) {
+        write_checkpoint();
+        last_ckpt = now;
+      }
+      if (run_.progress) {
+        double succ = 0, ret = 0;
+        for (const auto& r : recent_) succ += r[0], ret += r[1];
+        const double nr = std::max<size_t>(1, recent_.size());
+        const auto a = learner_.alphas();
+        double am = 0;
+        for (double x : a) am += x;
+        progress.update(static_cast<uint64_t>(std::max<int64_t>(0, c_.env_steps - start_steps)),
+                        fmt::format("upd {} ({:.0f}/s) ep {} succ {:.0f}% ret {:.1f} Lq {:.3g} Lpi {:.3g} "
+                                    "alpha {:.3f}{}",
+                                    learner_.updates(), static_cast<double>(learner_.updates() - log_updates) /
+                                                            std::max(1e-3, since_log),
+                                    c_.episodes, 100.0 * succ / nr, ret / nr, last_.critic_loss,
+                                    last_.actor_loss, am / std::max<size_t>(1, a.size()),
+                                    cfg_.max_minutes > 0
+                                        ? fmt::format(" wall {}/{}", Progress::format_duration(w),
+                                                      Progress::format_duration(cfg_.max_minutes * 60))
+                                        : ""));
+      }
+      if (!stop_reason.empty()) break;
+    }
+  } catch (...) {
+    stop = true;
+    transport_.close();
+    collector.join();
+    throw;
+  }
+  stop = true;
+  transport_.close();
+  collector.join();
+  if (collector_error) std::rethrow_exception(collector_error);
+
+  const double w = wall();
+  run_eval(w);
+  write_checkpoint();
+  const ActorModel actor = current_actor();
+  actor.save(dir_ / "actor.pt");
+  progress.finish(fmt::format("{}: {} steps, {} episodes, {} updates ({} skipped)", stop_reason,
+                              c_.env_steps, c_.episodes, learner_.updates(), learner_.skipped()));
+  if (run_.plots) {
+    const std::string cmd = fmt::format("/usr/bin/python3 '{}/plot_train.py' '{}' > /dev/null 2>&1",
+                                        COADM_SCRIPTS_DIR, dir_.string());
+    if (std::system(cmd.c_str()) != 0) {
+      std::fprintf(stderr, "warning: learning-curve plot failed (%s)\n", cmd.c_str());
+    }
+  }
+  summary_.env_steps = c_.env_steps;
+  summary_.episodes = c_.episodes;
+  summary_.updates = static_cast<int64_t>(learner_.updates());
+  summary_.skipped = static_cast<int64_t>(learner_.skipped());
+  summary_.wall_s = w;
+  summary_.actor_path = (dir_ / "actor.pt").string();
+  summary_.checkpoint_path = ckpt.string();
+  return summary_;
+}
+
+}  // namespace
+
+TrainSummary train(const TrainRun& run, const std::atomic<bool>* interrupt) {
+  validate(run.cfg, run.world);
+  // Keep libtorch's large temporaries on the heap instead of fresh mmaps:
+  // about a third fewer page faults per update (DESIGN.md, measured facts).
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  Job job(run, interrupt);
+  return job.run();
+}
+
+}  // namespace coadm::rl

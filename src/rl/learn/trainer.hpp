@@ -1,0 +1,68 @@
+// `coadm train`: the whole training job in one process. The collector (edge
+// role) runs on its own thread with the in-process transport; the learner
+// (cloud role) owns the dual replay, the normalizers and the networks on the
+// calling thread. Torch-free header.
+//
+// Run directory (--out):
+//   run.json          the configuration of the run (echo)
+//   train_log.csv     one row every log_every_s: rates, episode statistics,
+//                     losses, temperature, replay sizes
+//   eval.csv          one row per evaluation (deterministic actor, fixed
+//                     validation seeds 1000001..): success, crashes, return, CT, VSSIM
+//   checkpoint.bin    networks, optimizers, temperatures, normalizers,
+//                     counters (atomic write, every checkpoint_every_s and at the end)
+//   actor.pt          the exported actor (rl/actor_model.hpp), loadable by
+//                     `coadm eval --method coadm --policy` and the onboard module
+//   learning_curves.png
+// --resume continues from checkpoint.bin; logs are cut back to the
+// checkpoint so no row is counted twice. Ctrl-C stops cleanly (checkpoint,
+// export, plots).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "rl/actor_model.hpp"
+#include "rl/train_config.hpp"
+#include "sim/config.hpp"
+
+namespace coadm::rl {
+
+struct TrainRun {
+  TrainConfig cfg;
+  sim::WorldConfig world;
+  std::string out_dir;
+  bool resume = false;
+  bool progress = true;   // progress line on stderr
+  bool plots = true;      // learning_curves.png at the end
+  std::string description;  // echoed in run.json
+};
+
+struct EvalResult {
+  int64_t env_steps = 0;
+  double wall_s = 0;
+  int episodes = 0;
+  double success_rate = 0;    // whole swarm at the goal
+  double uav_done_rate = 0;   // UAVs at their goal / all UAVs
+  double crash_rate = 0;      // crashed UAVs / all UAVs
+  double return_mean = 0;     // mean over UAVs and episodes of the summed reward
+  double completion_time_s = 0;  // mean over successful episodes (NaN if none)
+  double vssim = 0;           // mean (NaN if undefined)
+};
+
+struct TrainSummary {
+  int64_t env_steps = 0, episodes = 0, updates = 0, skipped = 0;
+  double wall_s = 0;
+  std::vector<EvalResult> evals;
+  std::string actor_path, checkpoint_path;
+};
+
+TrainSummary train(const TrainRun& run, const std::atomic<bool>* interrupt = nullptr);
+
+// Deterministic evaluation of an actor on scenario seeds seed0 .. seed0 + episodes - 1.
+EvalResult evaluate_actor(const ActorModel& model, const sim::WorldConfig& world, int episodes,
+                          uint64_t seed0);
+
+}  // namespace coadm::rl

@@ -1,0 +1,98 @@
+// The two interfaces between collection (edge) and learning (cloud), DESIGN.md
+// section 6, and their in-process transport (threads and a bounded queue).
+// The gRPC transport of the edge/cloud issue implements the same four
+// interfaces; neither the collector nor the learner knows which one it has.
+//
+//   edge  --ExperienceSink::push-->   [transport]  --ExperienceSource::pop-->  cloud
+//   edge  <--PolicySource::latest--   [transport]  <--PolicyPublisher::publish-- cloud
+//
+// Backpressure: push blocks while the queue is full, so collection never runs
+// further ahead of learning than the queue's capacity.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rl/sequence.hpp"
+#include "sim/vec_env.hpp"
+
+namespace coadm::rl {
+
+// What an edge sends: finished items plus the facts needed for logging.
+struct ExperienceChunk {
+  std::string edge = "local";
+  uint64_t policy_version = 0;    // actor version that collected it
+  int64_t env_steps = 0;          // world decisions since the previous chunk (all envs)
+  int64_t uav_decisions = 0;      // policy decisions since the previous chunk
+  SequenceItems items;
+  std::vector<sim::EpisodeSummary> episodes;  // episodes finished since the previous chunk
+};
+
+// A published actor: an actor file's bytes (rl/actor_model.hpp) and its version.
+struct PolicySnapshot {
+  uint64_t version = 0;
+  std::string actor_bytes;
+};
+
+class ExperienceSink {
+ public:
+  virtual ~ExperienceSink() = default;
+  // Blocks while the transport is full; false once it is closed.
+  virtual bool push(ExperienceChunk&& chunk) = 0;
+};
+
+class ExperienceSource {
+ public:
+  virtual ~ExperienceSource() = default;
+  // Waits up to timeout for a chunk; nullopt on timeout or when closed and empty.
+  virtual std::optional<ExperienceChunk> pop(std::chrono::milliseconds timeout) = 0;
+};
+
+class PolicySource {
+ public:
+  virtual ~PolicySource() = default;
+  // The newest snapshot if its version is above `have`, else nullopt.
+  virtual std::optional<PolicySnapshot> latest(uint64_t have) = 0;
+  // Blocks until some snapshot exists or the transport closes (nullopt).
+  virtual std::optional<PolicySnapshot> wait_first() = 0;
+};
+
+class PolicyPublisher {
+ public:
+  virtual ~PolicyPublisher() = default;
+  virtual void publish(PolicySnapshot snapshot) = 0;
+};
+
+// Threads and a bounded queue in one process (the default of coadm train).
+class InProcessTransport final : public ExperienceSink,
+                                 public ExperienceSource,
+                                 public PolicySource,
+                                 public PolicyPublisher {
+ public:
+  explicit InProcessTransport(size_t queue_capacity = 4) : capacity_(queue_capacity) {}
+  bool push(ExperienceChunk&& chunk) override;
+  std::optional<ExperienceChunk> pop(std::chrono::milliseconds timeout) override;
+  std::optional<PolicySnapshot> latest(uint64_t have) override;
+  std::optional<PolicySnapshot> wait_first() override;
+  void publish(PolicySnapshot snapshot) override;
+  // Wakes every waiter; push then returns false, pop drains what is left.
+  void close();
+  bool closed() const;
+  size_t queued() const;
+
+ private:
+  mutable std::mutex mu_;
+  std::condition_variable not_full_, not_empty_, has_policy_;
+  std::deque<ExperienceChunk> queue_;
+  size_t capacity_;
+  bool closed_ = false;
+  std::optional<PolicySnapshot> policy_;
+};
+
+}  // namespace coadm::rl
