@@ -13,7 +13,7 @@
 //   [mean, log_std] = W_out h' + b_out, log_std clamped to [-5, 2]
 //   action = tanh(mean) (deterministic) or tanh(mean + exp(log_std) N(0, 1))
 //
-// Parameters are stored flat in torch's parameter order (in.weight, in.bias,
+// Parameters are stored flat in torch's parameter order (encoder.weight, encoder.bias,
 // gru.weight_ih, gru.weight_hh, gru.bias_ih, gru.bias_hh, out.weight,
 // out.bias; matrices row-major out x in).
 //

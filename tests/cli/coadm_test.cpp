@@ -151,3 +151,50 @@ TEST(Coadm, EvalAndMetricsRejectBadInput) {
   EXPECT_NE(r.output.find("/nonexistent.ctraj"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists("/tmp/coadm_cli_bad_eval/episodes.csv"));
 }
+
+TEST(Coadm, TrainSmokeThenEvalTheActorBesideTheBaselines) {
+  const fs::path out = tmpdir("train");
+  const std::string cfg = std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-multirotor.yaml";
+  const Result r = run("train --config " + cfg + " --preset smoke --obstacles 10 --envs 2 --no-plots --out " +
+                       out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("final evaluation"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("steps/s"), std::string::npos) << r.output;  // the progress line
+  ASSERT_TRUE(fs::exists(out / "actor.pt"));
+  // Second start without --resume: refused, exit 2.
+  const Result again = run("train --config " + cfg + " --preset smoke --out " + out.string());
+  EXPECT_EQ(again.code, 2) << again.output;
+  EXPECT_NE(again.output.find("--resume"), std::string::npos) << again.output;
+
+  const fs::path ev = tmpdir("train_eval");
+  const Result e = run("eval --method coadm,apfcp --policy " + (out / "actor.pt").string() +
+                       " --uav multirotor --obstacles 10 --episodes 1 --no-plots --out " + ev.string());
+  ASSERT_EQ(e.code, 0) << e.output;
+  std::ifstream rows(ev / "episodes.csv");
+  std::string all((std::istreambuf_iterator<char>(rows)), std::istreambuf_iterator<char>());
+  EXPECT_NE(all.find("coadm,multirotor"), std::string::npos) << all;
+  EXPECT_NE(all.find("apfcp,multirotor"), std::string::npos) << all;
+
+  // A multi-rotor actor for the fixed-wing, no --policy, an unreadable one: exit 2.
+  const Result fw = run("eval --method coadm --policy " + (out / "actor.pt").string() +
+                        " --uav fixedwing --obstacles 10 --episodes 1 --no-plots --out " + tmpdir("fw").string());
+  EXPECT_EQ(fw.code, 2) << fw.output;
+  EXPECT_NE(fw.output.find("multirotor"), std::string::npos) << fw.output;
+  const Result none = run("eval --method coadm --episodes 1 --out " + tmpdir("none").string());
+  EXPECT_EQ(none.code, 2) << none.output;
+  const fs::path junk = tmpdir("junk");
+  fs::create_directories(junk);
+  std::ofstream(junk / "actor.pt") << "not an actor";
+  const Result bad = run("eval --method coadm --policy " + (junk / "actor.pt").string() +
+                         " --episodes 1 --out " + (junk / "ev").string());
+  EXPECT_EQ(bad.code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("not a COADM file"), std::string::npos) << bad.output;
+  // Bad training input.
+  EXPECT_EQ(run("train --config " + cfg + " --preset huge").code, 2);
+  EXPECT_EQ(run("train --config /nonexistent.yaml").code, 2);
+  const fs::path badcfg = junk / "bad.yaml";
+  std::ofstream(badcfg) << "gamma: 2.5\n";
+  const Result g = run("train --config " + badcfg.string() + " --out " + (junk / "run").string());
+  EXPECT_EQ(g.code, 2) << g.output;
+  EXPECT_NE(g.output.find("gamma"), std::string::npos) << g.output;
+}

@@ -1,3 +1,5 @@
 coadm_add_test(train_config_test.cpp coadm_rl)
 coadm_add_test(replay/dual_replay_test.cpp coadm_rl)
 coadm_add_test(normalizer_test.cpp coadm_rl)
+coadm_add_test(sequence_test.cpp coadm_rl)
+coadm_add_test(actor_model_test.cpp coadm_rl)

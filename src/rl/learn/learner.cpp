@@ -284,21 +284,22 @@ UpdateStats Learner::update(std::span<const float> items, std::span<const float>
 
 void Learner::export_actor(ActorModel& model) const {
   COADM_CHECK(model.shape() == actor_shape(), "export_actor: shape mismatch");
-  torch::NoGradGuard g;
-  const auto named = impl_->actor->named_parameters();
-  std::vector<float> flat;
-  flat.reserve(model.shape().parameter_count());
-  for (const char* name : {"in.weight", "in.bias", "gru.weight_ih", "gru.weight_hh", "gru.bias_ih",
-                           "gru.bias_hh", "out.weight", "out.bias"}) {
-    const torch::Tensor t = named[name].detach().to(torch::kCPU).contiguous();
-    flat.insert(flat.end(), t.data_ptr<float>(), t.data_ptr<float>() + t.numel());
-  }
-  model.set_parameters(flat);
+  export_actor_weights(*impl_->actor, model);
+}
+
+torch::Tensor Learner::shape_tensor() const {
+  const Impl& I = *impl_;
+  return torch::tensor({static_cast<int64_t>(I.L.obs_dim), static_cast<int64_t>(I.L.state_dim),
+                        static_cast<int64_t>(I.L.n), static_cast<int64_t>(I.L.hidden),
+                        static_cast<int64_t>(I.L.action_dim), static_cast<int64_t>(I.cfg.critic_width),
+                        static_cast<int64_t>(I.cfg.qmix_hidden)},
+                       torch::kInt64);
 }
 
 std::string Learner::save() const {
   Impl& I = *impl_;
   torch::serialize::OutputArchive ar;
+  ar.write("shape", shape_tensor());
   auto sub = [&](const char* key, const torch::nn::Module& m) {
     torch::serialize::OutputArchive a;
     m.save(a);
@@ -335,6 +336,19 @@ void Learner::load(const std::string& bytes, const std::string& origin) {
     std::istringstream is(bytes);
     torch::serialize::InputArchive ar;
     ar.load_from(is, I.dev);
+    // libtorch's Module::load replaces tensors of any size, so check first.
+    torch::Tensor shape;
+    ar.read("shape", shape);
+    const torch::Tensor want = shape_tensor();
+    if (!shape.to(torch::kCPU).equal(want)) {
+      auto str = [](const torch::Tensor& t) {
+        std::string r;
+        for (int64_t k = 0; k < t.numel(); ++k) r += (k ? "," : "") + std::to_string(t[k].item<int64_t>());
+        return r;
+      };
+      throw UserError(origin + ": learner state has shape (obs, state, agents, hidden, action, critic, "
+                      "mixer) = (" + str(shape.to(torch::kCPU)) + "), this configuration needs (" + str(want) + ")");
+    }
     auto sub = [&](const char* key, torch::nn::Module& m) {
       torch::serialize::InputArchive a;
       ar.read(key, a);
@@ -368,10 +382,15 @@ void Learner::load(const std::string& bytes, const std::string& origin) {
     ar.read("skipped", sk);
     updates_ = static_cast<uint64_t>(up.item<int64_t>());
     skipped_ = static_cast<uint64_t>(sk.item<int64_t>());
+  } catch (const UserError&) {
+    throw;
   } catch (const c10::Error& e) {
     std::string what = e.what_without_backtrace();
     throw UserError(origin + ": learner state does not fit this configuration: " +
                     what.substr(0, what.find('\n')));
+  } catch (const std::exception& e) {
+    std::string what = e.what();
+    throw UserError(origin + ": unreadable learner state: " + what.substr(0, what.find('\n')));
   }
 }
 

@@ -31,6 +31,10 @@
 #include "rl/normalizer.hpp"
 #include "rl/sequence.hpp"
 
+namespace at {
+class Tensor;
+}
+
 namespace coadm::rl {
 
 struct LearnerConfig {
@@ -88,6 +92,7 @@ class Learner {
 
  private:
   struct Impl;
+  at::Tensor shape_tensor() const;
   std::unique_ptr<Impl> impl_;
   uint64_t updates_ = 0, skipped_ = 0;
   bool inject_nan_ = false;

@@ -422,9 +422,16 @@ TrainSummary Job::run() {
   });
 
   const int64_t start_steps = c_.env_steps;
+  const uint64_t start_updates = learner_.updates();
   const int64_t budget = cfg_.stepsize;
-  Progress progress("train", static_cast<uint64_t>(std::max<int64_t>(1, budget - start_steps)), "steps",
-                    run_.progress ? stderr : nullptr);
+  // The progress line counts whichever budget ends the run first: world
+  // decisions, or wall seconds when --minutes binds.
+  const bool by_time = cfg_.max_minutes > 0;
+  const double wall0 = c_.wall_s;
+  Progress progress(by_time ? "train (wall)" : "train",
+                    static_cast<uint64_t>(by_time ? std::max(1.0, cfg_.max_minutes * 60.0 - wall0)
+                                                  : static_cast<double>(std::max<int64_t>(1, budget - start_steps))),
+                    by_time ? "s" : "steps", run_.progress ? stderr : nullptr);
   auto last_log = Clock::now(), last_ckpt = Clock::now();
   int64_t log_steps = c_.env_steps;
   uint64_t log_updates = learner_.updates();
@@ -473,17 +480,17 @@ TrainSummary Job::run() {
         const auto a = learner_.alphas();
         double am = 0;
         for (double x : a) am += x;
-        progress.update(static_cast<uint64_t>(std::max<int64_t>(0, c_.env_steps - start_steps)),
-                        fmt::format("upd {} ({:.0f}/s) ep {} succ {:.0f}% ret {:.1f} Lq {:.3g} Lpi {:.3g} "
-                                    "alpha {:.3f}{}",
-                                    learner_.updates(), static_cast<double>(learner_.updates() - log_updates) /
-                                                            std::max(1e-3, since_log),
+        const double session_s = std::chrono::duration<double>(now - start_).count();
+        progress.update(by_time ? static_cast<uint64_t>(w - wall0)
+                                : static_cast<uint64_t>(std::max<int64_t>(0, c_.env_steps - start_steps)),
+                        fmt::format("{}steps {:.0f}/s  upd {} ({:.1f}/s)  ep {}  succ {:.0f}%  ret {:.1f}  "
+                                    "Lq {:.3g}  Lpi {:.3g}  alpha {:.3f}",
+                                    by_time ? fmt::format("{} ", c_.env_steps) : "",
+                                    static_cast<double>(c_.env_steps - start_steps) / std::max(1e-3, session_s),
+                                    learner_.updates(),
+                                    static_cast<double>(learner_.updates() - start_updates) / std::max(1e-3, session_s),
                                     c_.episodes, 100.0 * succ / nr, ret / nr, last_.critic_loss,
-                                    last_.actor_loss, am / std::max<size_t>(1, a.size()),
-                                    cfg_.max_minutes > 0
-                                        ? fmt::format(" wall {}/{}", Progress::format_duration(w),
-                                                      Progress::format_duration(cfg_.max_minutes * 60))
-                                        : ""));
+                                    last_.actor_loss, am / std::max<size_t>(1, a.size())));
       }
       if (!stop_reason.empty()) break;
     }

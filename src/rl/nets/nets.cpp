@@ -8,7 +8,7 @@ namespace F = torch::nn::functional;
 
 ActorImpl::ActorImpl(int64_t obs_dim, int64_t n_agents, int64_t hidden, int64_t action_dim)
     : obs_dim_(obs_dim), n_agents_(n_agents), hidden_(hidden), action_dim_(action_dim) {
-  in_ = register_module("in", torch::nn::Linear(obs_dim + n_agents, hidden));
+  in_ = register_module("encoder", torch::nn::Linear(obs_dim + n_agents, hidden));
   gru_ = register_module("gru", torch::nn::GRUCell(hidden, hidden));
   out_ = register_module("out", torch::nn::Linear(hidden, 2 * action_dim));
 }
@@ -75,6 +75,19 @@ torch::Tensor MixerImpl::forward(const torch::Tensor& q, const torch::Tensor& st
   const torch::Tensor hidden = F::elu(torch::bmm(q.view({b, 1, n_}), w1) + b1);  // (B, 1, E)
   const torch::Tensor w2 = torch::abs(w2_->forward(state)).view({b, embed_, 1});
   return torch::bmm(hidden, w2).view({b, 1}) + v_->forward(state);
+}
+
+void export_actor_weights(ActorImpl& actor, ActorModel& model) {
+  torch::NoGradGuard g;
+  const auto named = actor.named_parameters();
+  std::vector<float> flat;
+  flat.reserve(model.shape().parameter_count());
+  for (const char* name : {"encoder.weight", "encoder.bias", "gru.weight_ih", "gru.weight_hh", "gru.bias_ih",
+                           "gru.bias_hh", "out.weight", "out.bias"}) {
+    const torch::Tensor t = named[name].detach().to(torch::kCPU).to(torch::kFloat32).contiguous();
+    flat.insert(flat.end(), t.data_ptr<float>(), t.data_ptr<float>() + t.numel());
+  }
+  model.set_parameters(flat);
 }
 
 void soft_update(torch::nn::Module& target, const torch::nn::Module& source, double tau) {

@@ -20,6 +20,8 @@
 
 #include <torch/torch.h>
 
+#include "rl/actor_model.hpp"
+
 namespace coadm::rl {
 
 struct ActorOutput {
@@ -77,6 +79,10 @@ class MixerImpl : public torch::nn::Module {
   torch::nn::Sequential v_{nullptr};
 };
 TORCH_MODULE(Mixer);
+
+// Copies an actor's weights into the torch-free deployed model (same shape;
+// the normalizer and meta fields of `model` are left as they are).
+void export_actor_weights(ActorImpl& actor, ActorModel& model);
 
 // Soft target update theta_target <- tau theta + (1 - tau) theta_target.
 void soft_update(torch::nn::Module& target, const torch::nn::Module& source, double tau);

@@ -1,0 +1,4 @@
+coadm_add_test(learner_test.cpp coadm_rl_learn)
+target_precompile_headers(rl_learn_learner_test REUSE_FROM coadm_rl_nets)
+coadm_add_test(train_test.cpp coadm_rl_learn)
+target_precompile_headers(rl_learn_train_test REUSE_FROM coadm_rl_nets)

@@ -1,0 +1,198 @@
+// The learner: exported actor = torch actor, temperatures move toward the
+// target entropy, a NaN batch is skipped and counted and never saved,
+// learner state round-trips exactly, mismatched state is refused.
+#include "rl/learn/learner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/error.hpp"
+#include "core/rng.hpp"
+#include "rl/nets/nets.hpp"
+
+namespace coadm::rl {
+
+namespace {
+
+SequenceLayout layout(int obs_dim = 12) {
+  SequenceLayout L;
+  L.n = 3;
+  L.obs_dim = obs_dim;
+  L.state_dim = 7;
+  L.hidden = 16;
+  L.burn_in = 2;
+  L.length = 4;
+  L.ray_offset = 8;
+  L.rays = 4;
+  return L;
+}
+
+// Random but well-formed items: everyone alive, all frames real, a
+// terminal at the last loss frame of every other item.
+std::vector<float> items(const SequenceLayout& L, int count, uint64_t seed) {
+  Rng rng(seed);
+  std::vector<float> v(static_cast<size_t>(count) * L.size());
+  for (float& x : v) x = static_cast<float>(rng.normal());
+  for (int s = 0; s < count; ++s) {
+    float* it = v.data() + static_cast<size_t>(s) * L.size();
+    for (int f = 0; f < L.frames(); ++f) {
+      float* fr = it + L.frame_begin(f);
+      for (int k = 0; k < L.n * L.action_dim; ++k) fr[L.action_off() + static_cast<size_t>(k)] = std::tanh(fr[L.action_off() + static_cast<size_t>(k)]);
+      for (int i = 0; i < L.n; ++i) fr[L.alive_off() + static_cast<size_t>(i)] = 1.0f;
+      fr[L.frame_ok_off()] = 1.0f;
+      fr[L.step_ok_off()] = f + 1 < L.frames() ? 1.0f : 0.0f;
+      fr[L.terminal_off()] = (s % 2 == 0 && f == L.frames() - 2) ? 1.0f : 0.0f;
+    }
+  }
+  return v;
+}
+
+struct Fixture {
+  SequenceLayout L;
+  std::vector<float> batch, w, td;
+  RunningNormalizer on, sn;
+  explicit Fixture(const SequenceLayout& l, int count = 8)
+      : L(l), batch(items(l, count, 9)), w(static_cast<size_t>(count), 1.0f), td(static_cast<size_t>(count)),
+        on(static_cast<size_t>(l.obs_dim)), sn(static_cast<size_t>(l.state_dim)) {}
+};
+
+std::vector<float> actor_params(const Learner& l) {
+  ActorModel m(l.actor_shape());
+  l.export_actor(m);
+  return m.parameters();
+}
+
+}  // namespace
+
+TEST(Learner, ExportedActorMatchesTheTorchActor) {
+  const int od = 10, n = 3, H = 16;
+  torch::manual_seed(1);
+  Actor actor(od, n, H, 4);
+  ActorModel m(ActorShape{od, n, H, 4});
+  export_actor_weights(*actor, m);  // normalizer: identity (count 0)
+  const int B = 6;
+  torch::Tensor obs = torch::randn({B, od});
+  torch::Tensor ids = torch::tensor({0, 1, 2, 0, 1, 2}, torch::kInt64);
+  torch::Tensor h = torch::randn({B, H}) * 0.3;
+  std::vector<float> o(obs.data_ptr<float>(), obs.data_ptr<float>() + obs.numel());
+  std::vector<float> hv(h.data_ptr<float>(), h.data_ptr<float>() + h.numel()), mean(B * 4), ls(B * 4);
+  std::vector<int> id = {0, 1, 2, 0, 1, 2};
+  for (int step = 0; step < 3; ++step) {  // three recurrent steps
+    const ActorOutput ref = actor->forward(obs, ids, h);
+    m.forward(o, id, hv, mean, ls);
+    h = ref.hidden.detach();
+    for (int k = 0; k < B * H; ++k) ASSERT_NEAR(hv[static_cast<size_t>(k)], h.data_ptr<float>()[k], 1e-5);
+    const torch::Tensor rm = ref.mean.detach().contiguous(), rl = ref.log_std.detach().contiguous();
+    for (int k = 0; k < B * 4; ++k) {
+      ASSERT_NEAR(mean[static_cast<size_t>(k)], rm.data_ptr<float>()[k], 1e-5);
+      ASSERT_NEAR(ls[static_cast<size_t>(k)], rl.data_ptr<float>()[k], 1e-5);
+    }
+  }
+}
+
+TEST(Learner, TemperatureMovesTowardTheTargetEntropy) {
+  Fixture fx(layout());
+  for (double target : {-8.0, 20.0}) {
+    LearnerConfig cfg;
+    cfg.target_entropy = target;
+    cfg.alpha_lr = 1e-2;
+    Learner l(cfg, fx.L);
+    const std::vector<double> a0 = l.alphas();
+    double entropy = 0;
+    for (int k = 0; k < 20; ++k) {
+      const UpdateStats st = l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
+      ASSERT_FALSE(st.skipped);
+      entropy = st.entropy;
+    }
+    const std::vector<double> a1 = l.alphas();
+    ASSERT_EQ(a1.size(), 3u);
+    // Entropy of the initial policy is about 2.6 nats per agent: above -8
+    // (alpha falls), below 20 (alpha rises).
+    ASSERT_GT(entropy, -8.0);
+    ASSERT_LT(entropy, 20.0);
+    for (size_t i = 0; i < a1.size(); ++i) {
+      if (target < entropy) {
+        EXPECT_LT(a1[i], a0[i] * 0.9) << "agent " << i;
+      } else {
+        EXPECT_GT(a1[i], a0[i] * 1.1) << "agent " << i;
+      }
+    }
+  }
+}
+
+TEST(Learner, UpdatesChangeEveryNetworkAndReturnPriorities) {
+  Fixture fx(layout());
+  Learner l(LearnerConfig{}, fx.L);
+  const std::vector<float> before = actor_params(l);
+  const std::string s0 = l.save();
+  const UpdateStats st = l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
+  EXPECT_FALSE(st.skipped);
+  EXPECT_TRUE(std::isfinite(st.critic_loss) && st.critic_loss > 0);
+  EXPECT_EQ(l.updates(), 1u);
+  EXPECT_TRUE(actor_params(l) != before);
+  for (float t : fx.td) EXPECT_TRUE(std::isfinite(t) && t > 0);
+  EXPECT_TRUE(l.save() != s0);
+}
+
+TEST(Learner, NanLossIsSkippedCountedAndNeverSaved) {
+  Fixture fx(layout());
+  Learner l(LearnerConfig{}, fx.L);
+  l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
+  const std::vector<float> before = actor_params(l);
+  const std::string saved = l.save();
+  std::vector<float> td_before = fx.td;
+  l.inject_nan_for_test();
+  const UpdateStats st = l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
+  EXPECT_TRUE(st.skipped);
+  EXPECT_EQ(l.skipped(), 1u);
+  EXPECT_EQ(l.updates(), 1u);
+  EXPECT_TRUE(actor_params(l) == before);
+  EXPECT_TRUE(fx.td == td_before);
+  // Nothing of the bad batch reaches the saved state: it equals the one before
+  // except for the skip counter.
+  Learner a(LearnerConfig{}, fx.L), b(LearnerConfig{}, fx.L);
+  a.load(saved, "before");
+  b.load(l.save(), "after");
+  EXPECT_TRUE(actor_params(a) == actor_params(b));
+  EXPECT_EQ(b.skipped(), 1u);
+  for (double x : b.alphas()) EXPECT_TRUE(std::isfinite(x));
+  // A non-finite input (the other way a batch goes bad) is caught the same way.
+  std::vector<float> bad = fx.batch;
+  bad[fx.L.frame_begin(fx.L.burn_in) + fx.L.reward_off()] = std::numeric_limits<float>::infinity();
+  EXPECT_TRUE(l.update(bad, fx.w, fx.on, fx.sn, fx.td).skipped);
+  EXPECT_EQ(l.skipped(), 2u);
+  EXPECT_TRUE(actor_params(l) == before);
+}
+
+TEST(Learner, StateRoundTripsAndMismatchIsRefused) {
+  Fixture fx(layout());
+  Learner a(LearnerConfig{}, fx.L);
+  for (int k = 0; k < 3; ++k) a.update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
+  const std::string bytes = a.save();
+  Learner b(LearnerConfig{}, fx.L);
+  b.load(bytes, "ckpt");
+  EXPECT_TRUE(actor_params(a) == actor_params(b));
+  EXPECT_EQ(a.alphas(), b.alphas());
+  EXPECT_EQ(b.updates(), 3u);
+  // Targets, optimizer moments and temperatures came along: the next update
+  // (same sampling noise) is identical on both.
+  torch::manual_seed(7);
+  const UpdateStats sa = a.update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
+  torch::manual_seed(7);
+  const UpdateStats sb = b.update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
+  EXPECT_EQ(sa.critic_loss, sb.critic_loss);
+  EXPECT_EQ(sa.actor_loss, sb.actor_loss);
+  EXPECT_TRUE(actor_params(a) == actor_params(b));
+  EXPECT_EQ(a.alphas(), b.alphas());
+  Learner other(LearnerConfig{}, layout(13));
+  try {
+    other.load(bytes, "ckpt.bin");
+    FAIL() << "a learner with another observation size loaded the state";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("ckpt.bin"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(b.load("garbage", "junk.bin"), UserError);
+}
+
+}  // namespace coadm::rl

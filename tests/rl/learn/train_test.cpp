@@ -1,0 +1,147 @@
+// The training job end to end: files, resume, refusal of mismatched runs,
+// and the learning smoke test (2 UAVs, open field: success from ~0 to >= 80%).
+#include "rl/learn/trainer.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "core/files.hpp"
+
+namespace coadm::rl {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / "coadm_train_test" / name;
+  fs::remove_all(d);
+  return d;
+}
+
+TrainRun smoke_run(const fs::path& out) {
+  TrainRun r;
+  r.cfg = load_train_config(std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-multirotor.yaml", Preset::kSmoke);
+  r.cfg.num_envs = 2;
+  r.cfg.threads = 1;
+  r.world = sim::resolve_world_config(r.cfg.airframe, r.cfg.scenario, 10);
+  r.out_dir = out.string();
+  r.progress = false;
+  r.plots = false;
+  return r;
+}
+
+std::vector<std::string> lines(const fs::path& p) {
+  std::istringstream in(read_file(p));
+  std::vector<std::string> out;
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+int64_t column_int(const std::string& row, int col) {
+  std::istringstream in(row);
+  std::string cell;
+  for (int c = 0; c <= col; ++c) std::getline(in, cell, ',');
+  return std::stoll(cell);
+}
+
+}  // namespace
+
+TEST(Train, SmokeRunWritesEverythingAndResumes) {
+  const fs::path out = fresh_dir("smoke");
+  TrainRun run = smoke_run(out);
+  const TrainSummary s = train(run);
+  EXPECT_GE(s.env_steps, run.cfg.stepsize);
+  EXPECT_GT(s.updates, 0);
+  EXPECT_EQ(s.skipped, 0);
+  for (const char* f : {"run.json", "train_log.csv", "eval.csv", "checkpoint.bin", "actor.pt"}) {
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  }
+  const ActorModel actor = ActorModel::load(out / "actor.pt");
+  EXPECT_EQ(actor.airframe, "multirotor");
+  EXPECT_EQ(actor.version, static_cast<uint64_t>(s.updates));
+  EXPECT_GT(actor.normalizer().count(), 0);
+  ASSERT_EQ(s.evals.size(), 1u);  // smoke: evaluation at the end only
+
+  // The same directory again without --resume is refused, nothing touched.
+  const std::string ckpt_before = read_file(out / "checkpoint.bin");
+  try {
+    train(run);
+    FAIL() << "a second run overwrote the first";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("--resume"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(read_file(out / "checkpoint.bin"), ckpt_before);
+
+  // Resume: counters continue, the log keeps growing in env_steps.
+  TrainRun more = run;
+  more.resume = true;
+  more.cfg.stepsize = s.env_steps + 400;
+  const TrainSummary s2 = train(more);
+  EXPECT_GE(s2.env_steps, s.env_steps + 400);
+  EXPECT_GT(s2.updates, s.updates);
+  const auto log = lines(out / "train_log.csv");
+  ASSERT_GE(log.size(), 3u);
+  for (size_t i = 2; i < log.size(); ++i) {
+    EXPECT_GE(column_int(log[i], 1), column_int(log[i - 1], 1)) << log[i];
+  }
+  EXPECT_EQ(lines(out / "eval.csv").size(), 3u);  // header + one evaluation per session
+
+  // A checkpoint of another world or airframe is refused with the reason.
+  TrainRun fw = more;
+  fw.world = sim::resolve_world_config("fixedwing", "forest", 10);
+  try {
+    train(fw);
+    FAIL() << "fixed-wing run resumed a multi-rotor checkpoint";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("airframe"), std::string::npos) << e.what();
+  }
+  TrainRun rays = more;
+  rays.world.sensor.ring_rays = 8;
+  try {
+    train(rays);
+    FAIL() << "a run with other sensors resumed the checkpoint";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("obs_dim"), std::string::npos) << e.what();
+  }
+  // A corrupted checkpoint is named.
+  std::string bad = read_file(out / "checkpoint.bin");
+  bad[bad.size() / 2] ^= 0x3c;
+  write_text_atomic(out / "checkpoint.bin", bad);
+  try {
+    train(more);
+    FAIL() << "a corrupted checkpoint loaded";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("checkpoint.bin"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Train, LearnsTheTinyOpenFieldTask) {
+  // 2 multi-rotors, 12 m to the goal, 15 s episodes (tests/data/learn).
+  const fs::path out = fresh_dir("tiny");
+  TrainRun run;
+  run.cfg = load_train_config(std::string(COADM_SOURCE_DIR) + "/tests/data/learn/tiny_train.yaml");
+  run.cfg.stepsize = 160000;  // world decisions; about a minute here
+  run.world = sim::resolve_world_config(run.cfg.airframe, run.cfg.scenario);
+  run.out_dir = out.string();
+  run.progress = false;
+  run.plots = false;
+  const TrainSummary s = train(run);
+  ASSERT_GE(s.evals.size(), 3u);
+  const EvalResult& first = s.evals.front();
+  const EvalResult& last = s.evals.back();
+  std::printf("first evaluation at %lld decisions: success %.2f; last at %lld: success %.2f, "
+              "UAVs at goal %.2f, %lld updates, %.0f s\n",
+              static_cast<long long>(first.env_steps), first.success_rate,
+              static_cast<long long>(last.env_steps), last.success_rate, last.uav_done_rate,
+              static_cast<long long>(s.updates), s.wall_s);
+  EXPECT_LE(first.success_rate, 0.2);
+  EXPECT_GE(last.success_rate, 0.8);
+  EXPECT_EQ(s.skipped, 0);
+}
+
+}  // namespace coadm::rl
