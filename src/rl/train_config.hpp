@@ -56,7 +56,7 @@ struct TrainConfig {
   double target_entropy = -4.0;    // per agent (Eq. 13); -action_dim
   double reward_scale = 1.0;       // r_tot = reward_scale * mean over UAVs of r_n
   double grad_clip = 10.0;         // max gradient norm (actor and critic)
-  std::string device = "cpu";      // cpu | cuda | auto
+  std::string device = "auto";     // auto (CUDA when libtorch sees one, else CPU) | cpu | cuda
   int learner_threads = 1;         // torch intra-op threads of the learner
   bool dual_pool = true;           // false: one prioritized pool (ablation)
   double max_minutes = 0;          // wall-clock budget (0: none)
