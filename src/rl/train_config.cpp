@@ -105,6 +105,7 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
   }
   m.get("learner_threads", c.learner_threads, Range{1, 256});
   m.get("dual_pool", c.dual_pool);
+  m.get("save_replay", c.save_replay);
   m.get("max_minutes", c.max_minutes, NonNegative{});
   m.get("airframe", c.airframe);
   m.get("scenario", c.scenario);

@@ -59,6 +59,8 @@ struct TrainConfig {
   std::string device = "auto";     // auto (CUDA when libtorch sees one, else CPU) | cpu | cuda
   int learner_threads = 1;         // torch intra-op threads of the learner
   bool dual_pool = true;           // false: one prioritized pool (ablation)
+  bool save_replay = false;        // keep the experience pool in checkpoints (large:
+                                   // capacity x sequence floats)
   double max_minutes = 0;          // wall-clock budget (0: none)
 
   // World the policy is trained in (airframe and scenario files).

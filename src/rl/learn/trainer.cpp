@@ -319,6 +319,7 @@ void Job::write_checkpoint() {
   b.kind = "checkpoint";
   b.sections["meta"] = meta.dump();
   b.sections["learner"] = learner_.save();
+  if (cfg_.save_replay) b.sections["replay"] = replay_.save();
   b.write(dir_ / "checkpoint.bin");
 }
 
@@ -364,6 +365,7 @@ void Job::load_checkpoint() {
   obs_norm_ = RunningNormalizer::from_json(meta.at("obs_normalizer"), static_cast<size_t>(layout_.obs_dim));
   state_norm_ = RunningNormalizer::from_json(meta.at("state_normalizer"), static_cast<size_t>(layout_.state_dim));
   learner_.load(b.at("learner", origin), origin);
+  if (b.has("replay")) replay_.load(b.at("replay", origin), origin);
 }
 
 TrainSummary Job::run() {

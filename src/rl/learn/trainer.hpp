@@ -10,7 +10,8 @@
 //   eval.csv          one row per evaluation (deterministic actor, fixed
 //                     validation seeds 1000001..): success, crashes, return, CT, VSSIM
 //   checkpoint.bin    networks, optimizers, temperatures, normalizers,
-//                     counters (atomic write, every checkpoint_every_s and at the end)
+//                     counters and, with save_replay, the experience pool
+//                     (atomic write, every checkpoint_every_s and at the end)
 //   actor.pt          the exported actor (rl/actor_model.hpp), loadable by
 //                     `coadm eval --method coadm --policy` and the onboard module
 //   learning_curves.png

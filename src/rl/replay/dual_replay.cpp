@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <future>
 
 #include "core/error.hpp"
@@ -69,6 +70,66 @@ void PriorityPool::refresh() {
   since_refresh_ = 0;
   for (size_t s = 0; s < size_; ++s) tree_.set_lazy(s, compute_priority(s));
   tree_.rebuild();
+}
+
+namespace {
+
+template <typename T>
+void put(std::string& out, const T& v) {
+  out.append(reinterpret_cast<const char*>(&v), sizeof(T));
+}
+template <typename T>
+void put_array(std::string& out, const T* data, size_t n) {
+  out.append(reinterpret_cast<const char*>(data), n * sizeof(T));
+}
+template <typename T>
+void get(const std::string& in, size_t& pos, T* data, size_t n, const std::string& origin) {
+  if (in.size() - pos < n * sizeof(T) || pos > in.size()) {
+    throw UserError(origin + ": experience pool data is truncated");
+  }
+  std::memcpy(data, in.data() + pos, n * sizeof(T));
+  pos += n * sizeof(T);
+}
+
+}  // namespace
+
+void PriorityPool::save(std::string& out) const {
+  put<uint64_t>(out, capacity_);
+  put<uint64_t>(out, payload_dim_);
+  put<uint64_t>(out, key_dim_);
+  put<uint64_t>(out, size_);
+  put<uint64_t>(out, next_);
+  put<uint64_t>(out, clock_);
+  put<uint64_t>(out, since_refresh_);
+  put<double>(out, max_td_);
+  put_array(out, payload_.data(), size_ * payload_dim_);
+  put_array(out, key_.data(), size_ * key_dim_);
+  put_array(out, stamp_.data(), size_);
+  put_array(out, uses_.data(), size_);
+  put_array(out, td_.data(), size_);
+}
+
+void PriorityPool::load(const std::string& in, size_t& pos, const std::string& origin) {
+  uint64_t h[7];
+  get(in, pos, h, 7, origin);
+  if (h[0] != capacity_ || h[1] != payload_dim_ || h[2] != key_dim_ || h[3] > capacity_ || (capacity_ > 0 && h[4] >= capacity_)) {
+    throw UserError(origin + ": experience pool of capacity " + std::to_string(h[0]) + " x item " +
+                    std::to_string(h[1]) + " floats does not fit this run's " + std::to_string(capacity_) +
+                    " x " + std::to_string(payload_dim_));
+  }
+  size_ = h[3];
+  next_ = h[4];
+  clock_ = h[5];
+  since_refresh_ = h[6];
+  get(in, pos, &max_td_, 1, origin);
+  get(in, pos, payload_.data(), size_ * payload_dim_, origin);
+  get(in, pos, key_.data(), size_ * key_dim_, origin);
+  get(in, pos, stamp_.data(), size_, origin);
+  get(in, pos, uses_.data(), size_, origin);
+  get(in, pos, td_.data(), size_, origin);
+  if (capacity_ == 0) return;
+  for (size_t s = size_; s < capacity_; ++s) tree_.set_lazy(s, 0.0);
+  refresh();
 }
 
 void PriorityPool::set_td(size_t slot, double td) {
@@ -185,6 +246,39 @@ void DualReplay::update_td(const SampledBatch& b, std::span<const float> td) {
   for (size_t k = 0; k < td.size(); ++k) {
     (b.pool[k] == PoolId::kSafe ? safe_ : danger_).set_td(b.slot[k], td[k]);
   }
+}
+
+std::string DualReplay::save() const {
+  std::string out;
+  const uint64_t magic = 0x59414c5045524443ull;  // "CDREPLAY"
+  put(out, magic);
+  safe_.save(out);
+  danger_.save(out);
+  put<uint64_t>(out, key_dim_);
+  put<uint64_t>(out, recent_keys_.size());
+  put<uint64_t>(out, recent_count_);
+  put<uint64_t>(out, recent_next_);
+  put_array(out, recent_keys_.data(), recent_keys_.size());
+  return out;
+}
+
+void DualReplay::load(const std::string& bytes, const std::string& origin) {
+  size_t pos = 0;
+  uint64_t magic = 0;
+  get(bytes, pos, &magic, 1, origin);
+  if (magic != 0x59414c5045524443ull) throw UserError(origin + ": not an experience pool");
+  safe_.load(bytes, pos, origin);
+  danger_.load(bytes, pos, origin);
+  uint64_t h[4];
+  get(bytes, pos, h, 4, origin);
+  if (h[0] != key_dim_ || h[1] != recent_keys_.size() || h[2] > static_cast<uint64_t>(cfg_.danger_keys) ||
+      (cfg_.danger_keys > 0 && h[3] >= static_cast<uint64_t>(cfg_.danger_keys))) {
+    throw UserError(origin + ": experience pool danger keys do not fit this run");
+  }
+  recent_count_ = h[2];
+  recent_next_ = h[3];
+  get(bytes, pos, recent_keys_.data(), recent_keys_.size(), origin);
+  if (pos != bytes.size()) throw UserError(origin + ": trailing bytes after the experience pool");
 }
 
 }  // namespace coadm::rl

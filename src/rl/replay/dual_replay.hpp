@@ -31,6 +31,7 @@
 
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "core/rng.hpp"
@@ -78,6 +79,9 @@ class PriorityPool {
   std::span<const float> key(size_t slot) const;
   // Recomputes every priority (recency moves as items arrive).
   void refresh();
+  // Contents and counters as bytes (appended to out); load checks the sizes.
+  void save(std::string& out) const;
+  void load(const std::string& in, size_t& pos, const std::string& origin);
 
  private:
   double compute_priority(size_t slot) const;
@@ -118,6 +122,11 @@ class DualReplay {
   const ReplayConfig& config() const { return cfg_; }
   // Eq. 9: the largest cosine similarity of key to the recent danger keys.
   double danger_similarity(std::span<const float> key) const;
+  // Both pools and the recent danger keys (checkpoints with save_replay).
+  // The sampling RNG streams restart from the seed. load throws UserError
+  // naming origin when the sizes differ from this pool's.
+  std::string save() const;
+  void load(const std::string& bytes, const std::string& origin);
 
  private:
   ReplayConfig cfg_;

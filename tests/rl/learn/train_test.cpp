@@ -10,6 +10,7 @@
 
 #include "core/error.hpp"
 #include "core/files.hpp"
+#include "rl/bundle.hpp"
 
 namespace coadm::rl {
 
@@ -80,6 +81,7 @@ TEST(Train, SmokeRunWritesEverythingAndResumes) {
   // Resume: counters continue, the log keeps growing in env_steps.
   TrainRun more = run;
   more.resume = true;
+  more.cfg.save_replay = true;  // the next checkpoint carries the pool
   more.cfg.stepsize = s.env_steps + 400;
   const TrainSummary s2 = train(more);
   EXPECT_GE(s2.env_steps, s.env_steps + 400);
@@ -90,6 +92,12 @@ TEST(Train, SmokeRunWritesEverythingAndResumes) {
     EXPECT_GE(column_int(log[i], 1), column_int(log[i - 1], 1)) << log[i];
   }
   EXPECT_EQ(lines(out / "eval.csv").size(), 3u);  // header + one evaluation per session
+  EXPECT_TRUE(Bundle::read(out / "checkpoint.bin", "checkpoint").has("replay"));
+  // Resuming a checkpoint that carries the pool restores it (and goes on).
+  TrainRun third = more;
+  third.cfg.stepsize = s2.env_steps + 200;
+  const TrainSummary s3 = train(third);
+  EXPECT_GT(s3.updates, s2.updates);
 
   // A checkpoint of another world or airframe is refused with the reason.
   TrainRun fw = more;

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <map>
 
+#include "core/error.hpp"
+
 namespace coadm::rl {
 
 namespace {
@@ -138,6 +140,34 @@ TEST(DualReplay, SinglePoolIsAConfigurationOfTheSameCode) {
   EXPECT_EQ(r.pool(PoolId::kDanger).size(), 0u);
   const SampledBatch b = r.sample(10);
   EXPECT_EQ(std::count(b.pool.begin(), b.pool.end(), PoolId::kSafe), 10);
+}
+
+TEST(DualReplay, SaveAndLoadKeepItemsPrioritiesAndRouting) {
+  ReplayConfig c = small(8, 8);
+  DualReplay r(c, 2, 3, 5);
+  for (int k = 0; k < 13; ++k) {
+    r.insert(std::vector<float>{static_cast<float>(k), -1.0f}, key_of(k % 3, 1), k % 4 == 0);
+  }
+  const SampledBatch b = r.sample(4);
+  r.update_td(b, std::vector<float>{0.5f, 2.0f, 1.0f, 3.0f});
+  const std::string bytes = r.save();
+  DualReplay back(c, 2, 3, 99);
+  back.load(bytes, "ckpt");
+  for (PoolId id : {PoolId::kSafe, PoolId::kDanger}) {
+    ASSERT_EQ(back.pool(id).size(), r.pool(id).size());
+    for (size_t s = 0; s < r.pool(id).size(); ++s) {
+      EXPECT_EQ(back.pool(id).payload(s)[0], r.pool(id).payload(s)[0]);
+      EXPECT_DOUBLE_EQ(back.pool(id).priority(s), r.pool(id).priority(s));
+      EXPECT_EQ(back.pool(id).uses(s), r.pool(id).uses(s));
+    }
+  }
+  EXPECT_DOUBLE_EQ(back.danger_similarity(key_of(1, 1)), r.danger_similarity(key_of(1, 1)));
+  // Later inserts behave the same (FIFO position, clock).
+  EXPECT_EQ(back.insert(std::vector<float>{7, 7}, key_of(0, 1), false),
+            r.insert(std::vector<float>{7, 7}, key_of(0, 1), false));
+  DualReplay other(small(16, 8), 2, 3, 1);
+  EXPECT_THROW(other.load(bytes, "ckpt"), UserError);
+  EXPECT_THROW(back.load(bytes.substr(0, bytes.size() / 2), "ckpt"), UserError);
 }
 
 }  // namespace coadm::rl
