@@ -67,8 +67,7 @@ bool Collector::step() {
   const size_t od = static_cast<size_t>(layout_.obs_dim), sd = static_cast<size_t>(layout_.state_dim),
                H = static_cast<size_t>(layout_.hidden), A = sim::kActionDim;
   // Keep the GRU state before acting (stored with the item), then act.
-  std::vector<float>& h_before = obs_before_;  // reuse buffer: n x H per env
-  h_before.assign(hidden_.begin(), hidden_.end());
+  hidden_before_.assign(hidden_.begin(), hidden_.end());
   const bool random = env_steps_ < cfg_.random_steps;
   model_->act(env_.obs(), agents_, hidden_, action_, random ? nullptr : &rng_);
   if (random) {
@@ -82,7 +81,7 @@ bool Collector::step() {
     const auto mo = static_cast<size_t>(m);
     builders_[mo].add_decision(env_.obs().subspan(mo * n * od, n * od), env_.state().subspan(mo * sd, sd),
                                std::span<const float>(alive_).subspan(mo * n, static_cast<size_t>(n)),
-                               std::span<const float>(h_before).subspan(mo * n * H, n * H),
+                               std::span<const float>(hidden_before_).subspan(mo * n * H, n * H),
                                std::span<const float>(action_).subspan(mo * n * A, n * A), chunk_.items);
   }
   env_.step(action_);

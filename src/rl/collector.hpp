@@ -59,7 +59,7 @@ class Collector {
   std::vector<SequenceBuilder> builders_;
   Rng rng_;
   std::vector<int> agents_;
-  std::vector<float> hidden_, action_, alive_, final_alive_, obs_before_, state_before_;
+  std::vector<float> hidden_, hidden_before_, action_, alive_, final_alive_;
   ExperienceChunk chunk_;
   int64_t env_steps_ = 0, steps_in_chunk_ = 0, since_poll_ = 0;
 };

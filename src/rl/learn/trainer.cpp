@@ -44,7 +44,7 @@ const char* kLogHeader =
     "replay_safe,replay_danger,policy_lag";
 const char* kEvalHeader =
     "wall_s,env_steps,episodes,updates,eval_episodes,success_rate,uav_done_rate,crash_rate,"
-    "return_mean,completion_time_s,vssim";
+    "return_mean,completion_time_s,vssim,extra_distance_m,curvature_inv_m";
 
 SequenceLayout make_layout(const TrainConfig& c, const sim::WorldConfig& world) {
   sim::World w(world, 1);
@@ -87,8 +87,8 @@ EvalResult evaluate_actor(const ActorModel& model, const sim::WorldConfig& world
                           uint64_t seed0) {
   EvalResult r;
   r.episodes = episodes;
-  double ct_sum = 0, vs_sum = 0;
-  int ct_n = 0, vs_n = 0, uavs = 0, done = 0, crashed = 0, success = 0;
+  double ct_sum = 0, vs_sum = 0, ext_sum = 0, cur_sum = 0;
+  int ct_n = 0, vs_n = 0, cur_n = 0, uavs = 0, done = 0, crashed = 0, success = 0;
   double ret = 0;
   for (int e = 0; e < episodes; ++e) {
     sim::World w(world, seed0);
@@ -107,7 +107,12 @@ EvalResult evaluate_actor(const ActorModel& model, const sim::WorldConfig& world
     crashed += m.uavs_crashed;
     success += m.success;
     ret += episode_return / m.n_uav;
-    if (m.success && std::isfinite(m.completion_time_s)) ct_sum += m.completion_time_s, ++ct_n;
+    if (m.success && std::isfinite(m.completion_time_s)) {
+      ct_sum += m.completion_time_s;
+      ext_sum += m.extra_distance_m;
+      ++ct_n;
+    }
+    if (std::isfinite(m.curvature_mean_inv_m)) cur_sum += m.curvature_mean_inv_m, ++cur_n;
     if (std::isfinite(m.vssim)) vs_sum += m.vssim, ++vs_n;
   }
   r.success_rate = static_cast<double>(success) / episodes;
@@ -116,6 +121,8 @@ EvalResult evaluate_actor(const ActorModel& model, const sim::WorldConfig& world
   r.return_mean = ret / episodes;
   r.completion_time_s = ct_n ? ct_sum / ct_n : std::nan("");
   r.vssim = vs_n ? vs_sum / vs_n : std::nan("");
+  r.extra_distance_m = ct_n ? ext_sum / ct_n : std::nan("");
+  r.curvature_inv_m = cur_n ? cur_sum / cur_n : std::nan("");
   return r;
 }
 
@@ -296,9 +303,10 @@ void Job::run_eval(double wall_s) {
   ++c_.evals;
   summary_.evals.push_back(r);
   std::ofstream f(dir_ / "eval.csv", std::ios::app);
-  f << fmt::format("{:.2f},{},{},{},{},{},{},{},{},{},{}\n", wall_s, c_.env_steps, c_.episodes,
+  f << fmt::format("{:.2f},{},{},{},{},{},{},{},{},{},{},{},{}\n", wall_s, c_.env_steps, c_.episodes,
                    learner_.updates(), r.episodes, num(r.success_rate), num(r.uav_done_rate),
-                   num(r.crash_rate), num(r.return_mean), num(r.completion_time_s), num(r.vssim));
+                   num(r.crash_rate), num(r.return_mean), num(r.completion_time_s), num(r.vssim),
+                   num(r.extra_distance_m), num(r.curvature_inv_m));
 }
 
 void Job::write_checkpoint() {

@@ -8,7 +8,8 @@
 //   train_log.csv     one row every log_every_s: rates, episode statistics,
 //                     losses, temperature, replay sizes
 //   eval.csv          one row per evaluation (deterministic actor, fixed
-//                     validation seeds 1000001..): success, crashes, return, CT, VSSIM
+//                     validation seeds 1000001..): success, crashes, return, CT,
+//                     extra distance, curvature, VSSIM (the harness's metrics)
 //   checkpoint.bin    networks, optimizers, temperatures, normalizers,
 //                     counters and, with save_replay, the experience pool
 //                     (atomic write, every checkpoint_every_s and at the end)
@@ -51,6 +52,8 @@ struct EvalResult {
   double return_mean = 0;     // mean over UAVs and episodes of the summed reward
   double completion_time_s = 0;  // mean over successful episodes (NaN if none)
   double vssim = 0;           // mean (NaN if undefined)
+  double extra_distance_m = 0;   // Eq. 15 swarm sum, mean over successful episodes (NaN if none)
+  double curvature_inv_m = 0;    // mean Menger curvature, mean over episodes
 };
 
 struct TrainSummary {
