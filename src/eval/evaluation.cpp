@@ -145,11 +145,6 @@ void validate_spec(const EvalSpec& s) {
   for (const auto& m : s.methods) {
     if (!seen.insert(m).second) throw UserError("--method lists '" + m + "' twice");
     methods().find(m);  // throws for unknown methods
-    MethodArgs a;
-    a.policy_file = s.policy_file;
-    const auto p = s.params.find(m);
-    if (p != s.params.end()) a.params_file = p->second;
-    methods().make(m, a);  // files readable, parameters valid
   }
   for (const auto& [m, f] : s.params) {
     if (!seen.count(m)) throw UserError("--params given for '" + m + "', which is not evaluated");
@@ -159,6 +154,17 @@ void validate_spec(const EvalSpec& s) {
       if (n < 0) throw UserError(fmt::format("--obstacles: negative count {}", n));
       const sim::WorldConfig c = sim::resolve_world_config(a, s.scenario, n);
       sim::generate_scenario(c, s.seed);  // obstacles placeable at all
+      // Every method builds for this airframe and accepts its world (files
+      // readable, parameters valid, a learned actor of the right airframe and
+      // observation size) before anything runs.
+      const sim::World w(c, s.seed);
+      for (const auto& m : s.methods) {
+        MethodArgs args;
+        args.airframe = c.airframe.type;
+        args.policy_file = s.policy_file;
+        if (auto p = s.params.find(m); p != s.params.end()) args.params_file = p->second;
+        methods().make(m, args)->configure(w.policy_spec());
+      }
     }
   }
 }

@@ -48,11 +48,15 @@ TEST(Registry, KnowsEveryBuiltInMethodAndNamesUnknownOnes) {
     EXPECT_TRUE(methods().contains(m)) << m;
     EXPECT_NE(methods().make(m, {}), nullptr) << m;
   }
+  // The learned method is registered and needs its actor file.
+  ASSERT_TRUE(methods().contains("coadm"));
+  EXPECT_TRUE(methods().find("coadm").needs_policy_file);
   try {
-    methods().find("coadm");
+    methods().find("qmix-nonexistent");
     FAIL();
   } catch (const UserError& e) {
-    EXPECT_NE(std::string(e.what()).find("unknown method 'coadm' (available: apfcp"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("unknown method 'qmix-nonexistent' (available: apfcp"),
+              std::string::npos)
         << e.what();
   }
 }
