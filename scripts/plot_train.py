@@ -39,10 +39,10 @@ def main():
     fig, ax = plt.subplots(2, 3, figsize=(15, 8))
     a = ax[0][0]
     if log:
-        a.plot(col(log, "env_steps"), col(log, "success_rate"), label="training episodes (last 100)")
+        a.plot(col(log, "env_steps"), col(log, "success_rate"), color="C0", label="training episodes (last 100)")
     if ev:
-        a.plot(col(ev, "env_steps"), col(ev, "success_rate"), "o-", label="evaluation (swarm)")
-        a.plot(col(ev, "env_steps"), col(ev, "uav_done_rate"), "s--", label="evaluation (UAVs at goal)")
+        a.plot(col(ev, "env_steps"), col(ev, "success_rate"), "o-", color="C1", label="evaluation (swarm)")
+        a.plot(col(ev, "env_steps"), col(ev, "uav_done_rate"), "s--", color="C2", label="evaluation (UAVs at goal)")
     a.set_xlabel("world decisions")
     a.set_ylabel("success rate")
     a.set_ylim(-0.02, 1.02)
@@ -50,9 +50,11 @@ def main():
     a.set_title("success")
     a = ax[0][1]
     if ev:
-        a.plot([w / 60 for w in col(ev, "wall_s")], col(ev, "success_rate"), "o-", label="evaluation")
+        a.plot([w / 60 for w in col(ev, "wall_s")], col(ev, "success_rate"), "o-", color="C1", label="evaluation (swarm)")
+        a.plot([w / 60 for w in col(ev, "wall_s")], col(ev, "uav_done_rate"), "s--", color="C2",
+               label="evaluation (UAVs at goal)")
     if log:
-        a.plot([w / 60 for w in col(log, "wall_s")], col(log, "success_rate"), label="training")
+        a.plot([w / 60 for w in col(log, "wall_s")], col(log, "success_rate"), color="C0", label="training")
     a.set_xlabel("wall time [min]")
     a.set_ylabel("success rate")
     a.set_ylim(-0.02, 1.02)
@@ -60,9 +62,9 @@ def main():
     a.set_title("success against wall time")
     a = ax[0][2]
     if log:
-        a.plot(col(log, "env_steps"), col(log, "return_mean"), label="training")
+        a.plot(col(log, "env_steps"), col(log, "return_mean"), color="C0", label="training")
     if ev:
-        a.plot(col(ev, "env_steps"), col(ev, "return_mean"), "o-", label="evaluation")
+        a.plot(col(ev, "env_steps"), col(ev, "return_mean"), "o-", color="C1", label="evaluation")
     a.set_xlabel("world decisions")
     a.set_ylabel("return per UAV")
     a.legend(fontsize=8)
