@@ -155,12 +155,13 @@ TEST(Coadm, EvalAndMetricsRejectBadInput) {
 TEST(Coadm, TrainSmokeThenEvalTheActorBesideTheBaselines) {
   const fs::path out = tmpdir("train");
   const std::string cfg = std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-multirotor.yaml";
-  const Result r = run("train --config " + cfg + " --preset smoke --obstacles 10 --envs 2 --no-plots --out " +
+  const Result r = run("train --config " + cfg + " --preset smoke --obstacles 10 --envs 2 --out " +
                        out.string());
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("final evaluation"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("steps/s"), std::string::npos) << r.output;  // the progress line
   ASSERT_TRUE(fs::exists(out / "actor.pt"));
+  EXPECT_GT(fs::file_size(out / "learning_curves.png"), 10000u);
   // Second start without --resume: refused, exit 2.
   const Result again = run("train --config " + cfg + " --preset smoke --out " + out.string());
   EXPECT_EQ(again.code, 2) << again.output;
