@@ -343,7 +343,10 @@ void Learner::load(const std::string& bytes, const std::string& origin) {
     if (!shape.to(torch::kCPU).equal(want)) {
       auto str = [](const torch::Tensor& t) {
         std::string r;
-        for (int64_t k = 0; k < t.numel(); ++k) r += (k ? "," : "") + std::to_string(t[k].item<int64_t>());
+        for (int64_t k = 0; k < t.numel(); ++k) {
+          if (k > 0) r += ',';
+          r += std::to_string(t[k].item<int64_t>());
+        }
         return r;
       };
       throw UserError(origin + ": learner state has shape (obs, state, agents, hidden, action, critic, "
