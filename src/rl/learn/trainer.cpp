@@ -493,10 +493,12 @@ TrainSummary Job::run() {
         const double session_s = std::chrono::duration<double>(now - start_).count();
         progress.update(by_time ? static_cast<uint64_t>(w - wall0)
                                 : static_cast<uint64_t>(std::max<int64_t>(0, c_.env_steps - start_steps)),
-                        fmt::format("{}steps {:.0f}/s  upd {} ({:.1f}/s)  ep {}  succ {:.0f}%  ret {:.1f}  "
+                        fmt::format("{}upd {} ({:.1f}/s)  ep {}  succ {:.0f}%  ret {:.1f}  "
                                     "Lq {:.3g}  Lpi {:.3g}  alpha {:.3f}",
-                                    by_time ? fmt::format("{} ", c_.env_steps) : "",
-                                    static_cast<double>(c_.env_steps - start_steps) / std::max(1e-3, session_s),
+                                    by_time ? fmt::format("steps {} ({:.0f}/s)  ", c_.env_steps,
+                                                          static_cast<double>(c_.env_steps - start_steps) /
+                                                              std::max(1e-3, session_s))
+                                            : "",
                                     learner_.updates(),
                                     static_cast<double>(learner_.updates() - start_updates) / std::max(1e-3, session_s),
                                     c_.episodes, 100.0 * succ / nr, ret / nr, last_.critic_loss,
