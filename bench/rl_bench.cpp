@@ -14,6 +14,7 @@
 #include "rl/learn/learner.hpp"
 #include "sim/config.hpp"
 #include "sim/world.hpp"
+#include "support/rl_items.hpp"
 
 using namespace coadm;
 
@@ -34,23 +35,6 @@ rl::SequenceLayout full_layout(int n) {
   return L;
 }
 
-std::vector<float> random_items(const rl::SequenceLayout& L, int count, Rng& rng) {
-  std::vector<float> items(static_cast<size_t>(count) * L.size());
-  for (float& x : items) x = static_cast<float>(rng.normal() * 0.5);
-  for (int s = 0; s < count; ++s) {
-    float* it = items.data() + static_cast<size_t>(s) * L.size();
-    for (int f = 0; f < L.frames(); ++f) {
-      float* fr = it + L.frame_begin(f);
-      for (int k = 0; k < L.n * L.action_dim; ++k) fr[L.action_off() + static_cast<size_t>(k)] = std::tanh(fr[L.action_off() + static_cast<size_t>(k)]);
-      for (int i = 0; i < L.n; ++i) fr[L.alive_off() + static_cast<size_t>(i)] = 1.0f;
-      fr[L.frame_ok_off()] = 1.0f;
-      fr[L.step_ok_off()] = f + 1 < L.frames() ? 1.0f : 0.0f;
-      fr[L.terminal_off()] = 0.0f;
-    }
-  }
-  return items;
-}
-
 void BM_LearnerUpdate(benchmark::State& state) {
   mallopt(M_MMAP_THRESHOLD, 32 << 20);
   mallopt(M_TRIM_THRESHOLD, 256 << 20);
@@ -59,9 +43,8 @@ void BM_LearnerUpdate(benchmark::State& state) {
   rl::LearnerConfig cfg;
   cfg.threads = static_cast<int>(state.range(1));
   rl::Learner learner(cfg, L);
-  Rng rng(3);
   const int S = 256 / L.length;
-  const std::vector<float> items = random_items(L, S, rng);
+  const std::vector<float> items = coadm::testing::well_formed_items(L, S, 3, 0.5, /*terminals=*/false);
   const std::vector<float> w(static_cast<size_t>(S), 1.0f);
   std::vector<float> td(static_cast<size_t>(S));
   rl::RunningNormalizer on(static_cast<size_t>(L.obs_dim)), sn(static_cast<size_t>(L.state_dim));

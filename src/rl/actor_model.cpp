@@ -106,11 +106,11 @@ void ActorModel::forward(std::span<const float> obs, std::span<const int> agents
 
 void ActorModel::act(std::span<const float> obs, std::span<const int> agents,
                      std::span<float> hidden, std::span<float> action, Rng* rng) const {
-  std::vector<float> ls(action.size());
-  forward(obs, agents, hidden, action, ls);
+  log_std_.resize(action.size());  // no allocation once sized
+  forward(obs, agents, hidden, action, log_std_);
   for (size_t k = 0; k < action.size(); ++k) {
     float u = action[k];
-    if (rng) u += std::exp(ls[k]) * static_cast<float>(rng->normal());
+    if (rng) u += std::exp(log_std_[k]) * static_cast<float>(rng->normal());
     action[k] = std::tanh(u);
   }
 }

@@ -88,6 +88,7 @@ class ActorModel {
               *b_ih_ = nullptr, *b_hh_ = nullptr, *w_out_ = nullptr, *b_out_ = nullptr;
   // Scratch (mutable: forward is logically const, not thread-safe per model).
   mutable RowMatrix z_, x_, gi_, gh_, y_;
+  mutable std::vector<float> log_std_;
 };
 
 // The actor as a decentralized sim::Policy (one UAV per act(), its GRU state
@@ -100,7 +101,6 @@ class ActorPolicy : public sim::Policy {
   int recurrent_size() const override { return model_.shape().hidden; }
   void act(const sim::Observation& obs, std::span<float> recurrent,
            std::span<float> action) override;
-  const ActorModel& model() const { return model_; }
 
  private:
   ActorModel model_;

@@ -42,8 +42,6 @@ class Collector {
   // One VecEnv step for all worlds (the first call waits for a policy).
   // Returns false when the transport is closed.
   bool step();
-  const SequenceLayout& layout() const { return layout_; }
-  int64_t env_steps() const { return env_steps_; }  // VecEnv steps (x num_envs world decisions)
   uint64_t policy_version() const { return model_ ? model_->version : 0; }
 
  private:
@@ -61,7 +59,8 @@ class Collector {
   std::vector<int> agents_;
   std::vector<float> hidden_, hidden_before_, action_, alive_, final_alive_;
   ExperienceChunk chunk_;
-  int64_t env_steps_ = 0, steps_in_chunk_ = 0, since_poll_ = 0;
+  int64_t env_steps_ = 0,  // VecEnv steps (x num_envs world decisions)
+          steps_in_chunk_ = 0, since_poll_ = 0;
 };
 
 }  // namespace coadm::rl

@@ -91,7 +91,6 @@ class SequenceBuilder {
                    bool episode_end, std::span<const float> final_obs,
                    std::span<const float> final_state, std::span<const float> final_alive,
                    SequenceItems& out);
-  const SequenceLayout& layout() const { return layout_; }
 
  private:
   struct Frame {

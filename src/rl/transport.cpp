@@ -47,11 +47,6 @@ void InProcessTransport::close() {
   has_policy_.notify_all();
 }
 
-bool InProcessTransport::closed() const {
-  std::lock_guard lock(mu_);
-  return closed_;
-}
-
 size_t InProcessTransport::queued() const {
   std::lock_guard lock(mu_);
   return queue_.size();

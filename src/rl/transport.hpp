@@ -83,7 +83,6 @@ class InProcessTransport final : public ExperienceSink,
   void publish(PolicySnapshot snapshot) override;
   // Wakes every waiter; push then returns false, pop drains what is left.
   void close();
-  bool closed() const;
   size_t queued() const;
 
  private:

@@ -48,7 +48,7 @@ struct Learner::Impl {
   std::unique_ptr<torch::optim::Adam> actor_opt, critic_opt, alpha_opt;
   std::vector<torch::Tensor> critic_params;
   // Host staging buffers (reused between updates).
-  std::vector<float> obs, state, act, rew, alive, frame_ok, step_ok, term, h0, raw;
+  std::vector<float> obs, state, act, rew, alive, frame_ok, step_ok, term, h0, isw;
 
   Impl(const LearnerConfig& c, const SequenceLayout& l) : cfg(c), L(l), dev(pick_device(c.device)) {
     torch::manual_seed(c.seed);
@@ -63,25 +63,32 @@ struct Learner::Impl {
     m2 = Mixer(n, sd, c.qmix_hidden);
     m1t = Mixer(n, sd, c.qmix_hidden);
     m2t = Mixer(n, sd, c.qmix_hidden);
-    for (torch::nn::Module* m : std::initializer_list<torch::nn::Module*>{
-             actor.get(), q1.get(), q2.get(), q1t.get(), q2t.get(), m1.get(), m2.get(), m1t.get(), m2t.get()}) {
-      m->to(dev);
-    }
-    copy_params(*q1t, *q1);
-    copy_params(*q2t, *q2);
-    copy_params(*m1t, *m1);
-    copy_params(*m2t, *m2);
-    for (torch::nn::Module* m : std::initializer_list<torch::nn::Module*>{q1t.get(), q2t.get(), m1t.get(), m2t.get()}) {
-      set_requires_grad(*m, false);
+    for (const auto& [key, m] : modules()) m->to(dev);
+    for (const auto& [target, source] : targets()) {
+      copy_params(*target, *source);
+      set_requires_grad(*target, false);
     }
     log_alpha = torch::full({n}, std::log(c.initial_alpha), torch::TensorOptions().device(dev)).requires_grad_(true);
     actor_opt = std::make_unique<torch::optim::Adam>(actor->parameters(), torch::optim::AdamOptions(c.actor_lr));
-    for (torch::nn::Module* m : std::initializer_list<torch::nn::Module*>{q1.get(), q2.get(), m1.get(), m2.get()}) {
-      for (auto& p : m->parameters()) critic_params.push_back(p);
+    for (const auto& [target, source] : targets()) {
+      for (auto& p : source->parameters()) critic_params.push_back(p);
     }
     critic_opt = std::make_unique<torch::optim::Adam>(critic_params, torch::optim::AdamOptions(c.critic_lr));
     alpha_opt = std::make_unique<torch::optim::Adam>(std::vector<torch::Tensor>{log_alpha},
                                                      torch::optim::AdamOptions(c.alpha_lr));
+  }
+
+  // Every module and optimizer under its archive key (checkpoints), and the
+  // (target, online) pairs of the soft updates.
+  std::vector<std::pair<const char*, torch::nn::Module*>> modules() {
+    return {{"actor", actor.get()}, {"q1", q1.get()}, {"q2", q2.get()}, {"q1t", q1t.get()}, {"q2t", q2t.get()},
+            {"m1", m1.get()},       {"m2", m2.get()}, {"m1t", m1t.get()}, {"m2t", m2t.get()}};
+  }
+  std::vector<std::pair<const char*, torch::optim::Optimizer*>> optimizers() {
+    return {{"actor_opt", actor_opt.get()}, {"critic_opt", critic_opt.get()}, {"alpha_opt", alpha_opt.get()}};
+  }
+  std::vector<std::pair<torch::nn::Module*, torch::nn::Module*>> targets() {
+    return {{q1t.get(), q1.get()}, {q2t.get(), q2.get()}, {m1t.get(), m1.get()}, {m2t.get(), m2.get()}};
   }
 
   torch::Tensor tensor(std::vector<float>& v, std::vector<int64_t> shape) {
@@ -143,7 +150,7 @@ UpdateStats Learner::update(std::span<const float> items, std::span<const float>
       I.term[ts] = f[L.terminal_off()];
     }
   }
-  std::vector<float> w(weights.begin(), weights.end());
+  I.isw.assign(weights.begin(), weights.end());
   torch::Tensor obs = I.tensor(I.obs, {T, S * n, od});
   torch::Tensor state = I.tensor(I.state, {T, S, sd});
   torch::Tensor act = I.tensor(I.act, {T, S * n, A});
@@ -153,7 +160,7 @@ UpdateStats Learner::update(std::span<const float> items, std::span<const float>
   torch::Tensor step_ok = I.tensor(I.step_ok, {T, S});
   torch::Tensor term = I.tensor(I.term, {T, S});
   torch::Tensor h = I.tensor(I.h0, {S * n, H});
-  torch::Tensor isw = I.tensor(w, {1, S});
+  torch::Tensor isw = I.tensor(I.isw, {1, S});
   torch::Tensor ids = torch::arange(n, torch::TensorOptions().dtype(torch::kInt64).device(I.dev)).repeat({S});
 
   // ---- actor unroll: burn-in without gradients, then K + 1 frames ----
@@ -264,10 +271,7 @@ UpdateStats Learner::update(std::span<const float> items, std::span<const float>
   I.alpha_opt->step();
 
   // ---- targets, priorities, stats ----
-  soft_update(*I.q1t, *I.q1, I.cfg.tau);
-  soft_update(*I.q2t, *I.q2, I.cfg.tau);
-  soft_update(*I.m1t, *I.m1, I.cfg.tau);
-  soft_update(*I.m2t, *I.m2, I.cfg.tau);
+  for (const auto& [target, source] : I.targets()) soft_update(*target, *source, I.cfg.tau);
   {
     torch::NoGradGuard g;
     const torch::Tensor per = ((qt1.detach() - y).abs() * mask).sum(0) / mask.sum(0).clamp_min(1.0);
@@ -300,28 +304,16 @@ std::string Learner::save() const {
   Impl& I = *impl_;
   torch::serialize::OutputArchive ar;
   ar.write("shape", shape_tensor());
-  auto sub = [&](const char* key, const torch::nn::Module& m) {
+  for (const auto& [key, m] : I.modules()) {
     torch::serialize::OutputArchive a;
-    m.save(a);
+    m->save(a);
     ar.write(key, a);
-  };
-  sub("actor", *I.actor);
-  sub("q1", *I.q1);
-  sub("q2", *I.q2);
-  sub("q1t", *I.q1t);
-  sub("q2t", *I.q2t);
-  sub("m1", *I.m1);
-  sub("m2", *I.m2);
-  sub("m1t", *I.m1t);
-  sub("m2t", *I.m2t);
-  auto opt = [&](const char* key, const torch::optim::Optimizer& o) {
+  }
+  for (const auto& [key, o] : I.optimizers()) {
     torch::serialize::OutputArchive a;
-    o.save(a);
+    o->save(a);
     ar.write(key, a);
-  };
-  opt("actor_opt", *I.actor_opt);
-  opt("critic_opt", *I.critic_opt);
-  opt("alpha_opt", *I.alpha_opt);
+  }
   ar.write("log_alpha", I.log_alpha.detach());
   ar.write("updates", torch::tensor(static_cast<int64_t>(updates_)));
   ar.write("skipped", torch::tensor(static_cast<int64_t>(skipped_)));
@@ -352,28 +344,16 @@ void Learner::load(const std::string& bytes, const std::string& origin) {
       throw UserError(origin + ": learner state has shape (obs, state, agents, hidden, action, critic, "
                       "mixer) = (" + str(shape.to(torch::kCPU)) + "), this configuration needs (" + str(want) + ")");
     }
-    auto sub = [&](const char* key, torch::nn::Module& m) {
+    for (const auto& [key, m] : I.modules()) {
       torch::serialize::InputArchive a;
       ar.read(key, a);
-      m.load(a);
-    };
-    sub("actor", *I.actor);
-    sub("q1", *I.q1);
-    sub("q2", *I.q2);
-    sub("q1t", *I.q1t);
-    sub("q2t", *I.q2t);
-    sub("m1", *I.m1);
-    sub("m2", *I.m2);
-    sub("m1t", *I.m1t);
-    sub("m2t", *I.m2t);
-    auto opt = [&](const char* key, torch::optim::Optimizer& o) {
+      m->load(a);
+    }
+    for (const auto& [key, o] : I.optimizers()) {
       torch::serialize::InputArchive a;
       ar.read(key, a);
-      o.load(a);
-    };
-    opt("actor_opt", *I.actor_opt);
-    opt("critic_opt", *I.critic_opt);
-    opt("alpha_opt", *I.alpha_opt);
+      o->load(a);
+    }
     torch::Tensor la, up, sk;
     ar.read("log_alpha", la);
     if (la.numel() != I.log_alpha.numel()) throw UserError(origin + ": temperature count differs");

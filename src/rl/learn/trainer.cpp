@@ -1,5 +1,6 @@
 #include "rl/learn/trainer.hpp"
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <deque>
@@ -200,6 +201,16 @@ class Job {
   void load_checkpoint();
   void write_log_row(double wall, double steps_rate, double upd_rate);
   void run_eval(double wall);
+  // Success rate, mean return and crashed share of the recent training
+  // episodes (NaN before the first one ends).
+  std::array<double, 3> recent_means() const {
+    std::array<double, 3> m{0, 0, 0};
+    for (const auto& r : recent_) {
+      for (size_t k = 0; k < 3; ++k) m[k] += r[k];
+    }
+    for (double& x : m) x = recent_.empty() ? std::nan("") : x / static_cast<double>(recent_.size());
+    return m;
+  }
   double wall() const {
     return c_.wall_s + std::chrono::duration<double>(Clock::now() - start_).count();
   }
@@ -280,15 +291,13 @@ void Job::learn_once() {
 }
 
 void Job::write_log_row(double wall_s, double steps_rate, double upd_rate) {
-  double succ = 0, ret = 0, crash = 0;
-  for (const auto& r : recent_) succ += r[0], ret += r[1], crash += r[2];
-  const double nr = recent_.empty() ? std::nan("") : static_cast<double>(recent_.size());
+  const std::array<double, 3> recent = recent_means();
   double m[7];
   for (int k = 0; k < 7; ++k) m[k] = loss_n_ ? loss_acc_[k] / loss_n_ : std::nan("");
   std::ofstream f(dir_ / "train_log.csv", std::ios::app);
   f << fmt::format("{:.2f},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", wall_s,
                    c_.env_steps, c_.episodes, learner_.updates(), learner_.skipped(), num(steps_rate),
-                   num(upd_rate), num(succ / nr), num(ret / nr), num(crash / nr), num(m[0]), num(m[1]),
+                   num(upd_rate), num(recent[0]), num(recent[1]), num(recent[2]), num(m[0]), num(m[1]),
                    num(m[2]), num(m[3]), num(m[4]), num(m[5]), num(m[6]),
                    replay_.pool(PoolId::kSafe).size(), replay_.pool(PoolId::kDanger).size(),
                    learner_.updates() - collected_version_);
@@ -442,7 +451,7 @@ TrainSummary Job::run() {
                     static_cast<uint64_t>(by_time ? std::max(1.0, cfg_.max_minutes * 60.0 - wall0)
                                                   : static_cast<double>(std::max<int64_t>(1, budget - start_steps))),
                     by_time ? "s" : "steps", run_.progress ? stderr : nullptr);
-  auto last_log = Clock::now(), last_ckpt = Clock::now();
+  auto last_log = Clock::now(), last_ckpt = Clock::now(), last_progress = Clock::now();
   int64_t log_steps = c_.env_steps;
   uint64_t log_updates = learner_.updates();
   std::string stop_reason;
@@ -483,17 +492,13 @@ TrainSummary Job::run() {
         write_checkpoint();
         last_ckpt = now;
       }
-      if (run_.progress) {
-        double succ = 0, ret = 0;
-        for (const auto& r : recent_) succ += r[0], ret += r[1];
-        const double nr = std::max<size_t>(1, recent_.size());
-        const auto a = learner_.alphas();
-        double am = 0;
-        for (double x : a) am += x;
+      if (run_.progress && (now - last_progress > std::chrono::milliseconds(250) || !stop_reason.empty())) {
+        last_progress = now;
+        const std::array<double, 3> recent = recent_means();
         const double session_s = std::chrono::duration<double>(now - start_).count();
         progress.update(by_time ? static_cast<uint64_t>(w - wall0)
                                 : static_cast<uint64_t>(std::max<int64_t>(0, c_.env_steps - start_steps)),
-                        fmt::format("{}upd {} ({:.1f}/s)  ep {}  succ {:.0f}%  ret {:.1f}  "
+                        fmt::format("{}upd {} ({:.1f}/s)  ep {}  succ {}  ret {}  "
                                     "Lq {:.3g}  Lpi {:.3g}  alpha {:.3f}",
                                     by_time ? fmt::format("steps {} ({:.0f}/s)  ", c_.env_steps,
                                                           static_cast<double>(c_.env_steps - start_steps) /
@@ -501,8 +506,11 @@ TrainSummary Job::run() {
                                             : "",
                                     learner_.updates(),
                                     static_cast<double>(learner_.updates() - start_updates) / std::max(1e-3, session_s),
-                                    c_.episodes, 100.0 * succ / nr, ret / nr, last_.critic_loss,
-                                    last_.actor_loss, am / std::max<size_t>(1, a.size())));
+                                    c_.episodes,
+                                    std::isfinite(recent[0]) ? fmt::format("{:.0f}%", 100.0 * recent[0]) : "-",
+                                    std::isfinite(recent[1]) ? fmt::format("{:.1f}", recent[1]) : "-",
+                                    last_.critic_loss,
+                                    last_.actor_loss, last_.alpha_mean));
       }
       if (!stop_reason.empty()) break;
     }

@@ -10,6 +10,7 @@
 #include "core/error.hpp"
 #include "core/rng.hpp"
 #include "rl/nets/nets.hpp"
+#include "support/rl_items.hpp"
 
 namespace coadm::rl {
 
@@ -28,32 +29,12 @@ SequenceLayout layout(int obs_dim = 12) {
   return L;
 }
 
-// Random but well-formed items: everyone alive, all frames real, a
-// terminal at the last loss frame of every other item.
-std::vector<float> items(const SequenceLayout& L, int count, uint64_t seed) {
-  Rng rng(seed);
-  std::vector<float> v(static_cast<size_t>(count) * L.size());
-  for (float& x : v) x = static_cast<float>(rng.normal());
-  for (int s = 0; s < count; ++s) {
-    float* it = v.data() + static_cast<size_t>(s) * L.size();
-    for (int f = 0; f < L.frames(); ++f) {
-      float* fr = it + L.frame_begin(f);
-      for (int k = 0; k < L.n * L.action_dim; ++k) fr[L.action_off() + static_cast<size_t>(k)] = std::tanh(fr[L.action_off() + static_cast<size_t>(k)]);
-      for (int i = 0; i < L.n; ++i) fr[L.alive_off() + static_cast<size_t>(i)] = 1.0f;
-      fr[L.frame_ok_off()] = 1.0f;
-      fr[L.step_ok_off()] = f + 1 < L.frames() ? 1.0f : 0.0f;
-      fr[L.terminal_off()] = (s % 2 == 0 && f == L.frames() - 2) ? 1.0f : 0.0f;
-    }
-  }
-  return v;
-}
-
 struct Fixture {
   SequenceLayout L;
   std::vector<float> batch, w, td;
   RunningNormalizer on, sn;
   explicit Fixture(const SequenceLayout& l, int count = 8)
-      : L(l), batch(items(l, count, 9)), w(static_cast<size_t>(count), 1.0f), td(static_cast<size_t>(count)),
+      : L(l), batch(testing::well_formed_items(l, count, 9, 1.0, /*terminals=*/true)), w(static_cast<size_t>(count), 1.0f), td(static_cast<size_t>(count)),
         on(static_cast<size_t>(l.obs_dim)), sn(static_cast<size_t>(l.state_dim)) {}
 };
 
