@@ -26,6 +26,16 @@ find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
 find_package(NLopt REQUIRED)
 find_package(Torch REQUIRED)
+# GLPK (Debian libglpk-dev): the reference LP solver that the credit-allocation
+# tests and benchmark check the Lagrangian decomposition against (not linked into
+# the libraries).
+if(COADM_BUILD_TESTS OR COADM_BUILD_BENCH)
+  find_path(GLPK_INCLUDE_DIR glpk.h REQUIRED)
+  find_library(GLPK_LIBRARY glpk REQUIRED)
+  add_library(GLPK::GLPK UNKNOWN IMPORTED)
+  set_target_properties(GLPK::GLPK PROPERTIES IMPORTED_LOCATION ${GLPK_LIBRARY}
+                        INTERFACE_INCLUDE_DIRECTORIES ${GLPK_INCLUDE_DIR})
+endif()
 
 include(cmake/coadm.cmake)
 

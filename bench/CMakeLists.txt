@@ -30,3 +30,7 @@ if(NOT COADM_ONLY_GEOMETRY)
   target_precompile_headers(rl_bench REUSE_FROM coadm_rl_nets)
   target_include_directories(rl_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # support/rl_items.hpp
 endif()
+if(NOT COADM_ONLY_GEOMETRY)
+  coadm_add_bench(credit_bench.cpp coadm_rl GLPK::GLPK)
+  target_include_directories(credit_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # rl/credit/credit_lp_glpk.hpp
+endif()

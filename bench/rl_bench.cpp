@@ -1,7 +1,9 @@
 // Learner benchmarks (issue 4): learner update, actor inference, collection.
 //   BM_LearnerUpdate/agents/threads: one update on 256 transitions (32 sequences of 8
 //     decisions + 4 burn-in) for 7 agents, full-size observation and state.
-//   BM_ActorInference/B: the deployed (Eigen) actor, one decision for B UAVs.
+//   BM_ActorInference/B: the deployed (torch-free) actor, one decision for B UAVs,
+//     with the vector kernel this CPU gets (ActorModel::kernel(), in the label);
+//     BM_ActorInferencePortable/B: the same with the portable (SSE) kernel.
 //   BM_Collection: collector step of 8 worlds x 7 UAVs (physics, sensing,
 //     rewards, batched inference, sequence building); UAV-decisions/s.
 #include <benchmark/benchmark.h>
@@ -77,8 +79,17 @@ void BM_ActorInference(benchmark::State& state) {
   }
   state.counters["UAV-decisions/s"] =
       benchmark::Counter(static_cast<double>(state.iterations()) * B, benchmark::Counter::kIsRate);
+  state.SetLabel(rl::ActorModel::kernel());
 }
 BENCHMARK(BM_ActorInference)->Arg(1)->Arg(7)->Arg(56)->Unit(benchmark::kMicrosecond);
+
+void BM_ActorInferencePortable(benchmark::State& state) {
+  const std::string chosen = rl::ActorModel::kernel();
+  rl::ActorModel::use_kernel("portable");
+  BM_ActorInference(state);
+  rl::ActorModel::use_kernel(chosen);
+}
+BENCHMARK(BM_ActorInferencePortable)->Arg(7)->Unit(benchmark::kMicrosecond);
 
 // A sink that drops what it gets and a source with one fixed actor.
 struct NullSink : rl::ExperienceSink {

@@ -6,17 +6,14 @@ usage: plot_eval.py OUT_DIR
 Reads OUT_DIR/aggregate.csv (written by `coadm eval`) and writes, per metric,
 OUT_DIR/<metric>.png: one panel per airframe, the metric against the number of
 obstacles, one line per method with 95% confidence bars (drawn where n >= 3).
+A point is drawn only where its mean averages at least one episode (the
+`<metric>_n` column; CT, extra distance, curvature and VSSIM average the
+successful episodes only): n = 0 is left out, never drawn as 0 or NaN, and a
+method with no such point is listed as "(no successful episode)".
 """
 import csv
 import math
 import sys
-import warnings
-
-import matplotlib
-
-matplotlib.use("Agg")
-warnings.filterwarnings("ignore", category=RuntimeWarning)  # all-NaN series (no success)
-import matplotlib.pyplot as plt  # noqa: E402
 
 PLOTS = [
     ("completion_time", "completion_time_s", "task completion time CT [s]", "Completion time (Eq. 14)"),
@@ -30,9 +27,33 @@ PLOTS = [
 def number(s):
     try:
         v = float(s)
-    except ValueError:
+    except (TypeError, ValueError):
         return math.nan
     return v
+
+
+def series(rows, airframe, method, stem):
+    """(x, y, err) of one line: obstacle counts with a mean over n >= 1 episodes.
+
+    Success rate averages all episodes (n = the `episodes` column); every other
+    metric has its own `<stem>_n`. Points with n = 0 or a non-finite mean are
+    skipped; bars are 0 below n = 3 (with n = 2 the t factor, 12.7, draws bars
+    that say nothing and swamp the axis).
+    """
+    pts = [r for r in rows if r["airframe"] == airframe and r["method"] == method]
+    pts.sort(key=lambda r: int(r["obstacles"]))
+    x, y, e = [], [], []
+    for r in pts:
+        if stem == "success_rate":
+            n, mean, ci = number(r.get("episodes")), number(r.get(stem)), 0.0
+        else:
+            n, mean, ci = number(r.get(f"{stem}_n")), number(r.get(f"{stem}_mean")), number(r.get(f"{stem}_ci95"))
+        if not n >= 1 or not math.isfinite(mean):
+            continue
+        x.append(int(r["obstacles"]))
+        y.append(mean)
+        e.append(ci if n >= 3 and math.isfinite(ci) else 0.0)
+    return x, y, e
 
 
 def main():
@@ -44,25 +65,19 @@ def main():
             rows = list(csv.DictReader(f))
     except OSError as e:
         sys.exit(f"error: {e}")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     airframes = sorted({r["airframe"] for r in rows}, key=lambda a: a != "multirotor")
     methods = list(dict.fromkeys(r["method"] for r in rows))
     for name, stem, ylabel, title in PLOTS:
         fig, axes = plt.subplots(1, len(airframes), figsize=(5.5 * len(airframes), 4), squeeze=False)
         for ax, airframe in zip(axes[0], airframes):
             for method in methods:
-                pts = [r for r in rows if r["airframe"] == airframe and r["method"] == method]
-                pts.sort(key=lambda r: int(r["obstacles"]))
-                x = [int(r["obstacles"]) for r in pts]
-                if stem == "success_rate":
-                    y, e = [number(r[stem]) for r in pts], [0.0] * len(pts)
-                else:
-                    y = [number(r[f"{stem}_mean"]) for r in pts]
-                    # 95% bars only from 3 samples on: with n = 2 the t factor
-                    # (12.7) draws bars that say nothing and swamp the axis.
-                    e = [number(r[f"{stem}_ci95"]) if number(r[f"{stem}_n"]) >= 3 else 0.0
-                         for r in pts]
-                e = [0.0 if math.isnan(v) else v for v in e]
-                if all(math.isnan(v) for v in y):
+                x, y, e = series(rows, airframe, method, stem)
+                if not x:
                     ax.plot([], [], marker="o", label=f"{method} (no successful episode)")
                     continue
                 ax.errorbar(x, y, yerr=e, marker="o", capsize=3, label=method)

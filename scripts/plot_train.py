@@ -73,7 +73,15 @@ def main():
                           (ax[1][1], "actor_loss", "actor loss (Eq. 11)")):
         xs = [r["env_steps"] for r in log if math.isfinite(r[key])]
         ys = [r[key] for r in log if math.isfinite(r[key])]
-        a.plot(xs, ys)
+        a.plot(xs, ys, label=key.replace("_", " "))
+        # Extra terms when the run has them: the local credit TD loss beside the
+        # critic loss, the behaviour-cloning loss beside the actor loss.
+        extra = "local_loss" if key == "critic_loss" else "bc_loss"
+        ex = [(r["env_steps"], r[extra]) for r in log
+              if extra in r and math.isfinite(r[extra]) and r[extra] > 0]
+        if ex:
+            a.plot([x for x, _ in ex], [y for _, y in ex], label=extra.replace("_", " "))
+            a.legend(fontsize=8)
         a.set_xlabel("world decisions")
         a.set_title(title)
         if key == "critic_loss" and ys and min(ys) > 0:

@@ -8,6 +8,7 @@
 
 #include "cli/commands.hpp"
 #include "core/error.hpp"
+#include "eval/registry.hpp"
 #include "rl/learn/trainer.hpp"
 #include "rl/train_config.hpp"
 
@@ -77,6 +78,15 @@ void add_train_command(CLI::App& app) {
     run.plots = !o->no_plots;
     run.progress = !o->quiet;
     run.description = fmt::format("coadm train --config {} --preset {}", o->config, o->preset);
+    if (run.cfg.expert != "none") {
+      // The expert planner comes from the evaluation registry (built-in
+      // parameters, configs/planners/*.yaml document them); one per world.
+      const eval::MethodRegistry& registry = eval::methods();
+      registry.find(run.cfg.expert);
+      eval::MethodArgs args;
+      args.airframe = run.world.airframe.type;
+      run.make_expert = [&registry, name = run.cfg.expert, args] { return registry.make(name, args); };
+    }
     g_interrupt = false;
     std::signal(SIGINT, on_sigint);
     const rl::TrainSummary s = rl::train(run, &g_interrupt);

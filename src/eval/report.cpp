@@ -2,11 +2,14 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <map>
+#include <tuple>
+#include <vector>
 
 #include "core/files.hpp"
 #include "eval/evaluation.hpp"
@@ -22,9 +25,17 @@ struct Group {
   std::vector<double> decision_us;
 };
 
+// "mean ± ci95 (n=k)", "mean (n=1)", or "-" where the mean averages no
+// episode (never a number from other episodes, never "nan").
 std::string cell(const metrics::MeanCi& m, int prec) {
   if (m.n == 0 || !std::isfinite(m.mean)) return "-";
-  return fmt::format("{:.{}f} ± {:.{}f}", m.mean, prec, m.ci95, prec);
+  if (m.n == 1) return fmt::format("{:.{}f} (n=1)", m.mean, prec);
+  return fmt::format("{:.{}f} ± {:.{}f} (n={})", m.mean, prec, m.ci95, prec, m.n);
+}
+// A rate with the episodes behind it: "40% (2/5)".
+std::string rate_cell(double rate, int episodes) {
+  return fmt::format("{:.0f}% ({}/{})", 100 * rate, static_cast<int>(std::lround(rate * episodes)),
+                     episodes);
 }
 std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "nan"; }
 
@@ -35,27 +46,42 @@ struct MetricDef {
   const char* unit;
   int prec;
   metrics::MeanCi metrics::AggregateMetrics::*field;
+  bool successful_only;  // averaged over the successful episodes (aggregate_report)
 };
 const MetricDef kMetrics[] = {
     {"Task completion time CT (Eq. 14)", "completion_time_s", "s", 1,
-     &metrics::AggregateMetrics::completion_time_s},
+     &metrics::AggregateMetrics::completion_time_s, true},
     {"Extra flight distance, swarm sum (Eq. 15)", "extra_distance_m", "m", 1,
-     &metrics::AggregateMetrics::extra_distance_m},
+     &metrics::AggregateMetrics::extra_distance_m, true},
     {"Extra flight distance per UAV (Eq. 15)", "extra_distance_per_uav_m", "m", 2,
-     &metrics::AggregateMetrics::extra_distance_per_uav_m},
+     &metrics::AggregateMetrics::extra_distance_per_uav_m, true},
     {"Mean trajectory curvature (Eq. 16)", "curvature_mean_inv_m", "1/m", 4,
-     &metrics::AggregateMetrics::curvature_mean_inv_m},
+     &metrics::AggregateMetrics::curvature_mean_inv_m, true},
     {"Normalized curvature (Eq. 17)", "curvature_normalized_mean", "", 3,
-     &metrics::AggregateMetrics::curvature_normalized_mean},
+     &metrics::AggregateMetrics::curvature_normalized_mean, true},
     {"Formation dissimilarity VSSIM = 1 - SSIM (Eq. 18)", "vssim", "", 4,
-     &metrics::AggregateMetrics::vssim},
-    {"Formation SSIM", "ssim", "", 4, &metrics::AggregateMetrics::ssim},
-    {"Minimum separation", "min_separation_m", "m", 2, &metrics::AggregateMetrics::min_separation_m},
+     &metrics::AggregateMetrics::vssim, true},
+    {"Formation SSIM", "ssim", "", 4, &metrics::AggregateMetrics::ssim, true},
+    {"Minimum separation", "min_separation_m", "m", 2, &metrics::AggregateMetrics::min_separation_m,
+     false},
     {"Formation RMSE to the slots", "formation_rmse_m", "m", 2,
-     &metrics::AggregateMetrics::formation_rmse_m},
+     &metrics::AggregateMetrics::formation_rmse_m, true},
 };
 
 }  // namespace
+
+metrics::AggregateMetrics aggregate_report(const std::vector<metrics::EpisodeMetrics>& eps) {
+  metrics::AggregateMetrics a = metrics::aggregate(eps);  // rates and all-episode means
+  std::vector<metrics::EpisodeMetrics> ok;
+  for (const auto& e : eps) {
+    if (e.success) ok.push_back(e);
+  }
+  const metrics::AggregateMetrics s = metrics::aggregate(ok);
+  for (const MetricDef& d : kMetrics) {
+    if (d.successful_only) a.*(d.field) = s.*(d.field);
+  }
+  return a;
+}
 
 void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
   // Only the rows this spec asks for (an output directory may hold more).
@@ -77,20 +103,20 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
   }
 
   // aggregate.csv: one row per method, airframe, obstacle count.
-  std::string csv = "method,airframe,obstacles,episodes,success_rate,crash_episode_rate";
+  std::string csv = "method,airframe,obstacles,episodes,successes,success_rate,crash_episode_rate";
   for (const char* c : {"obstacle", "uav", "ground", "altitude", "numerical", "timeout"}) {
     csv += std::string(",crash_rate_") + c;
   }
   for (const MetricDef& d : kMetrics) csv += fmt::format(",{0}_mean,{0}_ci95,{0}_n", d.stem);
-  csv += ",decision_us_mean,decision_us_ci95\n";
+  csv += ",decision_us_mean,decision_us_ci95,decision_us_n\n";
   for (const auto& a : s.airframes) {
     for (const auto& m : s.methods) {
       for (int n : s.obstacles) {
         const auto it = groups.find({m, a, n});
         if (it == groups.end()) continue;
-        const metrics::AggregateMetrics ag = metrics::aggregate(it->second.eps);
-        csv += fmt::format("{},{},{},{},{},{}", m, a, n, ag.episodes, num(ag.success_rate),
-                           num(ag.crash_episode_rate));
+        const metrics::AggregateMetrics ag = aggregate_report(it->second.eps);
+        csv += fmt::format("{},{},{},{},{},{},{}", m, a, n, ag.episodes, ag.successes,
+                           num(ag.success_rate), num(ag.crash_episode_rate));
         for (const char* c : {"obstacle", "uav", "ground", "altitude", "numerical", "timeout"}) {
           const auto r = ag.crash_rate.find(c);
           csv += "," + num(r == ag.crash_rate.end() ? 0.0 : r->second);
@@ -100,7 +126,7 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
           csv += fmt::format(",{},{},{}", num(v.mean), num(v.ci95), v.n);
         }
         const metrics::MeanCi us = metrics::mean_ci(it->second.decision_us);
-        csv += fmt::format(",{},{}\n", num(us.mean), num(us.ci95));
+        csv += fmt::format(",{},{},{}\n", num(us.mean), num(us.ci95), us.n);
       }
     }
   }
@@ -116,21 +142,29 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
                     "(identical for every method)\n",
                     s.scenario, fmt::join(s.obstacles, ", "), s.episodes, s.seed,
                     s.seed + static_cast<uint64_t>(s.episodes) - 1);
-  md += "- values are mean ± 95% confidence half-width; CT and extra distance average the "
-        "successful episodes only (n in aggregate.csv)\n\n";
+  md += "- values are mean ± 95% confidence half-width (n = the episodes the mean averages); "
+        "a rate shows its count out of the episodes (k/N); '-': no episode to average\n";
+  md += "- averaged over the successful episodes only: CT (Eq. 14), extra distance (Eq. 15, flown "
+        "minus straight-line distance to the goal slot, which needs a complete path), curvature "
+        "(Eq. 16, 17), VSSIM/SSIM (Eq. 18) and formation RMSE. A failed episode's record is cut "
+        "short and its similarity counts only frames where every UAV still flies, so it would "
+        "score a swarm that crashes early as the best\n";
+  md += "- averaged over all episodes: success and crash rates, minimum separation, decision time\n\n";
 
   md += "## Average formation similarity (Table 5 layout)\n\n";
   md += "VSSIM = 1 - SSIM of the pairwise-distance vectors against the reference formation: closer "
-        "to 0 is better. Averaged over all obstacle counts.\n\n";
+        "to 0 is better. Averaged over the successful episodes of all obstacle counts ('-': the "
+        "method has no successful episode).\n\n";
   md += "| Type | Algorithm | VSSIM | SSIM | success | episodes with a crash | decision time per UAV [us] |\n";
   md += "|---|---|---|---|---|---|---|\n";
   for (const auto& a : s.airframes) {
     for (const auto& m : s.methods) {
       const auto it = overall.find({m, a});
       if (it == overall.end()) continue;
-      const metrics::AggregateMetrics ag = metrics::aggregate(it->second.eps);
-      md += fmt::format("| {} | {} | {} | {} | {:.0f}% | {:.0f}% | {} |\n", a, m, cell(ag.vssim, 3),
-                        cell(ag.ssim, 3), 100 * ag.success_rate, 100 * ag.crash_episode_rate,
+      const metrics::AggregateMetrics ag = aggregate_report(it->second.eps);
+      md += fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", a, m, cell(ag.vssim, 3),
+                        cell(ag.ssim, 3), rate_cell(ag.success_rate, ag.episodes),
+                        rate_cell(ag.crash_episode_rate, ag.episodes),
                         cell(metrics::mean_ci(it->second.decision_us), 1));
     }
   }
@@ -154,7 +188,8 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
   };
   md += "\n## Against the number of obstacles\n";
   per_obstacle_table("Success rate", [](const Group& g) {
-    return fmt::format("{:.0f}%", 100 * metrics::aggregate(g.eps).success_rate);
+    const metrics::AggregateMetrics ag = metrics::aggregate(g.eps);
+    return rate_cell(ag.success_rate, ag.episodes);
   });
   per_obstacle_table("UAVs lost (crashes by cause) or late (timeout), share of all UAVs", [](const Group& g) {
     const metrics::AggregateMetrics ag = metrics::aggregate(g.eps);
@@ -165,8 +200,9 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
     return out.empty() ? std::string("none") : out;
   });
   for (const MetricDef& d : kMetrics) {
-    per_obstacle_table(std::string(d.title) + (d.unit[0] ? fmt::format(" [{}]", d.unit) : ""),
-                       [&](const Group& g) { return cell(metrics::aggregate(g.eps).*(d.field), d.prec); });
+    per_obstacle_table(std::string(d.title) + (d.unit[0] ? fmt::format(" [{}]", d.unit) : "") +
+                           (d.successful_only ? ", successful episodes" : ", all episodes"),
+                       [&](const Group& g) { return cell(aggregate_report(g.eps).*(d.field), d.prec); });
   }
 
   // Plots (Fig. 7-10 layout), drawn by scripts/plot_eval.py.

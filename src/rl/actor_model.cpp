@@ -1,19 +1,165 @@
 #include "rl/actor_model.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
+#include <iterator>
 
 #include "core/error.hpp"
 
 namespace coadm::rl {
 
 namespace {
-using ConstMap = Eigen::Map<const ActorModel::RowMatrix>;
-using Map = Eigen::Map<ActorModel::RowMatrix>;
-using ConstRowVec = Eigen::Map<const Eigen::RowVectorXf>;
 constexpr int kFormat = 1;
+
+// The linear layers, y = b + x wt for B rows: x is B x K, wt K x N row-major
+// (the transposed torch weight), y B x N. Every output is summed as
+//     b[j] + x[0] wt[0][j] + x[1] wt[1][j] + ... + x[K-1] wt[K-1][j]
+// in that order, one lane per output: multiplies and adds lane by lane (on
+// x86-64 never fused: neither kernel enables FMA), so the result is the same
+// bits whatever the batch size, the tiling or the vector width (4 floats
+// with SSE, 8 with AVX2).
+// (Plain typedefs: g++ drops vector_size on a dependent alias template.)
+typedef float Vec4 __attribute__((vector_size(16)));
+typedef float Vec8 __attribute__((vector_size(32)));
+
+// Outputs j0 .. j0 + C*W - 1 of R rows; the R x C accumulators stay in
+// registers and each weight vector is loaded once for the R rows.
+template <class V, int R, int C>
+[[gnu::always_inline]] inline void tile(const float* x, size_t K, const float* wt, const float* b,
+                                        size_t N, float* y, size_t j0) {
+  constexpr size_t W = sizeof(V) / sizeof(float);
+  V acc[R][C];
+  for (int c = 0; c < C; ++c) {
+    V bias;
+    std::memcpy(&bias, b + j0 + c * W, sizeof bias);
+    for (int r = 0; r < R; ++r) acc[r][c] = bias;
+  }
+  const float* w = wt + j0;
+  for (size_t k = 0; k < K; ++k, w += N) {
+    float xs[R];
+    for (int r = 0; r < R; ++r) xs[r] = x[static_cast<size_t>(r) * K + k];
+    for (int c = 0; c < C; ++c) {
+      V wv;
+      std::memcpy(&wv, w + c * W, sizeof wv);
+      for (int r = 0; r < R; ++r) acc[r][c] += xs[r] * wv;
+    }
+  }
+  for (int r = 0; r < R; ++r) {
+    for (int c = 0; c < C; ++c) {
+      std::memcpy(y + static_cast<size_t>(r) * N + j0 + c * W, &acc[r][c], sizeof(V));
+    }
+  }
+}
+
+// All outputs of R rows: wide tiles (enough independent sums to hide the
+// add latency), then one-vector tiles, then scalar outputs.
+template <class V, int R, int C>
+[[gnu::always_inline]] inline void rows(const float* x, size_t K, const float* wt, const float* b,
+                                        size_t N, float* y) {
+  constexpr size_t W = sizeof(V) / sizeof(float);
+  size_t j0 = 0;
+  for (; j0 + C * W <= N; j0 += C * W) tile<V, R, C>(x, K, wt, b, N, y, j0);
+  for (; j0 + W <= N; j0 += W) tile<V, R, 1>(x, K, wt, b, N, y, j0);
+  for (; j0 < N; ++j0) {
+    for (int r = 0; r < R; ++r) {
+      float a = b[j0];
+      for (size_t k = 0; k < K; ++k) a += x[static_cast<size_t>(r) * K + k] * wt[k * N + j0];
+      y[static_cast<size_t>(r) * N + j0] = a;
+    }
+  }
+}
+
+template <class V>
+[[gnu::always_inline]] inline void linear_impl(const float* x, size_t B, size_t K, const float* wt,
+                                               const float* b, size_t N, float* y) {
+  size_t r = 0;
+  for (; r + 4 <= B; r += 4) rows<V, 4, 2>(x + r * K, K, wt, b, N, y + r * N);
+  switch (B - r) {
+    case 3: rows<V, 3, 2>(x + r * K, K, wt, b, N, y + r * N); break;
+    case 2: rows<V, 2, 4>(x + r * K, K, wt, b, N, y + r * N); break;
+    case 1: rows<V, 1, 4>(x + r * K, K, wt, b, N, y + r * N); break;
+    default: break;
+  }
+}
+
+using LinearFn = void (*)(const float*, size_t, size_t, const float*, const float*, size_t, float*);
+
+void linear_portable(const float* x, size_t B, size_t K, const float* wt, const float* b, size_t N,
+                     float* y) {
+  linear_impl<Vec4>(x, B, K, wt, b, N, y);
+}
+
+#if defined(__GNUC__) && defined(__x86_64__)
+#define COADM_ACTOR_AVX2 1
+// AVX2 without FMA: the same lane-wise multiply and add, 8 lanes wide.
+__attribute__((target("avx2"))) void linear_avx2(const float* x, size_t B, size_t K, const float* wt,
+                                                 const float* b, size_t N, float* y) {
+  linear_impl<Vec8>(x, B, K, wt, b, N, y);
+}
+bool has_avx2() {
+  __builtin_cpu_init();  // may run before main (a static initializer's first forward)
+  return __builtin_cpu_supports("avx2") != 0;
+}
+#endif
+bool always() { return true; }
+
+struct Kernel {
+  const char* name;
+  LinearFn fn;
+  bool (*supported)();
+};
+const Kernel kKernels[] = {
+#ifdef COADM_ACTOR_AVX2
+    {"avx2", linear_avx2, has_avx2},
+#endif
+    {"portable", linear_portable, always},
+};
+
+// The kernel in use: the first the CPU supports, unless use_kernel chose.
+std::atomic<const Kernel*>& current_kernel() {
+  static std::atomic<const Kernel*> k{[] {
+    for (const Kernel& c : kKernels) {
+      if (c.supported()) return &c;
+    }
+    return &kKernels[std::size(kKernels) - 1];
+  }()};
+  return k;
+}
+
+void linear(const float* x, size_t B, size_t K, const float* wt, const float* b, size_t N, float* y) {
+  current_kernel().load(std::memory_order_relaxed)->fn(x, B, K, wt, b, N, y);
+}
+
+// dst (cols x rows, row-major) = transpose of src (rows x cols, row-major).
+void transpose_into(const float* src, size_t rows, size_t cols, float* dst) {
+  for (size_t i = 0; i < rows; ++i) {
+    for (size_t j = 0; j < cols; ++j) dst[j * rows + i] = src[i * cols + j];
+  }
+}
+
 }  // namespace
+
+const char* ActorModel::kernel() { return current_kernel().load()->name; }
+
+bool ActorModel::use_kernel(const std::string& name) {
+  for (const Kernel& c : kKernels) {
+    if (name == c.name && c.supported()) {
+      current_kernel().store(&c);
+      return true;
+    }
+  }
+  return false;
+}
+
+std::vector<std::string> ActorModel::kernels() {
+  std::vector<std::string> out;
+  for (const Kernel& c : kKernels) {
+    if (c.supported()) out.emplace_back(c.name);
+  }
+  return out;
+}
 
 size_t ActorShape::parameter_count() const {
   const size_t in = static_cast<size_t>(obs_dim + n_agents), h = static_cast<size_t>(hidden),
@@ -21,27 +167,44 @@ size_t ActorShape::parameter_count() const {
   return h * in + h + 2 * (3 * h * h) + 2 * (3 * h) + 2 * a * h + 2 * a;
 }
 
+ActorModel::Layout ActorModel::layout_of(const ActorShape& s) {
+  const size_t in = static_cast<size_t>(s.obs_dim + s.n_agents), h = static_cast<size_t>(s.hidden),
+               a = static_cast<size_t>(s.action_dim);
+  Layout L;
+  // params_: torch order (weights are read only by pack()).
+  L.b_in = h * in;
+  L.b_ih = L.b_in + h + 2 * (3 * h * h);
+  L.b_hh = L.b_ih + 3 * h;
+  L.b_out = L.b_hh + 3 * h + 2 * a * h;
+  L.params = L.b_out + 2 * a;
+  // packed_: the transposed weights.
+  L.wt_in = 0;
+  L.wt_ih = in * h;
+  L.wt_hh = L.wt_ih + h * 3 * h;
+  L.wt_out = L.wt_hh + h * 3 * h;
+  L.packed = L.wt_out + h * 2 * a;
+  return L;
+}
+
 ActorModel::ActorModel(const ActorShape& shape)
-    : shape_(shape), params_(shape.parameter_count(), 0.0f),
+    : shape_(shape), layout_(layout_of(shape)), params_(shape.parameter_count(), 0.0f),
       normalizer_(static_cast<size_t>(shape.obs_dim)) {
   COADM_CHECK(shape.obs_dim > 0 && shape.n_agents > 0 && shape.hidden > 0 && shape.action_dim > 0,
               "ActorModel: bad shape");
-  bind_views();
+  COADM_CHECK(layout_.params == params_.size(), "ActorModel layout");
+  pack();
 }
 
-void ActorModel::bind_views() {
+void ActorModel::pack() {
   const size_t in = static_cast<size_t>(shape_.obs_dim + shape_.n_agents),
                h = static_cast<size_t>(shape_.hidden), a = static_cast<size_t>(shape_.action_dim);
+  packed_.resize(layout_.packed);
   const float* p = params_.data();
-  w_in_ = p, p += h * in;
-  b_in_ = p, p += h;
-  w_ih_ = p, p += 3 * h * h;
-  w_hh_ = p, p += 3 * h * h;
-  b_ih_ = p, p += 3 * h;
-  b_hh_ = p, p += 3 * h;
-  w_out_ = p, p += 2 * a * h;
-  b_out_ = p, p += 2 * a;
-  COADM_CHECK(static_cast<size_t>(p - params_.data()) == params_.size(), "ActorModel layout");
+  transpose_into(p, h, in, packed_.data() + layout_.wt_in);                     // encoder.weight
+  transpose_into(p + layout_.b_in + h, 3 * h, h, packed_.data() + layout_.wt_ih);  // gru.weight_ih
+  transpose_into(p + layout_.b_in + h + 3 * h * h, 3 * h, h,
+                 packed_.data() + layout_.wt_hh);                                 // gru.weight_hh
+  transpose_into(p + layout_.b_hh + 3 * h, 2 * a, h, packed_.data() + layout_.wt_out);  // out.weight
 }
 
 void ActorModel::set_parameters(std::span<const float> flat) {
@@ -50,56 +213,56 @@ void ActorModel::set_parameters(std::span<const float> flat) {
                     std::to_string(params_.size()));
   }
   std::copy(flat.begin(), flat.end(), params_.begin());
+  pack();
 }
 
 void ActorModel::forward(std::span<const float> obs, std::span<const int> agents,
                          std::span<float> hidden, std::span<float> mean,
                          std::span<float> log_std) const {
-  const int B = static_cast<int>(agents.size()), od = shape_.obs_dim, n = shape_.n_agents,
-            H = shape_.hidden, A = shape_.action_dim;
-  COADM_CHECK(obs.size() == static_cast<size_t>(B * od) && hidden.size() == static_cast<size_t>(B * H) &&
-                  mean.size() == static_cast<size_t>(B * A) && log_std.size() == mean.size(),
+  const size_t B = agents.size(), od = static_cast<size_t>(shape_.obs_dim),
+               n = static_cast<size_t>(shape_.n_agents), H = static_cast<size_t>(shape_.hidden),
+               A = static_cast<size_t>(shape_.action_dim), in = od + n;
+  COADM_CHECK(obs.size() == B * od && hidden.size() == B * H && mean.size() == B * A &&
+                  log_std.size() == mean.size(),
               "ActorModel::forward: buffer sizes");
-  if (z_.rows() != B) {
-    z_.resize(B, od + n);
-    x_.resize(B, H);
-    gi_.resize(B, 3 * H);
-    gh_.resize(B, 3 * H);
-    y_.resize(B, 2 * A);
-  }
+  COADM_CHECK(params_.size() == layout_.params && packed_.size() == layout_.packed && params_.size() > 0,
+              "ActorModel::forward: model without parameters (moved from?)");
+  // Scratch: resize never reallocates once grown to this batch size.
+  z_.resize(B * in);
+  x_.resize(B * H);
+  gi_.resize(B * 3 * H);
+  gh_.resize(B * 3 * H);
+  y_.resize(B * 2 * A);
   // Normalized observation and one-hot id.
-  z_.setZero();
-  for (int b = 0; b < B; ++b) {
-    normalizer_.normalize(obs.subspan(static_cast<size_t>(b * od), static_cast<size_t>(od)),
-                          std::span<float>(&z_(b, 0), static_cast<size_t>(od)));
-    const int id = agents[static_cast<size_t>(b)];
-    COADM_CHECK(id >= 0 && id < n, "ActorModel::forward: agent id out of range");
-    z_(b, od + id) = 1.0f;
+  std::fill(z_.begin(), z_.end(), 0.0f);
+  for (size_t b = 0; b < B; ++b) {
+    normalizer_.normalize(obs.subspan(b * od, od), std::span<float>(z_.data() + b * in, od));
+    const int id = agents[b];
+    COADM_CHECK(id >= 0 && static_cast<size_t>(id) < n, "ActorModel::forward: agent id out of range");
+    z_[b * in + od + static_cast<size_t>(id)] = 1.0f;
   }
-  const ConstMap w_in(w_in_, H, od + n), w_ih(w_ih_, 3 * H, H), w_hh(w_hh_, 3 * H, H),
-      w_out(w_out_, 2 * A, H);
-  Map h(hidden.data(), B, H);
-  x_.noalias() = z_ * w_in.transpose();
-  x_.rowwise() += ConstRowVec(b_in_, H);
-  x_ = x_.cwiseMax(0.0f);
-  gi_.noalias() = x_ * w_ih.transpose();
-  gi_.rowwise() += ConstRowVec(b_ih_, 3 * H);
-  gh_.noalias() = h * w_hh.transpose();
-  gh_.rowwise() += ConstRowVec(b_hh_, 3 * H);
-  for (int b = 0; b < B; ++b) {
-    for (int k = 0; k < H; ++k) {
-      const float r = 1.0f / (1.0f + std::exp(-(gi_(b, k) + gh_(b, k))));
-      const float u = 1.0f / (1.0f + std::exp(-(gi_(b, H + k) + gh_(b, H + k))));
-      const float c = std::tanh(gi_(b, 2 * H + k) + r * gh_(b, 2 * H + k));
-      h(b, k) = (1.0f - u) * c + u * h(b, k);
+  const float* p = params_.data();
+  const float* wt = packed_.data();
+  linear(z_.data(), B, in, wt + layout_.wt_in, p + layout_.b_in, H, x_.data());
+  for (float& v : x_) v = v < 0.0f ? 0.0f : v;  // relu (NaN stays NaN, as in torch)
+  linear(x_.data(), B, H, wt + layout_.wt_ih, p + layout_.b_ih, 3 * H, gi_.data());
+  linear(hidden.data(), B, H, wt + layout_.wt_hh, p + layout_.b_hh, 3 * H, gh_.data());
+  for (size_t b = 0; b < B; ++b) {
+    const float* gi = gi_.data() + b * 3 * H;
+    const float* gh = gh_.data() + b * 3 * H;
+    float* h = hidden.data() + b * H;
+    for (size_t k = 0; k < H; ++k) {
+      const float r = 1.0f / (1.0f + std::exp(-(gi[k] + gh[k])));
+      const float u = 1.0f / (1.0f + std::exp(-(gi[H + k] + gh[H + k])));
+      const float c = std::tanh(gi[2 * H + k] + r * gh[2 * H + k]);
+      h[k] = (1.0f - u) * c + u * h[k];
     }
   }
-  y_.noalias() = h * w_out.transpose();
-  y_.rowwise() += ConstRowVec(b_out_, 2 * A);
-  for (int b = 0; b < B; ++b) {
-    for (int k = 0; k < A; ++k) {
-      mean[static_cast<size_t>(b * A + k)] = y_(b, k);
-      log_std[static_cast<size_t>(b * A + k)] = std::clamp(y_(b, A + k), -5.0f, 2.0f);
+  linear(hidden.data(), B, H, wt + layout_.wt_out, p + layout_.b_out, 2 * A, y_.data());
+  for (size_t b = 0; b < B; ++b) {
+    for (size_t k = 0; k < A; ++k) {
+      mean[b * A + k] = y_[b * 2 * A + k];
+      log_std[b * A + k] = std::clamp(y_[b * 2 * A + A + k], -5.0f, 2.0f);
     }
   }
 }
@@ -162,6 +325,7 @@ ActorModel ActorModel::from_bundle(const Bundle& b, const std::string& origin) {
                       " floats, the shape in its meta needs " + std::to_string(m.params_.size()));
     }
     std::memcpy(m.params_.data(), w.data(), w.size());
+    m.pack();
     return m;
   } catch (const nlohmann::json::exception& e) {
     throw UserError(origin + ": malformed actor meta: " + e.what());

@@ -1,5 +1,5 @@
 // The deployed COADM actor, torch-free: the shared GRU tanh-Gaussian actor of
-// rl/nets evaluated with Eigen, plus the observation normalizer it was
+// rl/nets evaluated in plain C++ (vectorized), plus the observation normalizer it was
 // trained with. Edges (collection), the evaluation harness and the onboard
 // module run this; the learner trains the libtorch twin and exports into it.
 //
@@ -16,6 +16,18 @@
 // Parameters are stored flat in torch's parameter order (encoder.weight, encoder.bias,
 // gru.weight_ih, gru.weight_hh, gru.bias_ih, gru.bias_hh, out.weight,
 // out.bias; matrices row-major out x in).
+//
+// Evaluation: each linear layer y = b + W x runs over all B rows at once
+// against a transposed copy of W (in x out, made when the parameters are
+// set), in register tiles of up to 4 rows, with 4-float (SSE) or 8-float
+// (AVX2, chosen at run time) vectors; every output sums
+// b + x_0 w_0 + x_1 w_1 + ... in input order, lane by lane (no FMA), so
+// a row's result does not depend on B, on the row's position or on the
+// vector width (a batch gives bit for bit the decisions of one UAV at a
+// time, with either kernel). The gates use std::exp and std::tanh, as
+// before. forward allocates nothing once its scratch has grown to the batch
+// size. The model is a plain value: copies and moves
+// own their parameters (offsets, no pointers into another object).
 //
 // File (actor.pt): a Bundle of kind "actor" with sections "meta" (JSON:
 // format, obs_dim, n_agents, hidden, action_dim, airframe, obs layout size,
@@ -52,6 +64,12 @@ class ActorModel {
 
   ActorModel() = default;
   explicit ActorModel(const ActorShape& shape);
+  // Value semantics: a copy or move owns its parameters and scratch.
+  ActorModel(const ActorModel&) = default;
+  ActorModel(ActorModel&&) noexcept = default;
+  ActorModel& operator=(const ActorModel&) = default;
+  ActorModel& operator=(ActorModel&&) noexcept = default;
+  ~ActorModel() = default;
 
   const ActorShape& shape() const { return shape_; }
   void set_parameters(std::span<const float> flat);  // parameter_count() floats
@@ -63,6 +81,14 @@ class ActorModel {
   // in place; mean and log_std: B x action_dim outputs.
   void forward(std::span<const float> obs, std::span<const int> agents, std::span<float> hidden,
                std::span<float> mean, std::span<float> log_std) const;
+  // The vector kernel of the linear layers: "avx2" where the CPU has it, else
+  // "portable" (SSE on x86-64). Every kernel gives bitwise equal results;
+  // use_kernel switches all models (tests and benchmarks; not while another
+  // thread runs forward) and returns false for a kernel this CPU lacks.
+  static const char* kernel();
+  static bool use_kernel(const std::string& name);
+  static std::vector<std::string> kernels();  // those this CPU runs
+
   // forward + action: deterministic tanh(mean), or sampled with rng.
   void act(std::span<const float> obs, std::span<const int> agents, std::span<float> hidden,
            std::span<float> action, Rng* rng) const;
@@ -78,17 +104,22 @@ class ActorModel {
   static ActorModel load(const std::filesystem::path& path);
 
  private:
-  void bind_views();
+  // Where each tensor starts: biases in params_, transposed weights in
+  // packed_ (offsets, so copies and moves stay valid).
+  struct Layout {
+    size_t b_in = 0, b_ih = 0, b_hh = 0, b_out = 0, params = 0;     // params_
+    size_t wt_in = 0, wt_ih = 0, wt_hh = 0, wt_out = 0, packed = 0;  // packed_
+  };
+  static Layout layout_of(const ActorShape& s);
+  void pack();  // packed_ from params_ (after every change of params_)
 
   ActorShape shape_;
+  Layout layout_;
   std::vector<float> params_;
+  std::vector<float> packed_;  // W_in^T, W_ih^T, W_hh^T, W_out^T, row-major
   RunningNormalizer normalizer_;
-  // Views into params_ (set by bind_views).
-  const float *w_in_ = nullptr, *b_in_ = nullptr, *w_ih_ = nullptr, *w_hh_ = nullptr,
-              *b_ih_ = nullptr, *b_hh_ = nullptr, *w_out_ = nullptr, *b_out_ = nullptr;
   // Scratch (mutable: forward is logically const, not thread-safe per model).
-  mutable RowMatrix z_, x_, gi_, gh_, y_;
-  mutable std::vector<float> log_std_;
+  mutable std::vector<float> z_, x_, gi_, gh_, y_, log_std_;
 };
 
 // The actor as a decentralized sim::Policy (one UAV per act(), its GRU state

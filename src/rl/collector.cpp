@@ -1,6 +1,7 @@
 #include "rl/collector.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/error.hpp"
 
@@ -19,6 +20,7 @@ Collector::Collector(const sim::WorldConfig& world, const CollectorConfig& cfg,
   layout_.length = cfg.length;
   layout_.ray_offset = ol.ray_offset;
   layout_.rays = ol.rays;
+  layout_.expert = static_cast<bool>(cfg.make_expert);
   builders_.assign(static_cast<size_t>(cfg.num_envs), SequenceBuilder(layout_));
   const size_t rows = static_cast<size_t>(cfg.num_envs * layout_.n);
   agents_.resize(rows);
@@ -28,6 +30,50 @@ Collector::Collector(const sim::WorldConfig& world, const CollectorConfig& cfg,
   alive_.assign(rows, 1.0f);
   final_alive_.assign(static_cast<size_t>(layout_.n), 0.0f);
   env_.reset();
+  if (layout_.expert) {
+    experts_.resize(static_cast<size_t>(cfg.num_envs));
+    for (int m = 0; m < cfg.num_envs; ++m) {
+      auto& e = experts_[static_cast<size_t>(m)];
+      e = cfg.make_expert();
+      COADM_CHECK(e != nullptr, "Collector: the expert factory returned nothing");
+      e->configure(env_.world(m).policy_spec());
+      expert_rec_size_ = e->recurrent_size();
+    }
+    expert_.assign(rows * sim::kActionDim, 0.0f);
+    expert_rec_.assign(rows * static_cast<size_t>(expert_rec_size_), 0.0f);
+    for (int m = 0; m < cfg.num_envs; ++m) reset_expert(m);
+  }
+}
+
+double Collector::noise_at(int64_t k) const {
+  if (cfg_.noise <= 0) return 0.0;
+  if (cfg_.noise_decay_steps <= 0) return cfg_.noise;
+  return cfg_.noise * std::max(0.0, 1.0 - static_cast<double>(k) / static_cast<double>(cfg_.noise_decay_steps));
+}
+
+void Collector::reset_expert(int m) {
+  const int n = layout_.n;
+  const auto rs = static_cast<size_t>(expert_rec_size_);
+  for (int i = 0; i < n; ++i) {
+    const size_t r = static_cast<size_t>(m * n + i);
+    experts_[static_cast<size_t>(m)]->reset(i, std::span<float>(expert_rec_.data() + r * rs, rs));
+  }
+}
+
+void Collector::label_expert() {
+  const int M = env_.num_envs(), n = layout_.n;
+  const auto rs = static_cast<size_t>(expert_rec_size_);
+  std::fill(expert_.begin(), expert_.end(), 0.0f);
+  for (int m = 0; m < M; ++m) {
+    const sim::World& w = env_.world(m);
+    for (int i = 0; i < n; ++i) {
+      const size_t r = static_cast<size_t>(m * n + i);
+      if (alive_[r] == 0.0f) continue;
+      std::span<float> a(expert_.data() + r * sim::kActionDim, sim::kActionDim);
+      experts_[static_cast<size_t>(m)]->act(w.observation(i), std::span<float>(expert_rec_.data() + r * rs, rs), a);
+      for (float& x : a) x = std::isfinite(x) ? std::clamp(x, -1.0f, 1.0f) : 0.0f;
+    }
+  }
 }
 
 Collector::~Collector() = default;
@@ -68,10 +114,18 @@ bool Collector::step() {
                H = static_cast<size_t>(layout_.hidden), A = sim::kActionDim;
   // Keep the GRU state before acting (stored with the item), then act.
   hidden_before_.assign(hidden_.begin(), hidden_.end());
-  const bool random = env_steps_ < cfg_.random_steps;
-  model_->act(env_.obs(), agents_, hidden_, action_, random ? nullptr : &rng_);
-  if (random) {
-    for (float& a : action_) a = static_cast<float>(rng_.uniform(-cfg_.random_scale, cfg_.random_scale));
+  const int64_t k = cfg_.step0 + env_steps_;
+  const bool demo = layout_.expert && k < cfg_.demo_steps;
+  const bool random = !demo && k < cfg_.random_steps;
+  model_->act(env_.obs(), agents_, hidden_, action_, random || demo ? nullptr : &rng_);
+  if (layout_.expert) label_expert();
+  if (demo) {
+    std::copy(expert_.begin(), expert_.end(), action_.begin());
+  } else if (random) {
+    for (float& a : action_) a = static_cast<float>(rng_.uniform(-1.0, 1.0));
+  }
+  if (const double sigma = random ? 0.0 : noise_at(k); sigma > 0) {
+    for (float& a : action_) a = std::clamp(a + static_cast<float>(rng_.normal(0.0, sigma)), -1.0f, 1.0f);
   }
   for (int m = 0; m < M; ++m) {
     for (int i = 0; i < n; ++i) {
@@ -82,7 +136,9 @@ bool Collector::step() {
     builders_[mo].add_decision(env_.obs().subspan(mo * n * od, n * od), env_.state().subspan(mo * sd, sd),
                                std::span<const float>(alive_).subspan(mo * n, static_cast<size_t>(n)),
                                std::span<const float>(hidden_before_).subspan(mo * n * H, n * H),
-                               std::span<const float>(action_).subspan(mo * n * A, n * A), chunk_.items);
+                               std::span<const float>(action_).subspan(mo * n * A, n * A), chunk_.items,
+                               layout_.expert ? std::span<const float>(expert_).subspan(mo * n * A, n * A)
+                                              : std::span<const float>());
   }
   env_.step(action_);
   ++env_steps_;
@@ -104,6 +160,7 @@ bool Collector::step() {
                               ended ? env_.final_obs().subspan(mo * n * od, n * od) : std::span<const float>(),
                               ended ? env_.final_state().subspan(mo * sd, sd) : std::span<const float>(),
                               final_alive_, chunk_.items);
+    if (ended && layout_.expert) reset_expert(m);
     for (int i = 0; i < n; ++i) {
       const size_t r = mo * n + static_cast<size_t>(i);
       if (ended) {

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -19,14 +20,29 @@
 
 namespace coadm::rl {
 
+// Behaviour at VecEnv step k (counted from step0, so a resumed run continues
+// its schedules), for every flying UAV:
+//   k < demo_steps:    the expert's action (demonstrations)
+//   k < random_steps:  uniform in [-1, 1] (exploration warm-up)
+//   otherwise:         tanh-Gaussian sample of the newest actor
+// plus N(0, sigma_k^2) exploration noise on each component, clipped to [-1, 1],
+// sigma_k = noise * max(0, 1 - k / noise_decay_steps) (constant when
+// noise_decay_steps is 0; none during the uniform warm-up).
+// With an expert, every frame also records the expert's action on the same
+// local observation (rl/sequence.hpp, the behaviour-cloning target).
 struct CollectorConfig {
   int num_envs = 8;
   int threads = 2;              // world stepping threads
   uint64_t seed = 1;
   int chunk_steps = 16;         // VecEnv steps per pushed chunk
   int poll_every = 16;          // VecEnv steps between policy polls
-  int64_t random_steps = 0;     // first world decisions (all envs) with uniform actions
-  double random_scale = 0.8;    // their range [-s, s] (Table 4 network_noise)
+  int64_t step0 = 0;            // VecEnv steps already taken (resumed runs)
+  int64_t random_steps = 0;     // VecEnv steps of uniform warm-up
+  int64_t demo_steps = 0;       // VecEnv steps flown by the expert
+  double noise = 0.0;           // exploration noise std (Table 4 network_noise)
+  int64_t noise_decay_steps = 0;  // VecEnv steps of its linear decay (0: constant)
+  // Builds one expert planner per world (empty: no expert).
+  std::function<std::unique_ptr<sim::Policy>()> make_expert;
   int hidden = 128;
   int burn_in = 4, length = 8;
 };
@@ -43,10 +59,16 @@ class Collector {
   // Returns false when the transport is closed.
   bool step();
   uint64_t policy_version() const { return model_ ? model_->version : 0; }
+  const SequenceLayout& layout() const { return layout_; }
+  sim::VecEnv& env() { return env_; }
+  // Exploration noise std at VecEnv step k (see above).
+  double noise_at(int64_t k) const;
 
  private:
   bool refresh_policy(bool wait);
   bool flush();
+  void label_expert();   // expert_ <- the expert's actions for every flying UAV
+  void reset_expert(int env);
 
   CollectorConfig cfg_;
   ExperienceSink& sink_;
@@ -58,6 +80,9 @@ class Collector {
   Rng rng_;
   std::vector<int> agents_;
   std::vector<float> hidden_, hidden_before_, action_, alive_, final_alive_;
+  std::vector<std::unique_ptr<sim::Policy>> experts_;  // (M) one per world
+  std::vector<float> expert_, expert_rec_;             // (M x n x 4), (M x n x recurrent)
+  int expert_rec_size_ = 0;
   ExperienceChunk chunk_;
   int64_t env_steps_ = 0,  // VecEnv steps (x num_envs world decisions)
           steps_in_chunk_ = 0, since_poll_ = 0;

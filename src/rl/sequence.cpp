@@ -38,18 +38,21 @@ void SequenceBuilder::begin_episode() {
 
 void SequenceBuilder::add_decision(std::span<const float> obs, std::span<const float> state,
                                    std::span<const float> alive, std::span<const float> hidden,
-                                   std::span<const float> action, SequenceItems& out) {
+                                   std::span<const float> action, SequenceItems& out,
+                                   std::span<const float> expert) {
   const SequenceLayout& L = layout_;
   COADM_CHECK(obs.size() == static_cast<size_t>(L.n * L.obs_dim) &&
                   state.size() == static_cast<size_t>(L.state_dim) &&
                   alive.size() == static_cast<size_t>(L.n) && hidden.size() == L.h0_size() &&
-                  action.size() == static_cast<size_t>(L.n * L.action_dim),
+                  action.size() == static_cast<size_t>(L.n * L.action_dim) &&
+                  expert.size() == (L.expert ? static_cast<size_t>(L.n * L.action_dim) : 0),
               "SequenceBuilder::add_decision: sizes");
   Frame& f = push_frame();
   std::copy(obs.begin(), obs.end(), f.data.begin() + static_cast<std::ptrdiff_t>(L.obs_off()));
   std::copy(state.begin(), state.end(), f.data.begin() + static_cast<std::ptrdiff_t>(L.state_off()));
   std::copy(action.begin(), action.end(), f.data.begin() + static_cast<std::ptrdiff_t>(L.action_off()));
   std::copy(alive.begin(), alive.end(), f.data.begin() + static_cast<std::ptrdiff_t>(L.alive_off()));
+  std::copy(expert.begin(), expert.end(), f.data.begin() + static_cast<std::ptrdiff_t>(L.expert_off()));
   f.data[L.frame_ok_off()] = 1.0f;
   std::copy(hidden.begin(), hidden.end(), f.hidden.begin());
   if (static_cast<int>(window_.size()) == L.frames()) {

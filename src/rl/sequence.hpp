@@ -14,6 +14,10 @@
 //     step_ok    1             1 when action, reward and the next frame are known
 //     terminal   1             1 when no UAV flies after the decision (no bootstrap;
 //                              a time-out is not terminal and bootstraps)
+//     expert     n x 4         only when layout.expert: the action a classical
+//                              planner (the expert) would take on the same local
+//                              observation (0 for UAVs not flying); the target of
+//                              the behaviour-cloning term (rl/learn/learner.hpp)
 // Frames [0, burn_in) only warm up the GRU, frames [burn_in, burn_in + length)
 // carry losses, frame F-1 is only the bootstrap target of the one before.
 // An episode's first item is padded at the front with burn_in padding frames
@@ -38,10 +42,12 @@ struct SequenceLayout {
   int n = 0, obs_dim = 0, state_dim = 0, hidden = 128, burn_in = 4, length = 8;
   int action_dim = 4;
   int ray_offset = 0, rays = 0;  // where the range finder sits in the observation
+  bool expert = false;           // frames carry expert actions
 
   int frames() const { return burn_in + length + 1; }
   size_t frame_size() const {
-    return static_cast<size_t>(n * obs_dim + state_dim + n * action_dim + 2 * n + 3);
+    return static_cast<size_t>(n * obs_dim + state_dim + n * action_dim + 2 * n + 3 +
+                               (expert ? n * action_dim : 0));
   }
   size_t h0_size() const { return static_cast<size_t>(n * hidden); }
   size_t size() const { return h0_size() + static_cast<size_t>(frames()) * frame_size(); }
@@ -55,6 +61,7 @@ struct SequenceLayout {
   size_t frame_ok_off() const { return alive_off() + static_cast<size_t>(n); }
   size_t step_ok_off() const { return frame_ok_off() + 1; }
   size_t terminal_off() const { return frame_ok_off() + 2; }
+  size_t expert_off() const { return frame_ok_off() + 3; }  // only when expert
   size_t frame_begin(int f) const { return h0_size() + static_cast<size_t>(f) * frame_size(); }
 };
 
@@ -81,10 +88,12 @@ class SequenceBuilder {
   // Start of an episode: front padding, zero GRU state.
   void begin_episode();
   // The decision about to be taken: observations, global state, alive flags,
-  // GRU state before acting (n x hidden) and the actions.
+  // GRU state before acting (n x hidden), the actions and, when the layout
+  // has them, the expert's actions (n x 4; empty otherwise).
   void add_decision(std::span<const float> obs, std::span<const float> state,
                     std::span<const float> alive, std::span<const float> hidden,
-                    std::span<const float> action, SequenceItems& out);
+                    std::span<const float> action, SequenceItems& out,
+                    std::span<const float> expert = {});
   // Its outcome. When the episode ended, final_obs/state/alive describe where
   // it ended; the pending frames are emitted and a new episode begins.
   void add_outcome(std::span<const float> reward, std::span<const uint8_t> danger, bool terminal,

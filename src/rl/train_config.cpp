@@ -29,8 +29,11 @@ void apply_preset(TrainConfig& c, Preset p) {
   switch (p) {
     case Preset::kPaper: break;
     case Preset::kDemo:
-      c.episodes = 100000;
-      c.stepsize = 150000;
+      // Ten minutes of wall time (a world-decision budget would take very
+      // different times on different machines).
+      c.episodes = 1000000;
+      c.stepsize = 100000000;
+      if (c.max_minutes <= 0) c.max_minutes = 10;
       c.safety_buffer = 20000;
       c.danger_buffer = 20000;
       c.eval_every = 100000;
@@ -48,6 +51,8 @@ void apply_preset(TrainConfig& c, Preset p) {
       c.random_steps = 100;
       c.eval_every = 0;
       c.eval_episodes = 2;
+      c.demo_steps = std::min<int64_t>(c.demo_steps, 200);
+      c.bc_pretrain_updates = std::min<int64_t>(c.bc_pretrain_updates, 5);
       c.net_update_rate = std::max(c.net_update_rate, 0.005);
       break;
   }
@@ -92,6 +97,33 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
   c.learning_starts = static_cast<int64_t>(ls);
   c.random_steps = static_cast<int64_t>(rs);
   c.eval_every = static_cast<int64_t>(ee);
+  auto get_count = [&](const char* key, int64_t& v) {
+    double d = static_cast<double>(v);
+    m.get(key, d, Range{0, 1e15});
+    v = static_cast<int64_t>(d);
+  };
+  get_count("noise_decay_steps", c.noise_decay_steps);
+  get_count("demo_steps", c.demo_steps);
+  get_count("bc_decay_steps", c.bc_decay_steps);
+  get_count("bc_pretrain_updates", c.bc_pretrain_updates);
+  m.get("expert", c.expert);
+  if (c.expert != "none" && c.expert != "apfcp" && c.expert != "appatt" && c.expert != "orca" &&
+      c.expert != "pico") {
+    throw ConfigError(file, "expert", c.expert, "expected none, apfcp, appatt, orca or pico");
+  }
+  m.get("bc_weight", c.bc_weight, NonNegative{});
+  m.get("bc_final_weight", c.bc_final_weight, NonNegative{});
+  m.get("team_reward", c.team_reward);
+  if (c.team_reward != "sum" && c.team_reward != "mean") {
+    throw ConfigError(file, "team_reward", c.team_reward, "expected sum (the paper) or mean");
+  }
+  const bool needs_expert = c.demo_steps > 0 || c.bc_weight > 0 || c.bc_final_weight > 0 ||
+                            c.bc_pretrain_updates > 0;
+  if (needs_expert && c.expert == "none") {
+    throw ConfigError(file, "expert", c.expert,
+                      "demo_steps, bc_weight and bc_pretrain_updates need an expert planner "
+                      "(apfcp, appatt, orca or pico)");
+  }
   m.get("publish_every", c.publish_every, Range{1, 1e9});
   m.get("eval_episodes", c.eval_episodes, Range{1, 1e6});
   m.get("checkpoint_every_s", c.checkpoint_every_s, Positive{});
@@ -105,6 +137,8 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
   }
   m.get("learner_threads", c.learner_threads, Range{1, 256});
   m.get("dual_pool", c.dual_pool);
+  m.get("credit_weight", c.credit_weight, NonNegative{});
+  m.get("credit_rho", c.credit_rho, Positive{});
   m.get("save_replay", c.save_replay);
   m.get("max_minutes", c.max_minutes, NonNegative{});
   m.get("airframe", c.airframe);

@@ -24,7 +24,10 @@ struct TrainConfig {
   int agent_num = 7;
   int safety_buffer = 50000;   // safe-sample pool capacity [transitions]
   int danger_buffer = 50000;   // danger-sample pool capacity [transitions]
-  double network_noise = 0.8;  // exploration noise scale
+  double network_noise = 0.8;  // exploration noise: std of the zero-mean Gaussian noise the
+                               // collector adds to every behaviour action (in [-1, 1], then
+                               // clipped), on top of the policy's own sampling, decaying
+                               // linearly to 0 over noise_decay_steps world decisions
   int rnn_hidden_dim = 128;
   int qmix_hidden_dim = 128;
   double gamma = 0.99;
@@ -46,22 +49,44 @@ struct TrainConfig {
   double replay_ratio = 8.0;       // at most this many sampled per collected transition
                                    // (the learner waits for data above it)
   int64_t learning_starts = 2000;  // transitions in the pool before the first update
-  int64_t random_steps = 1000;     // first world decisions with uniform actions in
-                                   // [-network_noise, network_noise] (exploration warm-up)
+  int64_t random_steps = 1000;     // first world decisions with uniform actions in [-1, 1]
+                                   // (exploration warm-up; not used while demo_steps run)
+  int64_t noise_decay_steps = 200000;  // world decisions over which network_noise decays to 0
+                                       // (0: constant)
   int publish_every = 10;          // learner updates between actor publications
   int64_t eval_every = 20000;      // world decisions between evaluations (0: only at the end)
   int eval_episodes = 10;          // deterministic evaluation episodes on fixed seeds
   double checkpoint_every_s = 300; // wall seconds between checkpoints
   double log_every_s = 5;          // wall seconds between CSV log rows
   double target_entropy = -4.0;    // per agent (Eq. 13); -action_dim
-  double reward_scale = 1.0;       // r_tot = reward_scale * mean over UAVs of r_n
+  double reward_scale = 1.0;       // r_tot = reward_scale * (sum or mean over UAVs of r_n)
+  std::string team_reward = "mean";  // how r_tot aggregates the UAVs' rewards: "sum" (the
+                                     // paper's Eq. 7) or "mean" (scale independent of n)
   double grad_clip = 10.0;         // max gradient norm (actor and critic)
   std::string device = "auto";     // auto (CUDA when libtorch sees one, else CPU) | cpu | cuda
   int learner_threads = 1;         // torch intra-op threads of the learner
   bool dual_pool = true;           // false: one prioritized pool (ablation)
+  double credit_weight = 1.0;      // hybrid credit allocation (section 5): weight of the local
+                                   // TD loss on each utility Q_n with its allocated reward r_n
+                                   // (0: off, the ablation)
+  double credit_rho = 2.0;         // rho of the allocation: weight of |r_n - R_n| (rl/credit)
   bool save_replay = false;        // keep the experience pool in checkpoints (large:
                                    // capacity x sequence floats)
   double max_minutes = 0;          // wall-clock budget (0: none)
+
+  // --- speed levers beyond the paper (all off by default: the paper-faithful
+  // configuration). A classical planner of the evaluation registry labels every
+  // collected decision with the action it would take on the same local
+  // observation (decentralized, like the actor):
+  std::string expert = "none";     // none | apfcp | appatt | orca | pico
+  int64_t demo_steps = 0;          // first world decisions flown by the expert (its actions plus
+                                   // the exploration noise): demonstrations into the pools
+  double bc_weight = 0.0;          // weight of the behaviour-cloning term of the actor loss:
+                                   // mean over flying UAVs of |tanh(mean) - a_expert|^2
+  double bc_final_weight = 0.0;    // the weight after bc_decay_steps
+  int64_t bc_decay_steps = 0;      // world decisions of the linear decay (0: bc_weight throughout)
+  int64_t bc_pretrain_updates = 0; // first updates train the actor by behaviour cloning alone
+                                   // (warm start: no critic work, several times cheaper)
 
   // World the policy is trained in (airframe and scenario files).
   std::string airframe = "multirotor";   // name or YAML path

@@ -179,6 +179,7 @@ void read_sensor(YamlMap m, SensorConfig& s) {
   m.get("tilt_deg", s.tilt_deg, Range{1, 89});
   m.get("range_m", s.range_m, Positive{});
   m.get("max_neighbours", s.max_neighbours, Range{0, 63});
+  m.get("obstacle_features", s.obstacle_features, Range{0, 64});
   YamlMap n = m.child("noise");
   n.get("enabled", s.noise.enabled);
   n.get("randomize_per_episode", s.noise.randomize_per_episode);

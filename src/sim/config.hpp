@@ -81,6 +81,8 @@ struct SensorConfig {
   double tilt_deg = 30.0;
   double range_m = 10.0;       // range finder and obstacle sensing range [m]
   int max_neighbours = 6;      // k nearest neighbours in the observation
+  int obstacle_features = 4;   // nearest sensed obstacles in the observation (closest
+                               // point and clearance each; the local map of a range sensor)
   NoiseConfig noise;
 };
 

@@ -43,14 +43,16 @@ struct LocalView {
   Eigen::Vector3d rpy = Eigen::Vector3d::Zero();    // roll, pitch, yaw [rad]
   Eigen::Vector3d omega = Eigen::Vector3d::Zero();  // body rates [rad/s]
   double airspeed = 0.0;                            // fixed-wing airspeed [m/s]
-  // Mission geometry.
-  Eigen::Vector3d goal = Eigen::Vector3d::Zero();    // own slot at the current target [m]
-  Eigen::Vector3d slot = Eigen::Vector3d::Zero();    // own slot in the formation now [m]
+  // Mission geometry. c is the UAV's own estimate of the formation centre (a
+  // consensus over what it hears, sim/observation.hpp), never the true centroid;
+  // its target index advances when c reaches the current target.
+  Eigen::Vector3d goal = Eigen::Vector3d::Zero();    // own slot at its own current target [m]
+  Eigen::Vector3d slot = Eigen::Vector3d::Zero();    // own formation slot now: c + offset [m]
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();  // own formation offset, world [m]
   // The mission's formation: every UAV's offset d_j, world frame (index = id).
   std::span<const Eigen::Vector3d> formation_offsets;
   double formation_heading = 0.0;                    // [rad]
-  bool final_target = true;                          // goal is the last target
+  bool final_target = true;                          // its goal is the last target
   // Neighbours within communication range, nearest first.
   std::span<const NeighbourInfo> neighbours;
   // Range finder: distances [m] along ray_dirs (world frame unit vectors).
@@ -59,6 +61,14 @@ struct LocalView {
   double sensing_range = 0.0;
   // Obstacles within sensing range and the field they index into.
   std::span<const int> sensed_obstacles;
+  // The nearest of them (at most sensor.obstacle_features, nearest first):
+  // closest surface point (world frame, with range noise) and clearance
+  // (distance to the surface minus the body radius) [m].
+  struct ObstaclePoint {
+    Eigen::Vector3d closest = Eigen::Vector3d::Zero();
+    double clearance = 0.0;
+  };
+  std::span<const ObstaclePoint> nearest_obstacles;
   const geom::ObstacleField* field = nullptr;
 };
 

@@ -2,8 +2,19 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+
+#include "core/error.hpp"
 
 namespace coadm::sim {
+
+using Eigen::Vector3d;
+
+const char* reward_term_name(int t) {
+  static const char* names[kNumRewardTerms] = {"speed", "angular", "obstacle", "formation",
+                                               "progress", "goal", "crash", "time"};
+  return t >= 0 && t < kNumRewardTerms ? names[t] : "?";
+}
 
 double speed_reward(double speed, double desired_speed, double optimal_speed) {
   return std::exp(-std::abs(speed - desired_speed) / optimal_speed);
@@ -31,6 +42,62 @@ double obstacle_reward(const Eigen::Vector3d& vel, const Eigen::Vector3d& force,
   const double vn = vel.norm(), fn = force.norm();
   const double align = (vn > 1e-6 && fn > 1e-9) ? vel.dot(force) / (vn * fn) : 0.0;
   return align - std::max(0.0, (safe_distance - clearance) / safe_distance);
+}
+
+double reward_terms(const RewardInput& in, const WorldConfig& cfg, std::span<float> terms) {
+  COADM_ASSERT(terms.size() == static_cast<size_t>(kNumRewardTerms));
+  const RewardConfig& rc = cfg.reward;
+  const double vmax = cfg.airframe.max_speed();
+  const double v_opt = rc.optimal_speed_frac * vmax;
+  const double body = cfg.airframe.body_radius();
+  const double dt = cfg.episode.decision_dt_s;
+  const double len = std::max(1.0, cfg.scenario.length_m);
+  float* t = terms.data();
+  std::fill(t, t + kNumRewardTerms, 0.0f);
+  const Vector3d to_goal = in.goal - in.pos;
+  // Desired speed: v_opt, slowing within 2 s of the goal slot.
+  const double v_des = std::min(v_opt, 0.5 * to_goal.norm());
+  const double speed = in.vel.norm();
+  // Potential field force and clearance to obstacles and neighbours.
+  Vector3d force = attraction_force(in.pos, in.goal, rc.attraction_gain);
+  const double goal_factor = std::pow(to_goal.norm() / len, rc.goal_exponent);
+  double clearance = std::numeric_limits<double>::infinity();
+  const geom::Nearest& nr = in.nearest;
+  if (nr.obstacle >= 0) {
+    const double c = nr.distance - body;
+    Vector3d away = in.pos - nr.closest;
+    away = away.norm() > 1e-9 ? Vector3d(away.normalized()) : Vector3d::UnitZ();
+    force += repulsion_force(c, away, rc.repulsion_gain, rc.influence_distance_m, goal_factor);
+    clearance = std::min(clearance, c);
+  }
+  for (const Vector3d& pj : in.others) {
+    const Vector3d d = in.pos - pj;
+    const double c = d.norm() - 2 * body;
+    if (c < rc.influence_distance_m) {
+      force += repulsion_force(c, d.normalized(), rc.repulsion_gain, rc.influence_distance_m,
+                               goal_factor);
+    }
+    clearance = std::min(clearance, c);
+  }
+  const double rate_dps = in.omega.norm() * 180.0 / M_PI;
+  t[kRSpeed] = static_cast<float>(rc.w_speed * speed_reward(speed, v_des, v_opt));
+  t[kRAngular] = static_cast<float>(rc.w_angular * angular_reward(rate_dps, 0.0));
+  t[kRObstacle] = static_cast<float>(rc.w_obstacle *
+                                     obstacle_reward(in.vel, force, clearance, rc.safe_distance_m));
+  const double ferr = (in.pos - in.slot).norm() / cfg.formation.spacing_m;
+  t[kRFormation] = static_cast<float>(-rc.w_formation * std::min(ferr, 2.0));
+  t[kRProgress] =
+      static_cast<float>(rc.w_progress * (in.prev_goal_dist_m - in.goal_dist_m) / (vmax * dt));
+  t[kRTime] = static_cast<float>(-rc.time_penalty);
+  if (in.arrived) t[kRGoal] = static_cast<float>(rc.goal_bonus);
+  if (in.crashed) t[kRCrash] = static_cast<float>(-rc.crash_penalty);
+  return clearance;
+}
+
+float reward_total(std::span<const float> terms) {
+  float r = 0;
+  for (float x : terms) r += x;
+  return r;
 }
 
 }  // namespace coadm::sim

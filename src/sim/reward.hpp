@@ -19,11 +19,23 @@
 //   progress   (dist_prev - dist_now) / (v_max decision_dt), toward the goal slot
 //   goal       +goal_bonus once on arrival; crash -crash_penalty once
 //   time       -time_penalty per decision while flying
+//
+// reward_terms() assembles them for one UAV at one decision (World calls it
+// for every UAV flying during the decision; the others get zeros).
 #pragma once
 
 #include <Eigen/Core>
+#include <span>
+
+#include "geometry/geometry.hpp"
+#include "sim/config.hpp"
 
 namespace coadm::sim {
+
+// Reward components of one decision, in WorldState::reward_terms order.
+enum RewardTerm { kRSpeed = 0, kRAngular, kRObstacle, kRFormation, kRProgress, kRGoal, kRCrash,
+                  kRTime, kNumRewardTerms };
+const char* reward_term_name(int term);
 
 double speed_reward(double speed, double desired_speed, double optimal_speed);
 double angular_reward(double rate_dps, double desired_rate_dps);
@@ -35,5 +47,39 @@ Eigen::Vector3d repulsion_force(double clearance, const Eigen::Vector3d& away, d
                                 double d0, double goal_factor);
 double obstacle_reward(const Eigen::Vector3d& vel, const Eigen::Vector3d& force, double clearance,
                        double safe_distance);
+
+// What one UAV's reward at one decision is computed from: its true state after
+// the decision, world frame, SI units.
+struct RewardInput {
+  Eigen::Vector3d pos = Eigen::Vector3d::Zero();    // [m]
+  Eigen::Vector3d vel = Eigen::Vector3d::Zero();    // [m/s]
+  Eigen::Vector3d omega = Eigen::Vector3d::Zero();  // body rates [rad/s]
+  Eigen::Vector3d goal = Eigen::Vector3d::Zero();   // own goal slot at its current target [m]
+  Eigen::Vector3d slot = Eigen::Vector3d::Zero();   // slot the formation error is measured to [m]
+  double prev_goal_dist_m = 0.0;  // distance to the final goal slot at the last decision [m]
+  double goal_dist_m = 0.0;       // ... and now [m]
+  geom::Nearest nearest;          // nearest sensed obstacle (obstacle < 0: none)
+  std::span<const Eigen::Vector3d> others;  // positions of the other UAVs present, id order [m]
+  bool arrived = false;                     // reached its goal during this decision
+  bool crashed = false;                     // crashed during this decision
+};
+
+// Writes the weighted terms (kNumRewardTerms floats, RewardTerm order) of one
+// UAV flying during the decision and returns its clearance d [m] to the
+// nearest sensed obstacle or UAV present (infinity when none):
+//   v* = min(v_opt, |goal - p| / 2), v_opt = optimal_speed_frac * v_max
+//   speed     w_speed R_v(|v|, v*, v_opt)
+//   angular   w_angular R_w(|w| in deg/s, 0)
+//   obstacle  w_obstacle R_o(v, F_gra(goal) + sum F_rep, d, c0), the repulsions
+//             from the nearest obstacle (clearance = distance - body radius)
+//             and from every other UAV (clearance |p - p_j| - 2 body radius)
+//   formation -w_formation min(|p - slot| / spacing, 2)
+//   progress  w_progress (prev_goal_dist - goal_dist) / (v_max decision_dt)
+//   goal      goal_bonus if arrived;  crash  -crash_penalty if crashed
+//   time      -time_penalty
+double reward_terms(const RewardInput& in, const WorldConfig& cfg, std::span<float> terms);
+
+// Sum of the terms, in RewardTerm order (the reward of Eq. 6 plus extras).
+float reward_total(std::span<const float> terms);
 
 }  // namespace coadm::sim

@@ -85,12 +85,15 @@ void VecEnv::step(std::span<const float> actions) {
       }
     }
     e.return_mean = ret / static_cast<double>(n);
+    e.numerical_failures = s.numerical_failures;
     w.reset();
   });
   total_steps_ += static_cast<int64_t>(worlds_.size());
   finished_.clear();
   for (size_t m = 0; m < worlds_.size(); ++m) {
-    if (ended_[m]) finished_.push_back(per_env_[m]);
+    if (!ended_[m]) continue;
+    finished_.push_back(per_env_[m]);
+    numerical_failures_ += per_env_[m].numerical_failures;
   }
 }
 

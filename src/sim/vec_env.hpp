@@ -15,6 +15,9 @@
 //   ended    (M)                 1 when env m's episode ended at this step; its
 //                                final observation/state are in final_obs /
 //                                final_state and its summary in finished()
+// Every value in these buffers is finite: a numerical blow-up in a world ends
+// its episode at once (World::numerical_failures), is counted in its summary
+// and in numerical_failures(), and the world is reset like any ended one.
 #pragma once
 
 #include <memory>
@@ -35,6 +38,7 @@ struct EpisodeSummary {
   double return_mean = 0;  // mean over UAVs of the summed reward
   int uavs_done = 0, uavs_crashed = 0;
   std::array<int, kNumCrashCauses> crashes{};
+  int numerical_failures = 0;  // numerical blow-ups (the first ended the episode)
 };
 
 class VecEnv {
@@ -63,6 +67,8 @@ class VecEnv {
   // Episodes that ended during the last step(), in env order.
   const std::vector<EpisodeSummary>& finished() const { return finished_; }
   int64_t total_steps() const { return total_steps_; }
+  // Numerical blow-ups over all worlds since construction.
+  int64_t numerical_failures() const { return numerical_failures_; }
 
  private:
   int n_ = 0, obs_dim_ = 0, state_dim_ = 0;
@@ -72,6 +78,7 @@ class VecEnv {
   std::vector<uint8_t> done_, danger_, ended_;
   std::vector<EpisodeSummary> per_env_, finished_;
   int64_t total_steps_ = 0;
+  int64_t numerical_failures_ = 0;
   double safe_distance_ = 1.0;
 };
 

@@ -6,7 +6,6 @@
 
 #include "core/error.hpp"
 #include "sim/actions.hpp"
-#include "sim/reward.hpp"
 
 namespace coadm::sim {
 
@@ -44,20 +43,6 @@ const char* to_string(EpisodeEnd e) {
   return "?";
 }
 
-const char* reward_term_name(int t) {
-  static const char* names[kNumRewardTerms] = {"speed", "angular", "obstacle", "formation",
-                                               "progress", "goal", "crash", "time"};
-  return t >= 0 && t < kNumRewardTerms ? names[t] : "?";
-}
-
-namespace {
-Vector3d yaw_rotate(const Vector3d& v, double yaw) {
-  const double c = std::cos(yaw), s = std::sin(yaw);
-  return {c * v.x() - s * v.y(), s * v.x() + c * v.y(), v.z()};
-}
-float clip(double x, double lo, double hi) { return static_cast<float>(std::clamp(x, lo, hi)); }
-}  // namespace
-
 World::World(const WorldConfig& config, uint64_t seed) : cfg_(config), rng_(seed), noise_rng_(seed) {
   validate(cfg_, cfg_.source);
   n_ = cfg_.episode.n_uav;
@@ -88,6 +73,8 @@ World::World(const WorldConfig& config, uint64_t seed) : cfg_(config), rng_(seed
   s.done_time_s.resize(un);
   s.path_length_m.resize(un);
   s.goal_dist_m.resize(un);
+  s.centre_estimate.resize(un);
+  s.waypoint.resize(un);
   s.action.resize(un * kActionDim);
   s.reward.resize(un);
   s.reward_terms.resize(un * kNumRewardTerms);
@@ -109,8 +96,12 @@ World::World(const WorldConfig& config, uint64_t seed) : cfg_(config), rng_(seed
   sensed_.assign(un, {});
   for (auto& v : sensed_) v.reserve(256);
   nearest_.resize(un);
+  near_obs_.assign(un, std::vector<LocalView::ObstaclePoint>(static_cast<size_t>(std::max(1, layout_.obstacles))));
+  scratch_obs_.reserve(256);
   scratch_ids_.reserve(256);
   scratch_nbr_.reserve(un);
+  scratch_others_.resize(un);
+  global_in_.resize(un);
   reset();
 }
 
@@ -150,10 +141,11 @@ void World::start_episode(uint64_t seed) {
   s.time_s = 0;
   s.step = 0;
   s.decision = 0;
-  s.waypoint = 0;
+  std::fill(s.waypoint.begin(), s.waypoint.end(), 0);
   s.end = EpisodeEnd::kRunning;
   s.events.clear();
   s.bad_actions = 0;
+  s.numerical_failures = 0;
   const NoiseConfig& nc = cfg_.sensor.noise;
   s.noise_scale = nc.enabled ? (nc.randomize_per_episode ? noise_rng_.uniform() : 1.0) : 0.0;
   const double heading = scenario_->heading;
@@ -193,8 +185,12 @@ void World::start_episode(uint64_t seed) {
   }
   s.history_head = 0;
   update_comm();
-  for (int i = 0; i < n_; ++i) sense(i);
+  for (int i = 0; i < n_; ++i) sense(i, false);
   write_global_state();
+  if (sanitize_outputs() > 0) {
+    ++s.numerical_failures;
+    ++numerical_failures_;
+  }
   if (observer_) observer_->on_reset(*this);
 }
 
@@ -217,6 +213,81 @@ Vector3d World::swarm_centre() const {
 }
 
 Vector3d World::slot(int i) const { return swarm_centre() + offsets_[static_cast<size_t>(i)]; }
+
+void World::inject_blowup_for_test(int uav) {
+  COADM_CHECK(uav >= 0 && uav < n_, "inject_blowup_for_test: no such UAV");
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (mr_model_) {
+    state_.mr[static_cast<size_t>(uav)].pos.setConstant(nan);
+    state_.mr[static_cast<size_t>(uav)].vel.setConstant(nan);
+  } else {
+    state_.fw[static_cast<size_t>(uav)].pos.setConstant(nan);
+    state_.fw[static_cast<size_t>(uav)].airspeed = nan;
+  }
+}
+
+bool World::diverged(int i) const {
+  const WorldState& s = state_;
+  const bool att_ok = mr_model_
+                          ? s.mr[i].att.coeffs().allFinite()
+                          : std::isfinite(s.fw[i].bank) && std::isfinite(s.fw[i].gamma) &&
+                                std::isfinite(s.fw[i].heading) && std::isfinite(s.fw[i].airspeed);
+  return !s.pos[i].allFinite() || !s.vel[i].allFinite() || !s.omega[i].allFinite() || !att_ok ||
+         s.pos[i].norm() > 1e7;
+}
+
+void World::numerical_failure(int i, const Vector3d& last_pos) {
+  WorldState& s = state_;
+  const auto ui = static_cast<size_t>(i);
+  // Freeze the UAV, at rest and level, at its last finite position.
+  const Vector3d p = last_pos.allFinite() && last_pos.norm() <= 1e7
+                         ? last_pos
+                         : Vector3d(scenario_->start + offsets_[ui]);
+  const double heading = scenario_->heading;
+  if (mr_model_) {
+    s.mr[ui] = multirotor_hover_state(*mr_model_, p, heading);
+    s.mrc[ui] = MultirotorControllerState{heading, Vector3d::Zero()};
+  } else {
+    const FixedWingParams& fp = cfg_.airframe.fixedwing;
+    s.fw[ui] = FixedWingState{p, fp.min_speed_mps, heading, 0.0, 0.0};
+  }
+  sync_kinematics(i, true);
+  s.omega[ui].setZero();
+  s.status[ui] = UavStatus::kCrashed;
+  s.cause[ui] = CrashCause::kNumerical;
+  s.done_time_s[ui] = s.time_s;
+  s.just_finished[ui] = 1;
+  s.events.push_back({s.time_s, i, UavStatus::kCrashed, CrashCause::kNumerical});
+  ++s.numerical_failures;
+  ++numerical_failures_;
+}
+
+int World::sanitize_outputs() {
+  int bad = 0;
+  auto fix = [&bad](std::span<float> xs) {
+    for (float& x : xs) {
+      if (!std::isfinite(x)) {
+        x = 0.0f;
+        ++bad;
+      }
+    }
+  };
+  fix(obs_);
+  fix(gstate_);
+  fix(state_.reward);
+  fix(state_.reward_terms);
+  return bad;
+}
+
+void World::set_position_for_test(int uav, const Vector3d& pos) {
+  COADM_CHECK(uav >= 0 && uav < n_, "set_position_for_test: no such UAV");
+  if (mr_model_) {
+    state_.mr[static_cast<size_t>(uav)].pos = pos;
+  } else {
+    state_.fw[static_cast<size_t>(uav)].pos = pos;
+  }
+  sync_kinematics(uav, true);
+}
 
 bool World::uav_present(int i) const {
   const UavStatus st = state_.status[i];
@@ -303,6 +374,10 @@ void World::physics_step() {
     }
     // Euler angles only at decisions (observation); physics needs none.
     sync_kinematics(i, false);
+    if (diverged(i)) {  // numerical blow-up: frozen, and the episode ends below
+      numerical_failure(i, before);
+      continue;
+    }
     if (s.status[i] == UavStatus::kFlying) s.path_length_m[i] += (s.pos[i] - before).norm();
   }
   s.time_s += dt;
@@ -335,7 +410,9 @@ void World::physics_step() {
     any_crash |= s.status[i] == UavStatus::kCrashed;
     all_done &= s.status[i] == UavStatus::kDone;
   }
-  if (all_done) {
+  if (s.numerical_failures > 0) {
+    s.end = EpisodeEnd::kCrash;  // a blow-up always ends the episode
+  } else if (all_done) {
     s.end = EpisodeEnd::kSuccess;
   } else if (any_crash && cfg_.episode.end_on_crash) {
     s.end = EpisodeEnd::kCrash;
@@ -352,11 +429,7 @@ void World::check_events(int i) {
   CrashCause cause = CrashCause::kNone;
   const double half_height = 0.5 * (mr_model_ ? cfg_.airframe.multirotor.size_m.z()
                                               : cfg_.airframe.fixedwing.size_m.z());
-  const bool att_ok = mr_model_ ? s.mr[i].att.coeffs().allFinite() : std::isfinite(s.fw[i].bank);
-  if (!p.allFinite() || !s.vel[i].allFinite() || !att_ok || p.norm() > 1e7) {
-    cause = CrashCause::kNumerical;
-    ++numerical_failures_;
-  } else if (p.z() < half_height) {
+  if (p.z() < half_height) {
     cause = CrashCause::kGround;
   } else if (p.z() > cfg_.airframe.max_altitude()) {
     cause = CrashCause::kAltitude;
@@ -371,7 +444,7 @@ void World::check_events(int i) {
     s.events.push_back({s.time_s, i, UavStatus::kCrashed, cause});
     return;
   }
-  const bool final_target = s.waypoint + 1 == static_cast<int>(scenario_->waypoints.size());
+  const bool final_target = s.waypoint[i] + 1 == static_cast<int>(scenario_->waypoints.size());
   if (final_target && (p - final_goal(i)).norm() < cfg_.episode.goal_radius_m) {
     s.status[i] = UavStatus::kDone;
     s.done_time_s[i] = s.time_s;
@@ -384,17 +457,16 @@ void World::finish_decision() {
   WorldState& s = state_;
   ++s.decision;
   for (int i = 0; i < n_; ++i) sync_kinematics(i, true);
-  // The swarm moves on to its next target when its centre is close enough.
-  const int last = static_cast<int>(scenario_->waypoints.size()) - 1;
-  if (s.waypoint < last &&
-      (swarm_centre() - scenario_->waypoints[static_cast<size_t>(s.waypoint)]).norm() <
-          cfg_.episode.waypoint_radius_m) {
-    ++s.waypoint;
-  }
   update_comm();
-  for (int i = 0; i < n_; ++i) sense(i);
+  for (int i = 0; i < n_; ++i) sense(i, true);
   compute_rewards();
   write_global_state();
+  // Nothing non-finite leaves the world: such a value counts as a blow-up.
+  if (sanitize_outputs() > 0) {
+    ++s.numerical_failures;
+    ++numerical_failures_;
+    s.end = EpisodeEnd::kCrash;
+  }
   if (observer_) observer_->on_decision(*this);
 }
 
@@ -437,8 +509,8 @@ void World::update_comm() {
   }
 }
 
-void World::sense(int i) {
-  const WorldState& s = state_;
+void World::sense(int i, bool advance_waypoint) {
+  WorldState& s = state_;
   const auto ui = static_cast<size_t>(i);
   const SensorConfig& sc = cfg_.sensor;
   const NoiseConfig& nc = sc.noise;
@@ -463,13 +535,9 @@ void World::sense(int i) {
       v.omega(a) += noise_rng_.normal(0.0, nc.rate_sigma_rps * nsig);
     }
   }
-  const Vector3d target = scenario_->waypoints[static_cast<size_t>(s.waypoint)];
   v.offset = offsets_[ui];
   v.formation_offsets = offsets_;
-  v.goal = target + offsets_[ui];
-  v.slot = slot(i);
   v.formation_heading = scenario_->heading;
-  v.final_target = s.waypoint + 1 == static_cast<int>(scenario_->waypoints.size());
   v.field = &field;
   v.sensing_range = sc.range_m;
 
@@ -479,13 +547,36 @@ void World::sense(int i) {
   nearest_[ui] = field.nearest(s.pos[i], ids);
   if (nearest_[ui].distance > sc.range_m) nearest_[ui] = geom::Nearest{};
   v.sensed_obstacles = ids;
+  // The nearest sensed obstacles: closest surface point and clearance.
+  {
+    auto& cand = scratch_obs_;
+    cand.clear();
+    const double body = cfg_.airframe.body_radius();
+    for (int id : ids) {
+      Vector3d c;
+      const double d = field.distance(id, s.pos[i], &c);
+      if (d > sc.range_m) continue;
+      cand.push_back({c, d - body});
+    }
+    const size_t k = std::min(cand.size(), static_cast<size_t>(layout_.obstacles));
+    std::partial_sort(cand.begin(), cand.begin() + static_cast<std::ptrdiff_t>(k), cand.end(),
+                      [](const auto& a, const auto& b) { return a.clearance < b.clearance; });
+    auto& out = near_obs_[ui];
+    for (size_t q = 0; q < k; ++q) {
+      out[q] = cand[q];
+      if (nsig > 0) {
+        for (int a = 0; a < 3; ++a) out[q].closest(a) += noise_rng_.normal(0.0, nc.range_sigma_m * nsig);
+      }
+    }
+    v.nearest_obstacles = std::span<const LocalView::ObstaclePoint>(out.data(), k);
+  }
 
   // Range finder in the heading frame; the ground plane z = 0 is sensed too.
   const double yaw = s.rpy[i].z();
   std::vector<float>& rng_out = ranges_[ui];
   std::vector<Vector3d>& dirs = ray_world_[ui];
   for (int r = 0; r < layout_.rays; ++r) {
-    const Vector3d d = yaw_rotate(layout_.ray_dirs[static_cast<size_t>(r)], yaw);
+    const Vector3d d = rotate_yaw(layout_.ray_dirs[static_cast<size_t>(r)], yaw);
     dirs[static_cast<size_t>(r)] = d;
     double t = sc.range_m;
     if (!ids.empty()) t = std::min(t, field.raycast(s.pos[i], d, sc.range_m, ids).t);
@@ -508,6 +599,33 @@ void World::sense(int i) {
     const double d = (p.pos - v.pos).norm();
     if (d < cfg_.comm.range_m) cand.emplace_back(d, j);
   }
+
+  // Formation centre estimate (one-hop consensus, sim/observation.hpp): the
+  // mean of p_j - d_j over itself (sensed) and every fresh neighbour it hears
+  // (received, so latency and loss apply), summed in id order (cand is still
+  // in id order here).
+  Vector3d c = Vector3d::Zero();
+  for (size_t q = 0, j = 0; j < un; ++j) {
+    if (j == ui) {
+      c += v.pos - offsets_[ui];
+    } else if (q < cand.size() && static_cast<size_t>(cand[q].second) == j) {
+      c += s.received[ui * un + j].pos - offsets_[j];
+      ++q;
+    }
+  }
+  c /= static_cast<double>(cand.size() + 1);
+  s.centre_estimate[ui] = c;
+  // Own target: it moves on when its own centre estimate is close enough.
+  const int last = static_cast<int>(scenario_->waypoints.size()) - 1;
+  int& wp = s.waypoint[ui];
+  if (advance_waypoint && wp < last &&
+      (c - scenario_->waypoints[static_cast<size_t>(wp)]).norm() < cfg_.episode.waypoint_radius_m) {
+    ++wp;
+  }
+  v.goal = scenario_->waypoints[static_cast<size_t>(wp)] + offsets_[ui];
+  v.slot = c + offsets_[ui];
+  v.final_target = wp == last;
+
   std::sort(cand.begin(), cand.end());
   const size_t k = std::min(cand.size(), static_cast<size_t>(layout_.neighbours));
   std::vector<NeighbourInfo>& nb = nbrs_[ui];
@@ -518,140 +636,67 @@ void World::sense(int i) {
   }
   v.neighbours = std::span<const NeighbourInfo>(nb.data(), k);
 
-  // Flat features in the heading frame (layout in sim/observation.hpp).
-  float* o = obs_.data() + ui * static_cast<size_t>(layout_.size);
-  const double vmax = cfg_.airframe.max_speed();
-  const double len = std::max(1.0, cfg_.scenario.length_m);
-  const Vector3d to_goal = yaw_rotate(v.goal - v.pos, -v.rpy.z());
-  const double gd = to_goal.norm();
-  const Vector3d gdir = gd > 1e-9 ? Vector3d(to_goal / gd) : Vector3d::Zero();
-  const Vector3d to_slot = yaw_rotate(v.slot - v.pos, -v.rpy.z()) / cfg_.formation.spacing_m;
-  const Vector3d vel_h = yaw_rotate(v.vel, -v.rpy.z()) / vmax;
-  const double wmax = cfg_.airframe.max_angular_rate();
-  for (int a = 0; a < 3; ++a) {
-    o[a] = static_cast<float>(gdir(a));
-    o[4 + a] = clip(to_slot(a), -5, 5);
-    o[7 + a] = clip(vel_h(a), -3, 3);
-    o[14 + a] = clip(v.omega(a) / wmax, -5, 5);
-  }
-  o[3] = clip(gd / len, 0, 2);
-  o[10] = static_cast<float>(v.rpy.x());
-  o[11] = static_cast<float>(v.rpy.y());
-  const double dyaw = v.rpy.z() - scenario_->heading;
-  o[12] = static_cast<float>(std::sin(dyaw));
-  o[13] = static_cast<float>(std::cos(dyaw));
-  o[17] = clip((v.pos.z() - v.goal.z()) / cfg_.scenario.altitude_m, -2, 2);
-  o[18] = static_cast<float>(s.time_s / cfg_.episode.time_limit_s);
-  float* nbo = o + layout_.neighbour_offset;
-  for (int q = 0; q < layout_.neighbours; ++q) {
-    float* e = nbo + q * ObsLayout::kNeighbourStride;
-    if (static_cast<size_t>(q) < k) {
-      const Vector3d rp = yaw_rotate(nb[static_cast<size_t>(q)].rel_pos, -v.rpy.z()) / cfg_.comm.range_m;
-      const Vector3d rv = yaw_rotate(nb[static_cast<size_t>(q)].rel_vel, -v.rpy.z()) / vmax;
-      e[0] = 1.0f;
-      for (int a = 0; a < 3; ++a) {
-        e[1 + a] = static_cast<float>(rp(a));
-        e[4 + a] = clip(rv(a), -3, 3);
-      }
-    } else {
-      std::fill(e, e + ObsLayout::kNeighbourStride, 0.0f);
-    }
-  }
-  float* ro = o + layout_.ray_offset;
-  for (int r = 0; r < layout_.rays; ++r) ro[r] = static_cast<float>(rng_out[static_cast<size_t>(r)] / sc.range_m);
+  // Flat features (sim/observation.hpp).
+  encode_local_observation(
+      v, cfg_, layout_,
+      obs_.subspan(ui * static_cast<size_t>(layout_.size), static_cast<size_t>(layout_.size)));
 }
 
 void World::compute_rewards() {
   WorldState& s = state_;
-  const RewardConfig& rc = cfg_.reward;
-  const double vmax = cfg_.airframe.max_speed();
-  const double v_opt = rc.optimal_speed_frac * vmax;
-  const double body = cfg_.airframe.body_radius();
-  const double dt = cfg_.episode.decision_dt_s;
-  const double len = std::max(1.0, cfg_.scenario.length_m);
+  const Vector3d centre = swarm_centre();  // the formation term is judged on the truth
   for (int i = 0; i < n_; ++i) {
     const auto ui = static_cast<size_t>(i);
-    float* t = &s.reward_terms[ui * kNumRewardTerms];
-    std::fill(t, t + kNumRewardTerms, 0.0f);
+    std::span<float> t(&s.reward_terms[ui * kNumRewardTerms], kNumRewardTerms);
     const double dist = (final_goal(i) - s.pos[i]).norm();
     if (s.status[i] == UavStatus::kFlying || s.just_finished[i]) {
-      const Vector3d goal = views_[ui].goal;
-      const Vector3d to_goal = goal - s.pos[i];
-      // Desired speed: v_opt, slowing within 2 s of the goal slot.
-      const double v_des = std::min(v_opt, 0.5 * to_goal.norm());
-      const double speed = s.vel[i].norm();
-      // Potential field force and clearance to obstacles and neighbours.
-      Vector3d force = attraction_force(s.pos[i], goal, rc.attraction_gain);
-      const double goal_factor = std::pow(to_goal.norm() / len, rc.goal_exponent);
-      double clearance = std::numeric_limits<double>::infinity();
-      const geom::Nearest& nr = nearest_[ui];
-      if (nr.obstacle >= 0) {
-        const double c = nr.distance - body;
-        Vector3d away = s.pos[i] - nr.closest;
-        away = away.norm() > 1e-9 ? Vector3d(away.normalized()) : Vector3d::UnitZ();
-        force += repulsion_force(c, away, rc.repulsion_gain, rc.influence_distance_m, goal_factor);
-        clearance = std::min(clearance, c);
-      }
+      RewardInput in;
+      in.pos = s.pos[i];
+      in.vel = s.vel[i];
+      in.omega = s.omega[i];
+      in.goal = views_[ui].goal;
+      in.slot = centre + offsets_[ui];
+      in.prev_goal_dist_m = s.goal_dist_m[ui];
+      in.goal_dist_m = dist;
+      in.nearest = nearest_[ui];
+      size_t k = 0;
       for (int j = 0; j < n_; ++j) {
-        if (j == i || !uav_present(j)) continue;
-        const Vector3d d = s.pos[i] - s.pos[j];
-        const double c = d.norm() - 2 * body;
-        if (c < rc.influence_distance_m) {
-          force += repulsion_force(c, d.normalized(), rc.repulsion_gain, rc.influence_distance_m,
-                                   goal_factor);
-        }
-        clearance = std::min(clearance, c);
+        if (j != i && uav_present(j)) scratch_others_[k++] = s.pos[j];
       }
-      s.clearance_m[ui] = clearance;
-      const double rate_dps = s.omega[i].norm() * 180.0 / M_PI;
-      t[kRSpeed] = static_cast<float>(rc.w_speed * speed_reward(speed, v_des, v_opt));
-      t[kRAngular] = static_cast<float>(rc.w_angular * angular_reward(rate_dps, 0.0));
-      t[kRObstacle] = static_cast<float>(
-          rc.w_obstacle * obstacle_reward(s.vel[i], force, clearance, rc.safe_distance_m));
-      const double ferr = (s.pos[i] - slot(i)).norm() / cfg_.formation.spacing_m;
-      t[kRFormation] = static_cast<float>(-rc.w_formation * std::min(ferr, 2.0));
-      t[kRProgress] = static_cast<float>(rc.w_progress * (s.goal_dist_m[ui] - dist) / (vmax * dt));
-      t[kRTime] = static_cast<float>(-rc.time_penalty);
-      if (s.just_finished[i]) {
-        if (s.status[i] == UavStatus::kDone) t[kRGoal] = static_cast<float>(rc.goal_bonus);
-        if (s.status[i] == UavStatus::kCrashed) t[kRCrash] = static_cast<float>(-rc.crash_penalty);
-      }
+      in.others = std::span<const Vector3d>(scratch_others_.data(), k);
+      in.arrived = s.just_finished[i] && s.status[i] == UavStatus::kDone;
+      in.crashed = s.just_finished[i] && s.status[i] == UavStatus::kCrashed;
+      s.clearance_m[ui] = reward_terms(in, cfg_, t);
+    } else {
+      // Not flying during this decision: no reward and no near miss (the
+      // replay's danger flag).
+      std::fill(t.begin(), t.end(), 0.0f);
+      s.clearance_m[ui] = std::numeric_limits<double>::infinity();
     }
     s.goal_dist_m[ui] = dist;
-    float r = 0;
-    for (int k = 0; k < kNumRewardTerms; ++k) r += t[k];
-    s.reward[ui] = r;
+    s.reward[ui] = reward_total(t);
   }
 }
 
 void World::write_global_state() {
   const WorldState& s = state_;
-  const double vmax = cfg_.airframe.max_speed();
-  const double len = std::max(1.0, cfg_.scenario.length_m);
-  const double wmax = cfg_.airframe.max_angular_rate();
-  const Vector3d centre = swarm_centre();
-  float* g = gstate_.data();
+  const Vector3d centre = swarm_centre();  // ground truth: the critic may know it
   for (int i = 0; i < n_; ++i) {
     const auto ui = static_cast<size_t>(i);
-    float* e = g + ui * ObsLayout::kGlobalPerUav;
-    const Vector3d to_goal = (final_goal(i) - s.pos[i]) / len;
-    const Vector3d ferr = (s.pos[i] - (centre + offsets_[ui])) / cfg_.formation.spacing_m;
-    const Vector3d obst = nearest_[ui].obstacle >= 0
-                              ? Vector3d((nearest_[ui].closest - s.pos[i]) / cfg_.sensor.range_m)
-                              : Vector3d::Zero();
-    for (int a = 0; a < 3; ++a) {
-      e[a] = clip(to_goal(a), -2, 2);
-      e[3 + a] = clip(ferr(a), -5, 5);
-      e[6 + a] = clip(s.vel[i](a) / vmax, -3, 3);
-      e[9 + a] = static_cast<float>(s.rpy[i](a));
-      e[12 + a] = clip(s.omega[i](a) / wmax, -5, 5);
-      e[15 + a] = static_cast<float>(obst(a));
-    }
-    e[18] = s.status[i] == UavStatus::kFlying;
-    e[19] = s.status[i] == UavStatus::kDone;
-    e[20] = s.status[i] == UavStatus::kCrashed;
+    GlobalUavState& g = global_in_[ui];
+    g.pos = s.pos[i];
+    g.vel = s.vel[i];
+    g.rpy = s.rpy[i];
+    g.omega = s.omega[i];
+    g.final_goal = final_goal(i);
+    g.slot = centre + offsets_[ui];
+    g.obstacle_sensed = nearest_[ui].obstacle >= 0;
+    g.obstacle_point = nearest_[ui].closest;
+    g.flying = s.status[i] == UavStatus::kFlying;
+    g.done = s.status[i] == UavStatus::kDone;
+    g.crashed = s.status[i] == UavStatus::kCrashed;
   }
-  g[ObsLayout::kGlobalPerUav * n_] = static_cast<float>(s.time_s / cfg_.episode.time_limit_s);
+  encode_global_state(global_in_, s.time_s, cfg_, layout_, gstate_);
 }
 
 Observation World::observation(int uav) const {

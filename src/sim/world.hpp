@@ -27,6 +27,7 @@
 #include "sim/multirotor.hpp"
 #include "sim/observation.hpp"
 #include "sim/policy.hpp"
+#include "sim/reward.hpp"
 #include "sim/scenario.hpp"
 
 namespace coadm::sim {
@@ -38,11 +39,6 @@ enum class EpisodeEnd : uint8_t { kRunning = 0, kSuccess, kCrash, kTimeout, kSto
 const char* to_string(UavStatus s);
 const char* to_string(CrashCause c);
 const char* to_string(EpisodeEnd e);
-
-// Reward components of one decision (see sim/reward.hpp).
-enum RewardTerm { kRSpeed = 0, kRAngular, kRObstacle, kRFormation, kRProgress, kRGoal, kRCrash,
-                  kRTime, kNumRewardTerms };
-const char* reward_term_name(int term);
 
 // Something that happened to one UAV.
 struct UavEvent {
@@ -57,7 +53,6 @@ struct WorldState {
   double time_s = 0.0;
   int64_t step = 0;       // physics steps this episode
   int64_t decision = 0;   // decisions this episode
-  int waypoint = 0;       // index of the swarm's current target in scenario.waypoints
   EpisodeEnd end = EpisodeEnd::kRunning;
 
   // Airframe-specific dynamic state (only one of the two is used).
@@ -79,13 +74,20 @@ struct WorldState {
   std::vector<double> path_length_m;   // (n) flown distance
   std::vector<double> goal_dist_m;     // (n) distance to goal slot at the last decision
   std::vector<double> clearance_m;     // (n) clearance to the nearest obstacle or UAV at the
-                                       //     last decision (infinity when nothing is sensed)
+                                       //     last decision (infinity when nothing is sensed
+                                       //     or the UAV was not flying during it)
+  // Decentralized mission state: what each UAV believes (sim/observation.hpp).
+  std::vector<Eigen::Vector3d> centre_estimate;  // (n) [m] UAV i's estimate c_i of the
+                                                 //     formation centre at the last decision
+  std::vector<int> waypoint;                     // (n) index of UAV i's current target in
+                                                 //     scenario.waypoints (switched by its own c_i)
   std::vector<float> action;           // (n x 4) last applied, sanitized actions
   std::vector<float> reward;           // (n) reward of the last decision
   std::vector<float> reward_terms;     // (n x kNumRewardTerms) its weighted terms
   std::vector<uint8_t> just_finished;  // (n) status changed during the last decision
   std::vector<UavEvent> events;        // this episode, in time order
   int bad_actions = 0;                 // NaN/Inf actions replaced by 0 this episode
+  int numerical_failures = 0;          // numerical blow-ups this episode (the first ends it)
   double noise_scale = 1.0;            // this episode's sensor-noise scale
 
   // Communication: received neighbour data (n x n), history ring of snapshots.
@@ -141,12 +143,30 @@ class World {
   const std::vector<Eigen::Vector3d>& offsets() const { return offsets_; }
   // Position of UAV i's goal slot at the final goal.
   Eigen::Vector3d final_goal(int uav) const;
-  // Current formation slot of UAV i (swarm centre + offset).
+  // Ground truth, for the global state, rewards and evaluation only (never
+  // for a UAV's observation): the true formation slot of UAV i (true centre
+  // + offset) and the true formation centre, the mean of p_j - d_j over the
+  // UAVs not crashed (removed ones at their goal slot).
   Eigen::Vector3d slot(int uav) const;
   Eigen::Vector3d swarm_centre() const;
 
-  // Whole-episode statistics: counts of numerical blow-ups (world reset).
+  // Numerical blow-ups over the world's lifetime (state().numerical_failures
+  // counts this episode's). A blow-up is a UAV whose state became non-finite
+  // or ran away (|p| > 1e7 m) in a physics step, or a non-finite value found
+  // in the observation, global-state or reward output. The UAV crashes with
+  // CrashCause::kNumerical frozen at its last finite position, the episode
+  // ends at once (EpisodeEnd::kCrash, whatever end_on_crash says; VecEnv then
+  // resets the world) and every output stays finite (non-finite values are
+  // replaced by 0).
   int numerical_failures() const { return numerical_failures_; }
+
+  // Test hooks, never called by the simulator itself.
+  // Moves UAV uav to pos (world [m]), keeping its velocity and attitude; the
+  // next decision senses and broadcasts it there.
+  void set_position_for_test(int uav, const Eigen::Vector3d& pos);
+  // Sets UAV uav's dynamic state (position, velocity) to NaN, as a diverged
+  // integrator would; the next physics step detects the blow-up.
+  void inject_blowup_for_test(int uav);
 
   // Called after every decision (and once after reset) with the world, for
   // recording; at most one observer.
@@ -164,10 +184,13 @@ class World {
   void check_events(int i);
   void finish_decision();
   void update_comm();
-  void sense(int i);
+  void sense(int i, bool advance_waypoint);  // advance: at a decision (not at reset)
   void compute_rewards();
   void write_global_state();
   bool uav_present(int i) const;  // takes part in collisions and communication
+  bool diverged(int i) const;     // non-finite or runaway state
+  void numerical_failure(int i, const Eigen::Vector3d& last_pos);
+  int sanitize_outputs();  // non-finite output values replaced by 0
 
   WorldConfig cfg_;
   int n_ = 0, substeps_ = 1;
@@ -192,7 +215,11 @@ class World {
   std::vector<std::vector<Eigen::Vector3d>> ray_world_;  // (n) x R
   std::vector<std::vector<int>> sensed_;           // (n) obstacle ids in range
   std::vector<geom::Nearest> nearest_;             // (n) nearest sensed obstacle
+  std::vector<std::vector<LocalView::ObstaclePoint>> near_obs_;  // (n) x obstacle_features
+  std::vector<LocalView::ObstaclePoint> scratch_obs_;
   std::vector<int> scratch_ids_;
+  std::vector<Eigen::Vector3d> scratch_others_;  // (n) reward: other UAVs present
+  std::vector<GlobalUavState> global_in_;        // (n) global state: ground truth
   std::vector<std::pair<double, int>> scratch_nbr_;
 };
 

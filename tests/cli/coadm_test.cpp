@@ -106,7 +106,7 @@ TEST(Coadm, HelpAndDescribeObs) {
   }
   r = run("describe-obs --uav fixedwing");
   EXPECT_EQ(r.code, 0);
-  EXPECT_NE(r.output.find("local observation: 93 floats"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("local observation: 131 floats"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("global state: 148 floats"), std::string::npos) << r.output;
 }
 

@@ -2,8 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
 
 #include "core/error.hpp"
 #include "eval/registry.hpp"
@@ -39,6 +43,96 @@ std::string error_of(const EvalSpec& s) {
     return e.what();
   }
   return "";
+}
+
+// A synthetic episode of 7 UAVs: a success, or a crash early in the flight
+// whose short all-flying record scores a near-perfect formation.
+metrics::EpisodeMetrics episode(bool success, double vssim, double curvature) {
+  metrics::EpisodeMetrics m;
+  m.n_uav = 7;
+  m.success = success;
+  m.end = success ? "success" : "crash";
+  m.uavs_done = success ? 7 : 0;
+  m.uavs_crashed = success ? 0 : 7;
+  m.crashes["obstacle"] = m.uavs_crashed;
+  m.duration_s = success ? 60.0 : 4.0;
+  m.completion_time_s = success ? 55.0 : std::nan("");
+  m.extra_distance_m = success ? 30.0 : 1.0;
+  m.extra_distance_per_uav_m = m.extra_distance_m / 7;
+  m.path_length_m = 100;
+  m.curvature_mean_inv_m = curvature;
+  m.curvature_normalized_mean = success ? 0.1 : -0.9;
+  m.vssim = vssim;
+  m.ssim = 1 - vssim;
+  m.min_separation_m = success ? 3.0 : 0.5;
+  m.formation_rmse_m = success ? 2.0 : 0.1;
+  return m;
+}
+
+EpisodeRow row(const std::string& method, int obstacles, int ep, const metrics::EpisodeMetrics& m) {
+  EpisodeRow r;
+  r.method = method;
+  r.airframe = "multirotor";
+  r.obstacles = obstacles;
+  r.episode = ep;
+  r.scenario_seed = 1 + static_cast<uint64_t>(ep);
+  r.m = m;
+  r.decision_us_per_uav = 10.0 + ep;
+  return r;
+}
+
+// "steady" succeeds everywhere, "crasher" crashes in every episode (with the
+// best VSSIM and curvature of all), "mixed" succeeds at 5 obstacles only.
+struct SyntheticEval {
+  EvalSpec spec;
+  std::vector<EpisodeRow> rows;
+  SyntheticEval() {
+    spec.methods = {"steady", "crasher", "mixed"};
+    spec.airframes = {"multirotor"};
+    spec.obstacles = {5, 10};
+    spec.episodes = 2;
+    spec.plots = false;
+    spec.out = (fs::temp_directory_path() / "coadm_eval_synthetic").string();
+    fs::remove_all(spec.out);
+    fs::create_directories(spec.out);
+    for (int n : spec.obstacles) {
+      for (int e = 0; e < 2; ++e) {
+        rows.push_back(row("steady", n, e, episode(true, 0.2 + 0.1 * e, 0.02)));
+        rows.push_back(row("crasher", n, e, episode(false, 0.001, 0.0001)));
+        rows.push_back(row("mixed", n, e, episode(n == 5, n == 5 ? 0.3 : 0.002, 0.03)));
+      }
+    }
+  }
+};
+
+std::vector<std::string> csv_cells(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  for (std::string c; std::getline(ss, c, ',');) out.push_back(c);
+  return out;
+}
+
+// aggregate.csv as column name -> value, one map per data row.
+std::vector<std::map<std::string, std::string>> read_aggregate(const fs::path& p) {
+  std::ifstream in(p);
+  std::string line;
+  std::getline(in, line);
+  const auto head = csv_cells(line);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    const auto c = csv_cells(line);
+    EXPECT_EQ(c.size(), head.size()) << line;
+    std::map<std::string, std::string> r;
+    for (size_t k = 0; k < head.size() && k < c.size(); ++k) r[head[k]] = c[k];
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+std::string line_with(const std::string& text, const std::string& start) {
+  const size_t p = text.find(start);
+  if (p == std::string::npos) return "";
+  return text.substr(p, text.find('\n', p) - p);
 }
 
 }  // namespace
@@ -138,6 +232,129 @@ TEST(Evaluation, BadInputIsRejectedBeforeRunning) {
   } catch (const UserError& e) {
     EXPECT_NE(std::string(e.what()).find("cannot read policy file '/nonexistent/actor.pt'"), std::string::npos);
   }
+}
+
+TEST(Report, QualityMetricsAverageTheSuccessfulEpisodesOnly) {
+  const SyntheticEval ev;
+  std::vector<metrics::EpisodeMetrics> crasher, steady, mixed;
+  for (const auto& r : ev.rows) {
+    (r.method == "crasher" ? crasher : r.method == "steady" ? steady : mixed).push_back(r.m);
+  }
+  const metrics::AggregateMetrics c = aggregate_report(crasher);
+  EXPECT_EQ(c.episodes, 4);
+  EXPECT_EQ(c.successes, 0);
+  for (const metrics::MeanCi* v : {&c.completion_time_s, &c.extra_distance_m, &c.extra_distance_per_uav_m,
+                                   &c.curvature_mean_inv_m, &c.curvature_normalized_mean, &c.vssim,
+                                   &c.ssim, &c.formation_rmse_m}) {
+    EXPECT_EQ(v->n, 0);
+  }
+  EXPECT_EQ(c.min_separation_m.n, 4);  // a safety figure: every episode
+  EXPECT_DOUBLE_EQ(c.min_separation_m.mean, 0.5);
+  const metrics::AggregateMetrics m = aggregate_report(mixed);
+  EXPECT_EQ(m.vssim.n, 2);
+  EXPECT_DOUBLE_EQ(m.vssim.mean, 0.3);  // not pulled down by the crashed episodes' 0.002
+  EXPECT_EQ(m.curvature_normalized_mean.n, 2);
+  EXPECT_DOUBLE_EQ(m.curvature_normalized_mean.mean, 0.1);
+  EXPECT_EQ(m.extra_distance_m.n, 2);
+  EXPECT_DOUBLE_EQ(m.extra_distance_m.mean, 30.0);
+  EXPECT_EQ(m.formation_rmse_m.n, 2);
+  EXPECT_EQ(m.min_separation_m.n, 4);
+  EXPECT_DOUBLE_EQ(m.success_rate, 0.5);
+  const metrics::AggregateMetrics s = aggregate_report(steady);
+  EXPECT_EQ(s.vssim.n, 4);
+  EXPECT_NEAR(s.vssim.mean, 0.25, 1e-12);
+}
+
+TEST(Report, FailedEpisodesShowNoMeanAndEveryMeanHasItsN) {
+  const SyntheticEval ev;
+  write_reports(ev.spec, ev.rows);
+  const std::string md = read(fs::path(ev.spec.out) / "report.md");
+  EXPECT_EQ(md.find("nan"), std::string::npos) << md;
+  // Table 5: the crasher has no VSSIM or SSIM at all (not its 0.001).
+  EXPECT_EQ(line_with(md, "| multirotor | crasher |"),
+            "| multirotor | crasher | - | - | 0% (0/4) | 100% (4/4) | 10.5 ± 0.9 (n=4) |")
+      << md;
+  EXPECT_EQ(line_with(md, "| multirotor | steady |"),
+            "| multirotor | steady | 0.250 ± 0.092 (n=4) | 0.750 ± 0.092 (n=4) | 100% (4/4) | 0% (0/4) | "
+            "10.5 ± 0.9 (n=4) |")
+      << md;
+  EXPECT_NE(line_with(md, "| multirotor | mixed |").find("| 0.300 ± 0.000 (n=2) |"), std::string::npos) << md;
+  // Per obstacle count: '-' where no episode succeeded, the n of every mean.
+  const size_t vs = md.find("### Formation dissimilarity VSSIM = 1 - SSIM (Eq. 18), successful episodes");
+  ASSERT_NE(vs, std::string::npos) << md;
+  const std::string table = md.substr(vs);
+  EXPECT_EQ(line_with(table, "| crasher |"), "| crasher | - | - |");
+  EXPECT_EQ(line_with(table, "| mixed |"), "| mixed | 0.3000 ± 0.0000 (n=2) | - |");
+  const size_t curv = md.find("### Mean trajectory curvature (Eq. 16) [1/m], successful episodes");
+  ASSERT_NE(curv, std::string::npos) << md;
+  EXPECT_EQ(line_with(md.substr(curv), "| crasher |"), "| crasher | - | - |");
+  const size_t ct = md.find("### Task completion time CT (Eq. 14) [s], successful episodes");
+  ASSERT_NE(ct, std::string::npos) << md;
+  EXPECT_EQ(line_with(md.substr(ct), "| steady |"), "| steady | 55.0 ± 0.0 (n=2) | 55.0 ± 0.0 (n=2) |");
+  EXPECT_NE(md.find("### Extra flight distance, swarm sum (Eq. 15) [m], successful episodes"),
+            std::string::npos);
+  const size_t sep = md.find("### Minimum separation [m], all episodes");
+  ASSERT_NE(sep, std::string::npos) << md;
+  EXPECT_EQ(line_with(md.substr(sep), "| crasher |"), "| crasher | 0.50 ± 0.00 (n=2) | 0.50 ± 0.00 (n=2) |");
+  const size_t sr = md.find("### Success rate");
+  ASSERT_NE(sr, std::string::npos);
+  EXPECT_EQ(line_with(md.substr(sr), "| mixed |"), "| mixed | 100% (2/2) | 0% (0/2) |");
+  // The report says which episodes each mean averages.
+  EXPECT_NE(md.find("averaged over the successful episodes only: CT (Eq. 14), extra distance (Eq. 15"),
+            std::string::npos);
+
+  // aggregate.csv: n beside every mean, nan (never a failed episode's value) where n = 0.
+  const auto agg = read_aggregate(fs::path(ev.spec.out) / "aggregate.csv");
+  ASSERT_EQ(agg.size(), 6u);
+  int checked = 0;
+  for (const auto& r : agg) {
+    for (const char* stem : {"completion_time_s", "extra_distance_m", "curvature_mean_inv_m", "vssim", "ssim",
+                             "formation_rmse_m", "min_separation_m"}) {
+      ASSERT_TRUE(r.count(std::string(stem) + "_n")) << stem;
+    }
+    ASSERT_TRUE(r.count("decision_us_n"));
+    EXPECT_EQ(r.at("decision_us_n"), "2");
+    if (r.at("method") == "crasher" || (r.at("method") == "mixed" && r.at("obstacles") == "10")) {
+      EXPECT_EQ(r.at("successes"), "0");
+      for (const char* stem : {"completion_time_s", "curvature_mean_inv_m", "vssim", "ssim"}) {
+        EXPECT_EQ(r.at(std::string(stem) + "_n"), "0") << stem;
+        EXPECT_EQ(r.at(std::string(stem) + "_mean"), "nan") << stem;
+      }
+      EXPECT_EQ(r.at("min_separation_m_n"), "2");
+      ++checked;
+    } else {
+      EXPECT_EQ(r.at("successes"), "2");
+      EXPECT_EQ(r.at("vssim_n"), "2");
+      EXPECT_NE(r.at("vssim_mean"), "nan");
+    }
+  }
+  EXPECT_EQ(checked, 3);
+}
+
+// scripts/plot_eval.py draws only points whose mean averages some episode.
+TEST(Report, PlotsLeaveOutPointsWithoutEpisodes) {
+  if (std::system("/usr/bin/python3 -c pass >/dev/null 2>&1") != 0) GTEST_SKIP() << "no /usr/bin/python3";
+  const SyntheticEval ev;
+  write_reports(ev.spec, ev.rows);
+  const fs::path out = fs::path(ev.spec.out) / "series.txt";
+  const std::string cmd = std::string("/usr/bin/python3 -B -c \"import csv, sys; sys.path.insert(0, '") +
+                          COADM_SOURCE_DIR + "/scripts'); import plot_eval\n"
+                          "rows = list(csv.DictReader(open('" + ev.spec.out + "/aggregate.csv')))\n"
+                          "for m in ['steady', 'crasher', 'mixed']:\n"
+                          "  for s in ['vssim', 'completion_time_s', 'curvature_mean_inv_m', 'success_rate']:\n"
+                          "    x, y, e = plot_eval.series(rows, 'multirotor', m, s)\n"
+                          "    print(m, s, x, ['%.4g' % v for v in y])\n\" > '" + out.string() + "'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const std::string got = read(out);
+  EXPECT_NE(got.find("steady vssim [5, 10] ['0.25', '0.25']"), std::string::npos) << got;
+  EXPECT_NE(got.find("crasher vssim [] []"), std::string::npos) << got;
+  EXPECT_NE(got.find("crasher completion_time_s [] []"), std::string::npos) << got;
+  EXPECT_NE(got.find("crasher curvature_mean_inv_m [] []"), std::string::npos) << got;
+  EXPECT_NE(got.find("mixed vssim [5] ['0.3']"), std::string::npos) << got;
+  EXPECT_NE(got.find("mixed curvature_mean_inv_m [5] ['0.03']"), std::string::npos) << got;
+  // A rate of 0 is a value: every episode counts.
+  EXPECT_NE(got.find("crasher success_rate [5, 10] ['0', '0']"), std::string::npos) << got;
+  EXPECT_NE(got.find("mixed success_rate [5, 10] ['1', '0']"), std::string::npos) << got;
 }
 
 TEST(Evaluation, ForeignCsvIsNotOverwritten) {

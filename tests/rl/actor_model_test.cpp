@@ -1,12 +1,19 @@
 // The deployed actor: file round trip (identical actions), errors on bad
-// files, the sim::Policy wrapper's checks, the GRU against a scalar reference.
+// files, the sim::Policy wrapper's checks, the GRU against a scalar reference,
+// value semantics (copies and moves outlive their source), batches equal to
+// one row at a time, no allocation per decision.
 #include "rl/actor_model.hpp"
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
+#include <utility>
 
 #include "core/error.hpp"
 #include "core/files.hpp"
@@ -39,7 +46,54 @@ std::filesystem::path tmp(const std::string& name) {
 
 float sigmoid(float x) { return 1.0f / (1.0f + std::exp(-x)); }
 
+// Three recurrent decisions of B rows (agents b % n) from fixed inputs: the
+// hidden states, means and log-stds of every step, concatenated.
+std::vector<float> run_steps(const ActorModel& m, int B) {
+  const ActorShape& s = m.shape();
+  Rng rng(77);
+  std::vector<float> obs(static_cast<size_t>(B * s.obs_dim)), h(static_cast<size_t>(B * s.hidden), 0.0f),
+      mean(static_cast<size_t>(B * s.action_dim)), ls(mean.size()), out;
+  std::vector<int> ids(static_cast<size_t>(B));
+  for (int b = 0; b < B; ++b) ids[static_cast<size_t>(b)] = b % s.n_agents;
+  for (int step = 0; step < 3; ++step) {
+    for (float& x : obs) x = static_cast<float>(rng.normal(1.0, 3.0));
+    m.forward(obs, ids, h, mean, ls);
+    out.insert(out.end(), h.begin(), h.end());
+    out.insert(out.end(), mean.begin(), mean.end());
+    out.insert(out.end(), ls.begin(), ls.end());
+  }
+  return out;
+}
+
+bool bitwise_equal(const std::vector<float>& a, const std::vector<float>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+}
+
+// Overwrites the model's weights (only: the normalizer is a plain member).
+void scramble(ActorModel& m) {
+  std::vector<float> p(m.shape().parameter_count(), 3.0f);
+  m.set_parameters(p);
+}
+
+#ifdef __GLIBC__
+// Counts malloc calls of this test binary (operator new, Eigen and the C
+// library all come through here).
+std::atomic<bool> g_count_mallocs{false};
+std::atomic<long> g_mallocs{0};
+#endif
+
 }  // namespace
+}  // namespace coadm::rl
+
+#ifdef __GLIBC__
+extern "C" void* __libc_malloc(size_t n);
+extern "C" void* malloc(size_t n) noexcept {
+  if (coadm::rl::g_count_mallocs.load(std::memory_order_relaxed)) coadm::rl::g_mallocs.fetch_add(1);
+  return __libc_malloc(n);
+}
+#endif
+
+namespace coadm::rl {
 
 TEST(ActorModel, MatchesScalarReferenceOfTheGruCell) {
   const ActorShape s{3, 2, 4, 4};
@@ -151,6 +205,144 @@ TEST(ActorModel, PolicyRefusesOtherWorlds) {
   fw.save(tmp("fw.pt"));
   EXPECT_THROW(load_actor_policy(tmp("fw.pt").string(), sim::AirframeType::kMultirotor), UserError);
   EXPECT_NO_THROW(load_actor_policy(tmp("fw.pt").string(), sim::AirframeType::kFixedWing));
+}
+
+TEST(ActorModel, CopiesAndMovesOutliveTheirSource) {
+  const ActorShape s{9, 3, 16, 4};
+  // Every source is built in place (random_model is deterministic), so it
+  // owns the storage its weights live in.
+  auto fresh = [&] { return std::make_unique<ActorModel>(random_model(s, 21)); };
+  const std::vector<float> want = run_steps(*fresh(), 5);
+
+  // Copy-construct, then change and destroy the source.
+  auto src = fresh();
+  ActorModel copied(*src);
+  scramble(*src);
+  EXPECT_FALSE(bitwise_equal(run_steps(*src, 5), want));
+  src.reset();
+  EXPECT_TRUE(bitwise_equal(run_steps(copied, 5), want));
+
+  // Move-construct; the moved-from source gets other weights, then goes.
+  src = fresh();
+  ActorModel moved(std::move(*src));
+  *src = random_model(s, 22);
+  src.reset();
+  EXPECT_TRUE(bitwise_equal(run_steps(moved, 5), want));
+
+  // Copy-assign over a model of other weights.
+  src = fresh();
+  ActorModel assigned = random_model(s, 23);
+  assigned = *src;
+  scramble(*src);
+  src.reset();
+  EXPECT_TRUE(bitwise_equal(run_steps(assigned, 5), want));
+
+  // Move-assign.
+  src = fresh();
+  ActorModel move_assigned = random_model(s, 24);
+  move_assigned = std::move(*src);
+  *src = random_model(s, 25);
+  src.reset();
+  EXPECT_TRUE(bitwise_equal(run_steps(move_assigned, 5), want));
+
+  // Copies are independent both ways: new weights in a copy are its own.
+  const auto original = fresh();
+  ActorModel changed(*original);
+  scramble(changed);
+  EXPECT_FALSE(bitwise_equal(run_steps(changed, 5), want));
+  EXPECT_TRUE(bitwise_equal(run_steps(*original, 5), want));
+  // Through the sim::Policy wrapper, which holds its model by value.
+  auto policy = std::make_unique<ActorPolicy>(ActorModel(*original));
+  EXPECT_EQ(policy->recurrent_size(), 16);
+  // Meta fields travel with the copies.
+  EXPECT_EQ(copied.airframe, "multirotor");
+  EXPECT_EQ(assigned.normalizer().count(), original->normalizer().count());
+}
+
+TEST(ActorModel, BatchGivesTheDecisionsOfOneUavAtATime) {
+  // Every row sums its inputs in the same order whatever the batch size: the
+  // collector's batch of 8 worlds x 7 UAVs and the evaluation's one UAV per
+  // call give bitwise equal actions. Odd sizes exercise the partial tiles.
+  const ActorShape s{13, 7, 20, 4};
+  const ActorModel m = random_model(s, 31);
+  for (int B : {1, 2, 3, 5, 7, 56}) {
+    Rng rng(static_cast<uint64_t>(B));
+    std::vector<float> obs(static_cast<size_t>(B * s.obs_dim)), h(static_cast<size_t>(B * s.hidden));
+    for (float& x : obs) x = static_cast<float>(rng.normal(1.0, 3.0));
+    for (float& x : h) x = static_cast<float>(rng.normal(0.0, 0.3));
+    std::vector<int> ids(static_cast<size_t>(B));
+    for (int b = 0; b < B; ++b) ids[static_cast<size_t>(b)] = (3 * b + 1) % s.n_agents;
+    std::vector<float> hb = h, mean(static_cast<size_t>(B * 4)), ls(mean.size());
+    m.forward(obs, ids, hb, mean, ls);
+    for (int b = 0; b < B; ++b) {
+      const size_t ub = static_cast<size_t>(b);
+      std::vector<float> h1(h.begin() + static_cast<std::ptrdiff_t>(ub * 20),
+                            h.begin() + static_cast<std::ptrdiff_t>((ub + 1) * 20)),
+          m1(4), l1(4);
+      m.forward(std::span<const float>(obs).subspan(ub * 13, 13), std::span<const int>(&ids[ub], 1), h1, m1, l1);
+      EXPECT_EQ(std::memcmp(h1.data(), hb.data() + ub * 20, 20 * sizeof(float)), 0) << B << " " << b;
+      EXPECT_EQ(std::memcmp(m1.data(), mean.data() + ub * 4, 4 * sizeof(float)), 0) << B << " " << b;
+      EXPECT_EQ(std::memcmp(l1.data(), ls.data() + ub * 4, 4 * sizeof(float)), 0) << B << " " << b;
+    }
+  }
+}
+
+TEST(ActorModel, EveryVectorKernelGivesTheSameBits) {
+  // SSE and AVX2 multiply and add lane by lane in the same order (no fused
+  // multiply-add): bitwise equal decisions on any x86-64.
+  const std::string chosen = ActorModel::kernel();
+  const std::vector<std::string> ks = ActorModel::kernels();
+  ASSERT_FALSE(ks.empty());
+  EXPECT_EQ(ks.back(), "portable");
+  EXPECT_EQ(ks.front(), chosen);  // the widest this CPU runs is the default
+  EXPECT_FALSE(ActorModel::use_kernel("no-such-kernel"));
+  EXPECT_EQ(ActorModel::kernel(), chosen);
+  // Sizes off the tile widths too (hidden 20, 11 inputs, 8 outputs).
+  for (const ActorShape& s : {ActorShape{9, 2, 20, 4}, ActorShape{93, 7, 128, 4}}) {
+    const ActorModel m = random_model(s, 51);
+    for (int B : {1, 2, 3, 4, 7, 56}) {
+      std::vector<std::vector<float>> out;
+      for (const std::string& k : ks) {
+        ASSERT_TRUE(ActorModel::use_kernel(k));
+        EXPECT_EQ(ActorModel::kernel(), k);
+        out.push_back(run_steps(m, B));
+      }
+      for (size_t k = 1; k < out.size(); ++k) {
+        EXPECT_TRUE(bitwise_equal(out[k], out[0])) << ks[k] << " vs " << ks[0] << ", B = " << B;
+      }
+    }
+  }
+  ASSERT_TRUE(ActorModel::use_kernel(chosen));
+}
+
+TEST(ActorModel, DecisionsAllocateNothingOnceSized) {
+#ifndef __GLIBC__
+  GTEST_SKIP() << "counts allocations through glibc's malloc";
+#else
+  const sim::WorldConfig w = sim::resolve_world_config("multirotor", "forest", 10);
+  sim::World world(w, 3);
+  // The deployed size: full observation, 7 UAVs, GRU 128.
+  const ActorModel m = random_model(ActorShape{world.layout().size, 7, 128, 4}, 41);
+  for (int B : {7, 1, 56}) {
+    std::vector<float> obs(static_cast<size_t>(B * world.layout().size), 0.5f),
+        h(static_cast<size_t>(B * 128), 0.0f), act(static_cast<size_t>(B * 4));
+    std::vector<int> ids(static_cast<size_t>(B));
+    for (int b = 0; b < B; ++b) ids[static_cast<size_t>(b)] = b % 7;
+    m.act(obs, ids, h, act, nullptr);  // sizes the scratch
+    g_mallocs = 0;
+    g_count_mallocs = true;
+    for (int k = 0; k < 5; ++k) m.act(obs, ids, h, act, nullptr);
+    g_count_mallocs = false;
+    EXPECT_EQ(g_mallocs.load(), 0) << "B = " << B;
+  }
+  // The counter does count.
+  g_mallocs = 0;
+  g_count_mallocs = true;
+  void* volatile probe = std::malloc(1000);
+  g_count_mallocs = false;
+  std::free(probe);
+  EXPECT_EQ(g_mallocs.load(), 1);
+#endif
 }
 
 }  // namespace coadm::rl

@@ -40,8 +40,9 @@ TEST(TrainConfig, PresetsShrinkTheBudget) {
   const std::string f = std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-multirotor.yaml";
   const TrainConfig demo = load_train_config(f, Preset::kDemo);
   const TrainConfig smoke = load_train_config(f, Preset::kSmoke);
-  EXPECT_LT(demo.stepsize, 3000000);
-  EXPECT_LT(smoke.stepsize, demo.stepsize);
+  EXPECT_DOUBLE_EQ(demo.max_minutes, 10.0);  // the demo is a ten-minute run
+  EXPECT_LT(smoke.stepsize, 3000000);
+  EXPECT_LE(smoke.demo_steps, smoke.stepsize);
   EXPECT_EQ(preset_from_string("smoke"), Preset::kSmoke);
   EXPECT_THROW(preset_from_string("huge"), UserError);
 }

@@ -2,6 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
+#include <limits>
+#include <vector>
+
+#include "sim/config.hpp"
+
 namespace coadm::sim {
 
 TEST(Reward, SpeedTermPeaksAtDesiredSpeed) {
@@ -28,6 +34,52 @@ TEST(Reward, PotentialFieldAndObstacleTerm) {
   EXPECT_DOUBLE_EQ(obstacle_reward(Eigen::Vector3d(-2, 0, 0), fa, 10.0, 1.0), -1.0);
   // Inside the safe distance c0 the term drops linearly.
   EXPECT_DOUBLE_EQ(obstacle_reward(Eigen::Vector3d(2, 0, 0), fa, 0.5, 1.0), 0.5);
+}
+
+// One UAV's terms assembled from its inputs; the clearance is the nearest of
+// obstacle (distance - body radius) and UAV (distance - 2 body radii).
+TEST(Reward, TermsOfOneUavAndItsClearance) {
+  const WorldConfig c = default_world_config(AirframeType::kMultirotor, ScenarioType::kOpen);
+  const RewardConfig& rc = c.reward;
+  const double vmax = c.airframe.max_speed(), body = c.airframe.body_radius();
+  RewardInput in;
+  in.pos = {0, 0, 10};
+  in.goal = {10, 0, 10};
+  in.vel = {rc.optimal_speed_frac * vmax, 0, 0};  // at the optimal speed, toward the goal
+  in.slot = in.pos + Eigen::Vector3d(c.formation.spacing_m, 0, 0);  // one spacing off
+  in.prev_goal_dist_m = 10.5;
+  in.goal_dist_m = 10.0;
+  in.nearest.obstacle = 0;
+  in.nearest.distance = 5.0;
+  in.nearest.closest = {0, -5, 10};
+  const std::vector<Eigen::Vector3d> others = {Eigen::Vector3d(0, 2, 10)};
+  in.others = others;
+  in.crashed = true;
+  std::array<float, kNumRewardTerms> t{};
+  const double clearance = reward_terms(in, c, t);
+  EXPECT_DOUBLE_EQ(clearance, 2.0 - 2 * body);
+  EXPECT_FLOAT_EQ(t[kRSpeed], static_cast<float>(rc.w_speed));
+  EXPECT_FLOAT_EQ(t[kRAngular], static_cast<float>(rc.w_angular));
+  EXPECT_FLOAT_EQ(t[kRFormation], static_cast<float>(-rc.w_formation));
+  EXPECT_FLOAT_EQ(t[kRProgress],
+                  static_cast<float>(rc.w_progress * 0.5 / (vmax * c.episode.decision_dt_s)));
+  EXPECT_FLOAT_EQ(t[kRCrash], static_cast<float>(-rc.crash_penalty));
+  EXPECT_EQ(t[kRGoal], 0.0f);
+  EXPECT_FLOAT_EQ(t[kRTime], static_cast<float>(-rc.time_penalty));
+  // The neighbour (1.6 m off, inside d0) bends the force away from the flight direction.
+  EXPECT_LT(t[kRObstacle], static_cast<float>(rc.w_obstacle));
+  float sum = 0;
+  for (float x : t) sum += x;
+  EXPECT_FLOAT_EQ(reward_total(t), sum);
+  // Nothing around: infinite clearance, the goal bonus on arrival.
+  in.nearest = geom::Nearest{};
+  in.others = {};
+  in.crashed = false;
+  in.arrived = true;
+  EXPECT_EQ(reward_terms(in, c, t), std::numeric_limits<double>::infinity());
+  EXPECT_FLOAT_EQ(t[kRGoal], static_cast<float>(rc.goal_bonus));
+  EXPECT_EQ(t[kRCrash], 0.0f);
+  EXPECT_FLOAT_EQ(t[kRObstacle], static_cast<float>(rc.w_obstacle));  // along the force, clear
 }
 
 }  // namespace coadm::sim

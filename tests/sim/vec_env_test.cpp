@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 
 namespace coadm::sim {
@@ -58,6 +59,88 @@ TEST(VecEnv, WorldsAreSeededSeedPlusIndexAndAutoReset) {
   }
   EXPECT_EQ(env.finished()[0].end, EpisodeEnd::kTimeout);
   EXPECT_EQ(env.total_steps(), 90);
+}
+
+// The danger flag comes only from UAVs flying during the decision: UAV 0
+// flies into a tree and stays there (its last clearance was below c0) while
+// UAV 1 hovers clear of everything; later decisions are not "danger".
+TEST(VecEnv, DangerOnlyFromUavsFlyingDuringTheDecision) {
+  WorldConfig c = default_world_config(AirframeType::kMultirotor, ScenarioType::kOpen);
+  c.episode.n_uav = 2;
+  c.episode.time_limit_s = 10;
+  c.formation.shape = FormationShape::kCustom;
+  c.formation.custom_slots = {Eigen::Vector3d::Zero(), Eigen::Vector3d(0, -8, 0)};  // at y = +-4
+  c.scenario.clear_margin_m = 1.0;
+  ObstacleSpec tree;
+  tree.shape = "cylinder";
+  tree.position = {12, 4, 0};  // ahead of UAV 0, out of UAV 1's sensing range
+  tree.radius_m = 1.0;
+  tree.height_m = 20;
+  c.scenario.extra.push_back(tree);
+  VecEnv env(c, 1, 1, 1);
+  env.reset();
+  const std::vector<float> acts = {1, 0, 0, 0, 0, 0, 0, 0};  // UAV 0 forward, UAV 1 hovers
+  int crash_decision = -1, after = 0;
+  for (int k = 0; k < 80 && !env.ended()[0]; ++k) {
+    env.step(acts);
+    const WorldState& s = env.world(0).state();
+    if (crash_decision < 0 && s.status[0] == UavStatus::kCrashed) {
+      crash_decision = k;
+      EXPECT_EQ(s.cause[0], CrashCause::kObstacle);
+      EXPECT_EQ(env.danger()[0], 1);  // the crash itself is danger
+      EXPECT_LT(s.clearance_m[0], c.reward.safe_distance_m);
+    } else if (crash_decision >= 0) {
+      ++after;
+      EXPECT_EQ(env.danger()[0], 0) << "decision " << k;
+      EXPECT_EQ(env.danger()[1], 0) << "decision " << k;
+      EXPECT_EQ(s.status[1], UavStatus::kFlying);
+    }
+  }
+  ASSERT_GT(crash_decision, 0);
+  EXPECT_GT(after, 10);
+}
+
+// A numerical blow-up (injected NaN state) is counted, ends that world's
+// episode at once (the world is reset) and no buffer sees a non-finite value.
+TEST(VecEnv, NumericalBlowUpIsCountedTheWorldResetAndBuffersFinite) {
+  VecEnv env(small(), 2, 11, 1);
+  env.reset();
+  std::vector<float> acts(2 * 7 * 4, 0.0f);
+  for (int k = 0; k < 3; ++k) env.step(acts);
+  EXPECT_EQ(env.numerical_failures(), 0);
+  env.world(1).inject_blowup_for_test(4);
+  env.step(acts);
+  EXPECT_EQ(env.ended()[0], 0);
+  EXPECT_EQ(env.ended()[1], 1);
+  ASSERT_EQ(env.finished().size(), 1u);
+  const EpisodeSummary& e = env.finished()[0];
+  EXPECT_EQ(e.env, 1);
+  EXPECT_EQ(e.end, EpisodeEnd::kCrash);
+  EXPECT_EQ(e.numerical_failures, 1);
+  EXPECT_EQ(e.crashes[static_cast<size_t>(CrashCause::kNumerical)], 1);
+  EXPECT_EQ(e.uavs_crashed, 1);
+  EXPECT_EQ(env.numerical_failures(), 1);
+  EXPECT_EQ(env.world(1).state().decision, 0);  // reset at once
+  EXPECT_EQ(env.world(1).state().numerical_failures, 0);
+  auto all_finite = [](auto xs) {
+    for (float x : xs) {
+      if (!std::isfinite(x)) return false;
+    }
+    return true;
+  };
+  EXPECT_TRUE(all_finite(env.obs()));
+  EXPECT_TRUE(all_finite(env.state()));
+  EXPECT_TRUE(all_finite(env.reward()));
+  EXPECT_TRUE(all_finite(env.final_obs()));
+  EXPECT_TRUE(all_finite(env.final_state()));
+  // The terminal observation of env 1 is there (not a blank row).
+  const size_t od = 7 * static_cast<size_t>(env.obs_dim());
+  float mag = 0;
+  for (size_t j = od; j < 2 * od; ++j) mag += std::abs(env.final_obs()[j]);
+  EXPECT_GT(mag, 1.0f);
+  env.step(acts);
+  EXPECT_EQ(env.ended()[1], 0);
+  EXPECT_EQ(env.numerical_failures(), 1);
 }
 
 }  // namespace coadm::sim

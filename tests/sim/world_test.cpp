@@ -182,7 +182,18 @@ TEST(World, RangeFinderSeesObstacleAndGround) {
   // A downward ray (30 deg below the horizon) at 10 m altitude: 20 m to the
   // ground, beyond the 10 m range; fly lower and it appears.
   EXPECT_EQ(ob.view.sensed_obstacles.size(), 1u);
-  EXPECT_EQ(l.size, ObsLayout::kOwnSize + 7 * 6 + 32);
+  EXPECT_EQ(l.size, ObsLayout::kOwnSize + ObsLayout::kNeighbourStride * 6 + 32 +
+                        ObsLayout::kObstacleStride * c.sensor.obstacle_features);
+  // The obstacle's nearest-point entry: 7 m straight ahead (heading frame x),
+  // clearance 7 m minus the body radius; the next entries are empty.
+  const float* obst = ob.features.data() + l.obstacle_offset;
+  EXPECT_EQ(obst[ObsLayout::kObsPresent], 1.0f);
+  EXPECT_NEAR(obst[ObsLayout::kObsClosest + 0], 7.0 / c.sensor.range_m, 1e-4);
+  EXPECT_NEAR(obst[ObsLayout::kObsClosest + 1], 0.0, 1e-4);
+  EXPECT_NEAR(obst[ObsLayout::kObsClearance], (7.0 - c.airframe.body_radius()) / c.sensor.range_m, 1e-4);
+  for (int k = 0; k < ObsLayout::kObstacleStride; ++k) {
+    EXPECT_EQ(obst[ObsLayout::kObstacleStride + k], 0.0f);
+  }
   WorldConfig low = single();
   low.scenario.altitude_m = 3.0;
   World wl(low, 1);
@@ -310,11 +321,135 @@ TEST(World, SwarmVisitsWaypointsBeforeTheGoal) {
     for (int i = 0; i < 7; ++i) pol.act(w.observation(i), {}, std::span<float>(&acts[4 * i], 4));
     w.step(acts);
     max_y = std::max(max_y, w.swarm_centre().y());
-    if (first_final < 0 && w.state().waypoint == 1) first_final = static_cast<int>(w.state().decision);
+    for (int i = 0; i < 7; ++i) {
+      const auto ui = static_cast<size_t>(i);
+      const int wp = w.state().waypoint[ui];
+      if (first_final < 0 && wp == 1) first_final = static_cast<int>(w.state().decision);
+      // Each UAV's goal is its own slot at its own target.
+      EXPECT_EQ(w.observation(i).view.goal,
+                w.scenario().waypoints[static_cast<size_t>(wp)] + w.offsets()[ui]);
+      EXPECT_EQ(w.observation(i).view.final_target, wp == 1);
+    }
   }
   EXPECT_EQ(w.episode_end(), EpisodeEnd::kSuccess);
   EXPECT_GT(max_y, 15.0 - c.episode.waypoint_radius_m);  // went out to the waypoint
   EXPECT_GT(first_final, 0);
+  for (int i = 0; i < 7; ++i) EXPECT_EQ(w.state().waypoint[static_cast<size_t>(i)], 1);
+}
+
+// Decentralized execution: UAV i's observation holds only what it senses and
+// hears. A UAV moved out of everyone's communication range changes the true
+// swarm centre but no other UAV's observation, wherever it is.
+TEST(World, ObservationIgnoresAUavOutOfCommRange) {
+  const WorldConfig c = default_world_config(AirframeType::kMultirotor, ScenarioType::kOpen);
+  struct Run {
+    std::vector<float> features;
+    Eigen::Vector3d true_centre, estimate3, own3;
+    size_t neighbours3 = 0;
+  };
+  auto run = [&](double dy) {
+    World w(c, 1);
+    w.reset(1);
+    w.set_position_for_test(3, w.state().pos[3] + Eigen::Vector3d(0, dy, 0));
+    std::vector<float> hover(28, 0.0f);
+    for (int k = 0; k < 5; ++k) w.step(hover);
+    Run r;
+    for (int i = 0; i < 7; ++i) {
+      if (i == 3) continue;
+      const auto f = w.observation(i).features;
+      r.features.insert(r.features.end(), f.begin(), f.end());
+    }
+    r.true_centre = w.swarm_centre();
+    r.estimate3 = w.state().centre_estimate[3];
+    r.own3 = w.state().pos[3] - w.offsets()[3];
+    r.neighbours3 = w.observation(3).view.neighbours.size();
+    return r;
+  };
+  const Run a = run(4 * c.comm.range_m), b = run(-4 * c.comm.range_m);
+  // The ground truth differs (the test could fail), the observations do not.
+  EXPECT_GT((a.true_centre - b.true_centre).norm(), c.comm.range_m);
+  ASSERT_EQ(a.features.size(), b.features.size());
+  EXPECT_EQ(std::memcmp(a.features.data(), b.features.data(), a.features.size() * sizeof(float)),
+            0);
+  // The lone UAV hears nobody: its estimate is its own p - d (zero slot offset).
+  EXPECT_EQ(a.neighbours3, 0u);
+  EXPECT_LT((a.estimate3 - a.own3).norm(), 1e-12);
+}
+
+// With full communication (everyone within range, no latency, loss or noise)
+// each UAV's estimate is the true formation centre, also once the formation
+// is deformed by obstacles; the view's slot is estimate + own offset.
+TEST(World, CentreEstimateIsTheTrueCentreUnderFullComm) {
+  WorldConfig c = default_world_config(AirframeType::kMultirotor, ScenarioType::kForest);
+  c.comm.range_m = 1000.0;
+  World w(c, 2);
+  PotentialFieldPolicy pol;
+  std::vector<float> acts(28);
+  double deformation = 0;  // max over decisions and UAVs of |(p_i - d_i) - centre|
+  for (int k = 0; k < 150 && !w.episode_over(); ++k) {
+    for (int i = 0; i < 7; ++i) pol.act(w.observation(i), {}, std::span<float>(&acts[4 * i], 4));
+    w.step(acts);
+    const Eigen::Vector3d centre = w.swarm_centre();
+    for (int i = 0; i < 7; ++i) {
+      const auto ui = static_cast<size_t>(i);
+      if (w.state().status[ui] == UavStatus::kCrashed) continue;
+      EXPECT_LT((w.state().centre_estimate[ui] - centre).norm(), 1e-9)
+          << "uav " << i << " decision " << k;
+      EXPECT_LT((w.observation(i).view.slot - (centre + w.offsets()[ui])).norm(), 1e-9);
+      deformation = std::max(deformation, (w.state().pos[ui] - w.offsets()[ui] - centre).norm());
+    }
+  }
+  EXPECT_GT(deformation, 0.1);  // the formation was not rigid: the estimate had work to do
+}
+
+// A numerical blow-up (injected NaN state) crashes that UAV with cause
+// numerical at its last finite position, ends the episode at once, is counted,
+// and leaves observations, global state and rewards finite.
+TEST(World, NumericalBlowUpIsCountedEndsTheEpisodeAndOutputsStayFinite) {
+  for (auto a : {AirframeType::kMultirotor, AirframeType::kFixedWing}) {
+    World w(default_world_config(a, ScenarioType::kForest), 5);
+    PotentialFieldPolicy pol;
+    std::vector<float> acts(28);
+    auto decide = [&] {
+      for (int i = 0; i < 7; ++i) pol.act(w.observation(i), {}, std::span<float>(&acts[4 * i], 4));
+      w.step(acts);
+    };
+    for (int k = 0; k < 10; ++k) decide();
+    ASSERT_FALSE(w.episode_over());
+    const Eigen::Vector3d last = w.state().pos[2];
+    w.inject_blowup_for_test(2);
+    decide();
+    const WorldState& s = w.state();
+    EXPECT_TRUE(w.episode_over()) << to_string(a);
+    EXPECT_EQ(w.episode_end(), EpisodeEnd::kCrash);
+    EXPECT_EQ(s.status[2], UavStatus::kCrashed);
+    EXPECT_EQ(s.cause[2], CrashCause::kNumerical);
+    EXPECT_EQ(s.numerical_failures, 1);
+    EXPECT_EQ(w.numerical_failures(), 1);
+    for (int i = 0; i < 7; ++i) {
+      if (i != 2) {
+        EXPECT_EQ(s.status[static_cast<size_t>(i)], UavStatus::kFlying);
+      }
+      EXPECT_TRUE(s.pos[static_cast<size_t>(i)].allFinite());
+      EXPECT_TRUE(s.vel[static_cast<size_t>(i)].allFinite());
+    }
+    EXPECT_LT((s.pos[2] - last).norm(), 1e-12);  // frozen where it last was finite
+    auto all_finite = [](std::span<const float> xs) {
+      for (float x : xs) {
+        if (!std::isfinite(x)) return false;
+      }
+      return true;
+    };
+    EXPECT_TRUE(all_finite(w.features()));
+    EXPECT_TRUE(all_finite(w.global_state()));
+    EXPECT_TRUE(all_finite(s.reward));
+    EXPECT_TRUE(all_finite(s.reward_terms));
+    // The next episode starts clean; the lifetime count stays.
+    w.reset();
+    EXPECT_EQ(w.state().numerical_failures, 0);
+    EXPECT_EQ(w.numerical_failures(), 1);
+    EXPECT_FALSE(w.episode_over());
+  }
 }
 
 }  // namespace coadm::sim

@@ -1,10 +1,12 @@
 #include "rl/learn/learner.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
 
 #include "core/error.hpp"
+#include "rl/credit/credit.hpp"
 #include "rl/nets/nets.hpp"
 
 namespace coadm::rl {
@@ -48,7 +50,9 @@ struct Learner::Impl {
   std::unique_ptr<torch::optim::Adam> actor_opt, critic_opt, alpha_opt;
   std::vector<torch::Tensor> critic_params;
   // Host staging buffers (reused between updates).
-  std::vector<float> obs, state, act, rew, alive, frame_ok, step_ok, term, h0, isw;
+  std::unique_ptr<CreditAllocator> credit;
+  std::vector<float> credit_c, credit_R, credit_tot, credit_alive, credit_r;
+  std::vector<float> obs, state, act, expert, rew, alive, frame_ok, step_ok, term, h0, isw;
 
   Impl(const LearnerConfig& c, const SequenceLayout& l) : cfg(c), L(l), dev(pick_device(c.device)) {
     torch::manual_seed(c.seed);
@@ -76,6 +80,7 @@ struct Learner::Impl {
     critic_opt = std::make_unique<torch::optim::Adam>(critic_params, torch::optim::AdamOptions(c.critic_lr));
     alpha_opt = std::make_unique<torch::optim::Adam>(std::vector<torch::Tensor>{log_alpha},
                                                      torch::optim::AdamOptions(c.alpha_lr));
+    if (c.credit_weight > 0) credit = std::make_unique<CreditAllocator>(CreditOptions{c.credit_rho, 8});
   }
 
   // Every module and optimizer under its archive key (checkpoints), and the
@@ -114,18 +119,21 @@ std::vector<double> Learner::alphas() const {
 
 UpdateStats Learner::update(std::span<const float> items, std::span<const float> weights,
                             const RunningNormalizer& obs_norm, const RunningNormalizer& state_norm,
-                            std::span<float> td) {
+                            std::span<float> td, const UpdateOptions& options) {
   Impl& I = *impl_;
   const SequenceLayout& L = I.L;
   const int64_t S = static_cast<int64_t>(weights.size()), n = L.n, T = L.frames(), B = L.burn_in,
                 K = L.length, od = L.obs_dim, sd = L.state_dim, A = L.action_dim, H = L.hidden;
   COADM_CHECK(items.size() == static_cast<size_t>(S) * L.size() && td.size() == static_cast<size_t>(S),
               "Learner::update: batch sizes");
+  const bool bc = L.expert && options.bc_weight > 0;
   // ---- host: gather (T, S, ...) arrays, normalizing inputs ----
   const auto uT = static_cast<size_t>(T), uS = static_cast<size_t>(S), un = static_cast<size_t>(n);
+  const size_t uA = static_cast<size_t>(A);
   I.obs.resize(uT * uS * un * static_cast<size_t>(od));
   I.state.resize(uT * uS * static_cast<size_t>(sd));
-  I.act.resize(uT * uS * un * static_cast<size_t>(A));
+  I.act.resize(uT * uS * un * uA);
+  I.expert.resize(L.expert ? uT * uS * un * uA : 0);
   I.rew.resize(uT * uS * un);
   I.alive.resize(uT * uS * un);
   I.frame_ok.resize(uT * uS);
@@ -142,7 +150,8 @@ UpdateStats Learner::update(std::span<const float> items, std::span<const float>
       obs_norm.normalize(std::span<const float>(f + L.obs_off(), on), std::span<float>(I.obs.data() + ts * on, on));
       state_norm.normalize(std::span<const float>(f + L.state_off(), static_cast<size_t>(sd)),
                            std::span<float>(I.state.data() + ts * static_cast<size_t>(sd), static_cast<size_t>(sd)));
-      std::copy_n(f + L.action_off(), un * static_cast<size_t>(A), I.act.data() + ts * un * static_cast<size_t>(A));
+      std::copy_n(f + L.action_off(), un * uA, I.act.data() + ts * un * uA);
+      if (L.expert) std::copy_n(f + L.expert_off(), un * uA, I.expert.data() + ts * un * uA);
       std::copy_n(f + L.reward_off(), un, I.rew.data() + ts * un);
       std::copy_n(f + L.alive_off(), un, I.alive.data() + ts * un);
       I.frame_ok[ts] = f[L.frame_ok_off()];
@@ -188,6 +197,31 @@ UpdateStats Learner::update(std::span<const float> items, std::span<const float>
       tanh_gaussian_log_prob(u.reshape({-1, A}), mean.reshape({-1, A}), log_std.reshape({-1, A}))
           .view({K + 1, S, n});
 
+  if (options.bc_only && L.expert) {
+    // Behaviour-cloning warm start: the actor alone, no critic work.
+    const torch::Tensor agent_mask = alive.slice(0, B, B + K) * step_ok.slice(0, B, B + K).unsqueeze(2);
+    const torch::Tensor a_exp = I.tensor(I.expert, {T, S * n, A}).slice(0, B, B + K).view({K, S, n, A});
+    const torch::Tensor a_det = torch::tanh(mean.slice(0, 0, K)).view({K, S, n, A});
+    const torch::Tensor bc_loss =
+        ((a_det - a_exp).pow(2).sum(3) * agent_mask).sum() / agent_mask.sum().clamp_min(1.0);
+    UpdateStats st;
+    st.bc_loss = bc_loss.item<double>();
+    st.actor_loss = st.bc_loss;
+    if (inject_nan_actor_ || !std::isfinite(st.bc_loss)) {
+      inject_nan_actor_ = false;
+      st.skipped = true;
+      ++skipped_;
+      return st;
+    }
+    I.actor_opt->zero_grad();
+    (std::max(options.bc_weight, 1e-6) * bc_loss).backward();
+    torch::nn::utils::clip_grad_norm_(I.actor->parameters(), I.cfg.grad_clip);
+    I.actor_opt->step();
+    st.td_valid = false;
+    st.alpha_mean = I.log_alpha.detach().exp().mean().item<double>();
+    ++updates_;
+    return st;
+  }
   const torch::Tensor alpha = I.log_alpha.exp();  // (n)
   const torch::Tensor alive_c = alive.slice(0, B, B + K), alive_n = alive.slice(0, B + 1, T);
   const torch::Tensor mask = step_ok.slice(0, B, B + K);  // (K, S)
@@ -198,74 +232,143 @@ UpdateStats Learner::update(std::span<const float> items, std::span<const float>
   const torch::Tensor st_n = state.slice(0, B + 1, T).reshape({K * S, sd});
   const torch::Tensor ids_k = ids.repeat({K});
 
+  auto q_agents = [&](UtilityCritic& q, const torch::Tensor& o, const torch::Tensor& a,
+                      const torch::Tensor& alive_mask) {
+    return q->forward(o, ids_k, a).view({K, S, n}) * alive_mask;  // (K, S, n)
+  };
+  auto mix = [&](Mixer& m, const torch::Tensor& qn, const torch::Tensor& st) {
+    return m->forward(qn.view({K * S, n}), st).view({K, S});
+  };
   auto q_tot = [&](UtilityCritic& q, Mixer& m, const torch::Tensor& o, const torch::Tensor& a,
                    const torch::Tensor& alive_mask, const torch::Tensor& st) {
-    const torch::Tensor qn = q->forward(o, ids_k, a).view({K, S, n}) * alive_mask;
-    return m->forward(qn.view({K * S, n}), st).view({K, S});
+    return mix(m, q_agents(q, o, a, alive_mask), st);
   };
 
   // ---- critic (Eq. 12) ----
-  torch::Tensor y;
+  const bool local = I.credit != nullptr;
+  torch::Tensor y, v_agent, R_agent, r_tot, not_term;
   {
     torch::NoGradGuard g;
     const torch::Tensor a_n = a_pi.slice(0, 1, K + 1).reshape({K * S * n, A});
     const torch::Tensor lp_n = logp.slice(0, 1, K + 1);
-    const torch::Tensor v1 = q_tot(I.q1t, I.m1t, obs_n, a_n, alive_n, st_n);
-    const torch::Tensor v2 = q_tot(I.q2t, I.m2t, obs_n, a_n, alive_n, st_n);
-    const torch::Tensor ent = (alpha.view({1, 1, n}) * lp_n * alive_n).sum(2);
-    const torch::Tensor v = torch::min(v1, v2) - ent;
-    const torch::Tensor r_tot = rew.slice(0, B, B + K).mean(2) * I.cfg.reward_scale;
-    y = r_tot + I.cfg.gamma * (1 - term.slice(0, B, B + K)) * v;
+    const torch::Tensor qn1 = q_agents(I.q1t, obs_n, a_n, alive_n), qn2 = q_agents(I.q2t, obs_n, a_n, alive_n);
+    const torch::Tensor ent_agent = alpha.view({1, 1, n}) * lp_n * alive_n;  // (K, S, n)
+    const torch::Tensor v = torch::min(mix(I.m1t, qn1, st_n), mix(I.m2t, qn2, st_n)) - ent_agent.sum(2);
+    const torch::Tensor r_c = rew.slice(0, B, B + K);
+    R_agent = r_c * (I.cfg.reward_scale / (I.cfg.team_sum ? 1.0 : static_cast<double>(n)));
+    r_tot = R_agent.sum(2);
+    not_term = 1 - term.slice(0, B, B + K);
+    y = r_tot + I.cfg.gamma * not_term * v;
+    if (local) v_agent = (torch::min(qn1, qn2) - ent_agent) * alive_n;
   }
   const torch::Tensor a_c = act.slice(0, B, B + K).reshape({K * S * n, A});
-  const torch::Tensor qt1 = q_tot(I.q1, I.m1, obs_c, a_c, alive_c, st_c);
-  const torch::Tensor qt2 = q_tot(I.q2, I.m2, obs_c, a_c, alive_c, st_c);
+  const torch::Tensor qa1 = q_agents(I.q1, obs_c, a_c, alive_c), qa2 = q_agents(I.q2, obs_c, a_c, alive_c);
+  const torch::Tensor qt1 = mix(I.m1, qa1, st_c);
+  const torch::Tensor qt2 = mix(I.m2, qa2, st_c);
   torch::Tensor critic_loss =
       (mask * isw * ((qt1 - y).pow(2) + (qt2 - y).pow(2))).sum() / count;
+  torch::Tensor local_loss = torch::zeros({}, critic_loss.options());
+  double credit_spread = 0;
+  if (local) {
+    // Per-UAV rewards by hybrid credit allocation on the host (batched).
+    torch::NoGradGuard g;
+    const torch::Tensor y_part = I.cfg.gamma * not_term.unsqueeze(2) * v_agent;  // (K, S, n)
+    const torch::Tensor c = qa1.detach() - y_part;
+    const torch::Tensor m_agent = (alive_c * mask.unsqueeze(2)).contiguous();
+    auto host = [](const torch::Tensor& t, std::vector<float>& v) {
+      const torch::Tensor h = t.to(torch::kCPU).contiguous();
+      v.assign(h.data_ptr<float>(), h.data_ptr<float>() + h.numel());
+    };
+    host(c, I.credit_c);
+    host(R_agent, I.credit_R);
+    host(r_tot * mask, I.credit_tot);
+    host(m_agent, I.credit_alive);
+    I.credit_r.assign(I.credit_c.size(), 0.0f);
+    const bool finite = std::all_of(I.credit_c.begin(), I.credit_c.end(), [](float x) { return std::isfinite(x); });
+    if (finite) {
+      CreditBatch<float> in;
+      in.agents = static_cast<size_t>(n);
+      in.value_reward = I.credit_c;
+      in.local_reward = I.credit_R;
+      in.team_reward = I.credit_tot;
+      in.alive = I.credit_alive;
+      CreditResult<float> out;
+      out.reward = I.credit_r;
+      I.credit->allocate(in, out);
+      const torch::Tensor r_n = I.tensor(I.credit_r, {K, S, n});
+      credit_spread = ((r_n - R_agent).abs() * m_agent).sum().item<double>() /
+                      std::max(1.0, m_agent.sum().item<double>());
+    } else {  // non-finite values: the loss turns NaN and the batch is skipped
+      I.credit_r.assign(I.credit_c.size(), std::numeric_limits<float>::quiet_NaN());
+    }
+  }
+  if (local) {
+    const torch::Tensor y_n = I.tensor(I.credit_r, {K, S, n}) +
+                              I.cfg.gamma * not_term.unsqueeze(2) * v_agent;
+    const torch::Tensor m_agent = alive_c * mask.unsqueeze(2) * isw.view({1, S, 1});
+    local_loss = (m_agent * ((qa1 - y_n).pow(2) + (qa2 - y_n).pow(2))).sum() /
+                 (alive_c * mask.unsqueeze(2)).sum().clamp_min(1.0);
+    critic_loss = critic_loss + I.cfg.credit_weight * local_loss;
+  }
   if (inject_nan_) {
     critic_loss = critic_loss * std::numeric_limits<float>::quiet_NaN();
     inject_nan_ = false;
   }
-  UpdateStats st;
-  st.critic_loss = critic_loss.item<double>();
-  if (!std::isfinite(st.critic_loss)) {
-    st.skipped = true;
-    ++skipped_;
-    return st;
-  }
-  I.critic_opt->zero_grad();
-  critic_loss.backward();
-  torch::nn::utils::clip_grad_norm_(I.critic_params, I.cfg.grad_clip);
-  I.critic_opt->step();
 
-  // ---- actor (Eq. 11) on the updated critics, which stay frozen ----
+  // ---- actor (Eq. 11) through the critics as they are now (frozen) ----
   for (auto& p : I.critic_params) p.set_requires_grad(false);
   const torch::Tensor a_now = a_pi.slice(0, 0, K).reshape({K * S * n, A});
   const torch::Tensor lp_now = logp.slice(0, 0, K);
   const torch::Tensor qp = torch::min(q_tot(I.q1, I.m1, obs_c, a_now, alive_c, st_c),
                                       q_tot(I.q2, I.m2, obs_c, a_now, alive_c, st_c));
+  for (auto& p : I.critic_params) p.set_requires_grad(true);
   const torch::Tensor ent_now = (alpha.detach().view({1, 1, n}) * lp_now * alive_c).sum(2);
-  const torch::Tensor actor_loss = (mask * (ent_now - qp)).sum() / count;
+  const torch::Tensor sac_loss = (mask * (ent_now - qp)).sum() / count;
+  const torch::Tensor agent_mask = alive_c * mask.unsqueeze(2);  // (K, S, n)
+  const torch::Tensor agent_count = agent_mask.sum().clamp_min(1.0);
+  torch::Tensor bc_loss = torch::zeros({}, sac_loss.options());
+  if (L.expert) {
+    const torch::Tensor a_exp = I.tensor(I.expert, {T, S * n, A}).slice(0, B, B + K).view({K, S, n, A});
+    const torch::Tensor a_det = torch::tanh(mean.slice(0, 0, K)).view({K, S, n, A});
+    bc_loss = ((a_det - a_exp).pow(2).sum(3) * agent_mask).sum() / agent_count;
+  }
+  torch::Tensor actor_loss = sac_loss;
+  if (bc) {
+    const torch::Tensor q_scale = (qp.detach().abs() * mask).sum().div(count).clamp_min(1.0);
+    actor_loss = options.bc_only ? options.bc_weight * bc_loss
+                                 : sac_loss / q_scale + options.bc_weight * bc_loss;
+  }
+  if (inject_nan_actor_) {
+    actor_loss = actor_loss * std::numeric_limits<float>::quiet_NaN();
+    inject_nan_actor_ = false;
+  }
   // ---- temperature (Eq. 13) ----
-  const torch::Tensor agent_mask = alive_c * mask.unsqueeze(2);
   const torch::Tensor alpha_loss =
       -(I.log_alpha.view({1, 1, n}) * (lp_now.detach() + I.cfg.target_entropy) * agent_mask).sum() /
-      agent_mask.sum().clamp_min(1.0);
+      agent_count;
+
+  UpdateStats st;
+  st.critic_loss = critic_loss.item<double>();
   st.actor_loss = actor_loss.item<double>();
   st.alpha_loss = alpha_loss.item<double>();
-  const bool actor_ok = std::isfinite(st.actor_loss) && std::isfinite(st.alpha_loss);
-  if (!actor_ok) {
-    // The critic step was finite and stays; actor and temperatures skip this batch.
-    for (auto& p : I.critic_params) p.set_requires_grad(true);
-    st.skipped = true;
+  st.bc_loss = bc_loss.item<double>();
+  st.local_loss = local_loss.item<double>();
+  st.credit_spread = credit_spread;
+  if (!std::isfinite(st.critic_loss) || !std::isfinite(st.actor_loss) || !std::isfinite(st.alpha_loss)) {
+    st.skipped = true;  // nothing has been stepped
     ++skipped_;
     return st;
   }
+  // Actor first: its graph holds the critics' current weights, which the
+  // critic step below changes in place; the critic graph holds no actor weight.
   I.actor_opt->zero_grad();
   actor_loss.backward();
   torch::nn::utils::clip_grad_norm_(I.actor->parameters(), I.cfg.grad_clip);
   I.actor_opt->step();
-  for (auto& p : I.critic_params) p.set_requires_grad(true);
+  I.critic_opt->zero_grad();
+  critic_loss.backward();
+  torch::nn::utils::clip_grad_norm_(I.critic_params, I.cfg.grad_clip);
+  I.critic_opt->step();
   I.alpha_opt->zero_grad();
   alpha_loss.backward();
   I.alpha_opt->step();
@@ -279,11 +382,24 @@ UpdateStats Learner::update(std::span<const float> items, std::span<const float>
     std::copy_n(per_cpu.data_ptr<float>(), S, td.data());
     st.td_mean = per.mean().item<double>();
     st.q_mean = ((qt1.detach() * mask).sum() / count).item<double>();
-    st.entropy = (-(lp_now.detach() * agent_mask).sum() / agent_mask.sum().clamp_min(1.0)).item<double>();
+    st.entropy = (-(lp_now.detach() * agent_mask).sum() / agent_count).item<double>();
     st.alpha_mean = alpha.detach().mean().item<double>();
   }
   ++updates_;
   return st;
+}
+
+double Learner::parameter_checksum() const {
+  torch::NoGradGuard g;
+  double sum = 0;
+  double k = 1;
+  for (const auto& [key, m] : impl_->modules()) {
+    for (const auto& p : m->parameters()) {
+      sum += k * p.to(torch::kCPU).to(torch::kFloat64).abs().sum().item<double>();
+      k += 1;
+    }
+  }
+  return sum + k * impl_->log_alpha.detach().to(torch::kCPU).to(torch::kFloat64).sum().item<double>();
 }
 
 void Learner::export_actor(ActorModel& model) const {

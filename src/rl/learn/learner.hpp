@@ -8,18 +8,36 @@
 //   GRU unroll: h <- h0 (stored); frames < burn_in without gradients; padding
 //     frames keep h. a~_t, log pi_t from the tanh-Gaussian at every frame >= burn_in.
 //   Critic (Eq. 12): Q^k_tot,t = Mix_k(m_t * Q^k(o_t, a_t), s_t), k = 1, 2;
-//     r_tot,t = reward_scale * (1/n) sum_n r_{t,n};
+//     r_tot,t = reward_scale * sum_n r_{t,n}   (team_reward "sum", the paper), or
+//               reward_scale * (1/n) sum_n r_{t,n}   ("mean");
 //     V_{t+1} = min_k Mix'_k(m_{t+1} * Q'^k(o_{t+1}, a~_{t+1}), s_{t+1})
 //               - sum_n alpha_n m_{t+1,n} log pi_n(a~_{t+1,n})
 //     y_t = r_tot,t + gamma (1 - terminal_t) V_{t+1}
 //     L_Q = sum_t,s step_ok w_s sum_k (Q^k_tot - y)^2 / sum step_ok   (w_s: IS weight)
 //   Actor (Eq. 11): L_pi = mean over loss frames of
 //     sum_n alpha_n m_n log pi_n(a~_n) - min_k Mix_k(m * Q^k(o, a~), s)
+//   Behaviour cloning (a speed lever, only with expert labels and bc_weight w > 0):
+//     L_bc = sum over loss frames and flying UAVs of |tanh(mu_n) - a_expert,n|^2
+//            / (number of those UAV decisions)
+//     the actor minimizes L_pi / max(1, mean |Q_tot|) + w L_bc (TD3+BC's scaling
+//     keeps w meaningful whatever the reward scale). Without expert labels: L_pi alone.
+//   Behaviour-cloning warm start (bc_only): the actor alone minimizes L_bc; no
+//     critic, temperature or target work (cheap), no TD priorities (td_valid false).
 //   Temperature (Eq. 13): L_alpha = -mean over alive agents of
 //     log alpha_n (log pi_n + target_entropy)
+//   Local credit (section 5, Eq. 7-8; credit_weight w_c > 0): per frame the
+//     UAVs' own rewards R_n = reward_scale * r_{t,n} (divided by n for "mean", so
+//     sum_n R_n = r_tot), their values V_n = min_k Q'^k_n(o'_n, a~'_n) - alpha_n log pi_n
+//     (0 for UAVs not flying at t+1) and c_n = Q^1_n(o_n, a_n) - gamma (1 - terminal) V_n
+//     give the per-UAV rewards r_n of rl/credit (Lagrangian relaxation, weight rho);
+//     L_local = sum over flying UAVs and k of w_s (Q^k_n(o_n, a_n) - (r_n + gamma (1 -
+//     terminal) V_n))^2 / (number of UAV decisions), and the critics minimize
+//     L_Q + w_c L_local (both credits: r_tot for Q_tot, r_n for each Q_n).
 //   TD priority of item s (Eq. 3): mean over its loss frames of |Q^1_tot - y|.
 //   Targets: theta' <- tau theta + (1 - tau) theta' after every update.
-// A non-finite loss skips the whole batch (nothing is stepped) and is counted.
+// Every loss is computed before anything is stepped (the actor through the
+// critics as they were before this update); a non-finite loss skips the whole
+// batch: no network, temperature or target changes, and it is counted.
 #pragma once
 
 #include <cstdint>
@@ -44,6 +62,9 @@ struct LearnerConfig {
   double initial_alpha = 0.2;
   double target_entropy = -4.0;  // per agent; default -action_dim
   double reward_scale = 1.0;
+  bool team_sum = false;         // r_tot sums the UAVs' rewards (the paper) instead of averaging
+  double credit_weight = 0.0;    // weight of the local TD loss on each Q_n (0: off)
+  double credit_rho = 2.0;       // rho of the credit allocation (rl/credit/credit.hpp)
   double grad_clip = 10.0;
   int qmix_hidden = 128;
   int critic_width = 128;
@@ -56,6 +77,16 @@ struct UpdateStats {
   bool skipped = false;
   double critic_loss = 0, actor_loss = 0, alpha_loss = 0;
   double alpha_mean = 0, entropy = 0, q_mean = 0, td_mean = 0;
+  double bc_loss = 0;  // behaviour-cloning loss (0 without expert labels)
+  bool td_valid = true;     // td holds new priorities (false in the warm start)
+  double local_loss = 0;    // local credit TD loss (0 when off)
+  double credit_spread = 0; // mean |r_n - R_n| of the allocation (0 when off)
+};
+
+// Per-update settings the trainer schedules.
+struct UpdateOptions {
+  double bc_weight = 0.0;  // weight of L_bc (needs layout.expert)
+  bool bc_only = false;    // warm start: the actor minimizes L_bc, nothing else trains
 };
 
 class Learner {
@@ -70,7 +101,7 @@ class Learner {
   // each item's new TD priority into td (count) unless the batch is skipped.
   UpdateStats update(std::span<const float> items, std::span<const float> weights,
                      const RunningNormalizer& obs_norm, const RunningNormalizer& state_norm,
-                     std::span<float> td);
+                     std::span<float> td, const UpdateOptions& options = {});
 
   // Copies the actor's weights into a torch-free model of the same shape.
   void export_actor(ActorModel& model) const;
@@ -87,15 +118,17 @@ class Learner {
   uint64_t skipped() const { return skipped_; }
   std::string device() const;
 
-  // For tests: forces the next update's critic loss to be NaN.
-  void inject_nan_for_test() { inject_nan_ = true; }
+  // For tests: forces the next update's critic (or actor) loss to be NaN.
+  void inject_nan_for_test(bool actor = false) { (actor ? inject_nan_actor_ : inject_nan_) = true; }
+  // For tests: a checksum over every parameter, target and temperature.
+  double parameter_checksum() const;
 
  private:
   struct Impl;
   at::Tensor shape_tensor() const;
   std::unique_ptr<Impl> impl_;
   uint64_t updates_ = 0, skipped_ = 0;
-  bool inject_nan_ = false;
+  bool inject_nan_ = false, inject_nan_actor_ = false;
 };
 
 }  // namespace coadm::rl

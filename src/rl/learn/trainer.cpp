@@ -1,5 +1,6 @@
 #include "rl/learn/trainer.hpp"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include <fstream>
 #include <malloc.h>
 #include <cstdlib>
+#include <mutex>
 #include <sstream>
 #include <thread>
 
@@ -42,7 +44,8 @@ constexpr uint64_t kValidationSeed0 = 1000001;
 const char* kLogHeader =
     "wall_s,env_steps,episodes,updates,skipped,steps_per_s,updates_per_s,success_rate,"
     "return_mean,crash_rate,critic_loss,actor_loss,alpha_loss,alpha,entropy,q_mean,td_mean,"
-    "replay_safe,replay_danger,policy_lag";
+    "replay_safe,replay_danger,policy_lag,bc_loss,bc_weight,local_loss,credit_spread,blowups,"
+    "dropped_items";
 const char* kEvalHeader =
     "wall_s,env_steps,episodes,updates,eval_episodes,success_rate,uav_done_rate,crash_rate,"
     "return_mean,completion_time_s,vssim,extra_distance_m,curvature_inv_m";
@@ -58,6 +61,7 @@ SequenceLayout make_layout(const TrainConfig& c, const sim::WorldConfig& world) 
   L.length = c.sequence_length;
   L.ray_offset = w.layout().ray_offset;
   L.rays = w.layout().rays;
+  L.expert = c.expert != "none";
   return L;
 }
 
@@ -108,7 +112,8 @@ EvalResult evaluate_actor(const ActorModel& model, const sim::WorldConfig& world
     crashed += m.uavs_crashed;
     success += m.success;
     ret += episode_return / m.n_uav;
-    if (m.success && std::isfinite(m.completion_time_s)) {
+    if (!m.success) continue;  // quality metrics count successful episodes only
+    if (std::isfinite(m.completion_time_s)) {
       ct_sum += m.completion_time_s;
       ext_sum += m.extra_distance_m;
       ++ct_n;
@@ -116,6 +121,7 @@ EvalResult evaluate_actor(const ActorModel& model, const sim::WorldConfig& world
     if (std::isfinite(m.curvature_mean_inv_m)) cur_sum += m.curvature_mean_inv_m, ++cur_n;
     if (std::isfinite(m.vssim)) vs_sum += m.vssim, ++vs_n;
   }
+  r.successes = success;
   r.success_rate = static_cast<double>(success) / episodes;
   r.uav_done_rate = static_cast<double>(done) / std::max(1, uavs);
   r.crash_rate = static_cast<double>(crashed) / std::max(1, uavs);
@@ -173,6 +179,9 @@ class Job {
     l.initial_alpha = cfg_.entropy;
     l.target_entropy = cfg_.target_entropy;
     l.reward_scale = cfg_.reward_scale;
+    l.team_sum = cfg_.team_reward == "sum";
+    l.credit_weight = cfg_.credit_weight;
+    l.credit_rho = cfg_.credit_rho;
     l.grad_clip = cfg_.grad_clip;
     l.qmix_hidden = cfg_.qmix_hidden_dim;
     l.critic_width = cfg_.critic_hidden_dim;
@@ -201,6 +210,18 @@ class Job {
   void load_checkpoint();
   void write_log_row(double wall, double steps_rate, double upd_rate);
   void run_eval(double wall);
+  // Behaviour-cloning settings of the next update (schedules of TrainConfig).
+  UpdateOptions update_options() const {
+    UpdateOptions o;
+    if (!layout_.expert) return o;
+    const double f = cfg_.bc_decay_steps > 0
+                         ? std::min(1.0, static_cast<double>(c_.env_steps) / static_cast<double>(cfg_.bc_decay_steps))
+                         : 0.0;
+    o.bc_weight = cfg_.bc_weight + (cfg_.bc_final_weight - cfg_.bc_weight) * f;
+    o.bc_only = learner_.updates() < static_cast<uint64_t>(cfg_.bc_pretrain_updates);
+    if (o.bc_only && o.bc_weight <= 0) o.bc_weight = 1.0;
+    return o;
+  }
   // Success rate, mean return and crashed share of the recent training
   // episodes (NaN before the first one ends).
   std::array<double, 3> recent_means() const {
@@ -231,6 +252,9 @@ class Job {
   // Recent training episodes: success, return, crashed share.
   std::deque<std::array<double, 3>> recent_;
   UpdateStats last_{};
+  UpdateOptions last_options_{};
+  int64_t blowups_ = 0, dropped_items_ = 0;  // numerical blow-ups in worlds; non-finite items
+  double bc_acc_ = 0, local_acc_ = 0, spread_acc_ = 0;
   double loss_acc_[7] = {0, 0, 0, 0, 0, 0, 0};
   int loss_n_ = 0;
   std::vector<float> batch_, td_;
@@ -245,6 +269,13 @@ void Job::ingest(ExperienceChunk&& chunk) {
   const size_t P = layout_.size(), kd = layout_.key_dim();
   for (size_t k = 0; k < it.count; ++k) {
     const float* item = it.payload.data() + k * P;
+    // Nothing non-finite reaches the normalizers or the pools.
+    if (!std::all_of(item, item + P, [](float x) { return std::isfinite(x); }) ||
+        !std::all_of(it.keys.data() + k * kd, it.keys.data() + (k + 1) * kd,
+                     [](float x) { return std::isfinite(x); })) {
+      ++dropped_items_;
+      continue;
+    }
     // Normalizer statistics from loss frames only: every decision counted once.
     for (int f = layout_.burn_in; f < layout_.burn_in + layout_.length; ++f) {
       const float* fr = item + layout_.frame_begin(f);
@@ -262,6 +293,7 @@ void Job::ingest(ExperienceChunk&& chunk) {
   c_.collected += it.loss_frames;
   for (const sim::EpisodeSummary& e : chunk.episodes) {
     ++c_.episodes;
+    blowups_ += e.crashes[static_cast<size_t>(sim::CrashCause::kNumerical)];
     const int n = layout_.n;
     recent_.push_back({e.end == sim::EpisodeEnd::kSuccess ? 1.0 : 0.0, e.return_mean,
                        static_cast<double>(e.uavs_crashed) / n});
@@ -278,13 +310,17 @@ void Job::learn_once() {
     const auto src = replay_.payload(b.pool[s], b.slot[s]);
     std::copy(src.begin(), src.end(), batch_.begin() + static_cast<std::ptrdiff_t>(s * P));
   }
-  last_ = learner_.update(batch_, b.weight, obs_norm_, state_norm_, td_);
+  last_options_ = update_options();
+  last_ = learner_.update(batch_, b.weight, obs_norm_, state_norm_, td_, last_options_);
   c_.sampled += static_cast<int64_t>(S) * layout_.length;
   if (!last_.skipped) {
-    replay_.update_td(b, td_);
+    if (last_.td_valid) replay_.update_td(b, td_);
     const double v[7] = {last_.critic_loss, last_.actor_loss, last_.alpha_loss, last_.alpha_mean,
                          last_.entropy,     last_.q_mean,     last_.td_mean};
     for (int k = 0; k < 7; ++k) loss_acc_[k] += v[k];
+    bc_acc_ += last_.bc_loss;
+    local_acc_ += last_.local_loss;
+    spread_acc_ += last_.credit_spread;
     ++loss_n_;
   }
   if (learner_.updates() % static_cast<uint64_t>(cfg_.publish_every) == 0) publish();
@@ -295,12 +331,15 @@ void Job::write_log_row(double wall_s, double steps_rate, double upd_rate) {
   double m[7];
   for (int k = 0; k < 7; ++k) m[k] = loss_n_ ? loss_acc_[k] / loss_n_ : std::nan("");
   std::ofstream f(dir_ / "train_log.csv", std::ios::app);
-  f << fmt::format("{:.2f},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", wall_s,
+  f << fmt::format("{:.2f},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", wall_s,
                    c_.env_steps, c_.episodes, learner_.updates(), learner_.skipped(), num(steps_rate),
                    num(upd_rate), num(recent[0]), num(recent[1]), num(recent[2]), num(m[0]), num(m[1]),
                    num(m[2]), num(m[3]), num(m[4]), num(m[5]), num(m[6]),
                    replay_.pool(PoolId::kSafe).size(), replay_.pool(PoolId::kDanger).size(),
-                   learner_.updates() - collected_version_);
+                   learner_.updates() - collected_version_, num(loss_n_ ? bc_acc_ / loss_n_ : std::nan("")),
+                   num(last_options_.bc_weight), num(loss_n_ ? local_acc_ / loss_n_ : std::nan("")),
+                   num(loss_n_ ? spread_acc_ / loss_n_ : std::nan("")), blowups_, dropped_items_);
+  bc_acc_ = local_acc_ = spread_acc_ = 0;
   for (double& a : loss_acc_) a = 0;
   loss_n_ = 0;
 }
@@ -413,7 +452,17 @@ TrainSummary Job::run() {
                              {"batch_transitions", cfg_.batch_size}, {"sequence_length", cfg_.sequence_length},
                              {"burn_in", cfg_.burn_in}, {"dual_pool", cfg_.dual_pool},
                              {"replay_ratio", cfg_.replay_ratio}, {"num_envs", cfg_.num_envs},
-                             {"seed", cfg_.seed}, {"max_minutes", cfg_.max_minutes}};
+                             {"seed", cfg_.seed}, {"max_minutes", cfg_.max_minutes},
+                             {"expert", cfg_.expert}, {"demo_steps", cfg_.demo_steps},
+                             {"bc_weight", cfg_.bc_weight}, {"bc_final_weight", cfg_.bc_final_weight},
+                             {"bc_decay_steps", cfg_.bc_decay_steps},
+                             {"bc_pretrain_updates", cfg_.bc_pretrain_updates},
+                             {"network_noise", cfg_.network_noise},
+                             {"noise_decay_steps", cfg_.noise_decay_steps},
+                             {"team_reward", cfg_.team_reward},
+                             {"credit_weight", cfg_.credit_weight}, {"credit_rho", cfg_.credit_rho}, {"reward_scale", cfg_.reward_scale},
+                             {"learning_starts", cfg_.learning_starts},
+                             {"net_update_rate", cfg_.net_update_rate}};
   write_text_atomic(dir_ / "run.json", run_json.dump(2) + "\n");
 
   publish();
@@ -422,20 +471,46 @@ TrainSummary Job::run() {
   cc.threads = cfg_.threads;
   // A resumed run continues on fresh scenario seeds.
   cc.seed = cfg_.seed * 1000003ull + static_cast<uint64_t>(c_.env_steps);
-  // random_steps counts world decisions, the collector counts VecEnv steps.
-  cc.random_steps = std::max<int64_t>(0, cfg_.random_steps - c_.env_steps) / std::max(1, cfg_.num_envs);
-  cc.random_scale = cfg_.network_noise;
+  // The schedules count world decisions, the collector VecEnv steps.
+  const int64_t M = std::max(1, cfg_.num_envs);
+  cc.step0 = c_.env_steps / M;
+  cc.random_steps = cfg_.random_steps / M;
+  cc.demo_steps = cfg_.demo_steps / M;
+  cc.noise = cfg_.network_noise;
+  cc.noise_decay_steps = cfg_.noise_decay_steps / M;
+  if (layout_.expert) {
+    if (!run_.make_expert) {
+      throw UserError(cfg_.source + ": expert '" + cfg_.expert + "' is configured but this trainer "
+                      "was given no planner to build it from");
+    }
+    cc.make_expert = run_.make_expert;
+  }
   cc.hidden = cfg_.rnn_hidden_dim;
   cc.burn_in = cfg_.burn_in;
   cc.length = cfg_.sequence_length;
-  std::exception_ptr collector_error;
+  // The collector thread's failure, handed to this thread under a lock.
+  struct Failure {
+    std::mutex mu;
+    std::exception_ptr error;
+    std::atomic<bool> set{false};
+    void put(std::exception_ptr e) {
+      std::lock_guard<std::mutex> lock(mu);
+      error = std::move(e);
+      set.store(true, std::memory_order_release);
+    }
+    void rethrow() {
+      if (!set.load(std::memory_order_acquire)) return;
+      std::lock_guard<std::mutex> lock(mu);
+      std::rethrow_exception(error);
+    }
+  } collector_failure;
   std::atomic<bool> stop{false};
   std::thread collector([&] {
     try {
       Collector col(run_.world, cc, transport_, transport_);
       col.run(stop);
     } catch (...) {
-      collector_error = std::current_exception();
+      collector_failure.put(std::current_exception());
       transport_.close();
     }
   });
@@ -466,7 +541,7 @@ TrainSummary Job::run() {
       if (!due) {
         if (auto chunk = transport_.pop(std::chrono::milliseconds(20))) ingest(std::move(*chunk));
       }
-      if (collector_error) std::rethrow_exception(collector_error);
+      collector_failure.rethrow();
       if (due) learn_once();
 
       const double w = wall();
@@ -499,7 +574,7 @@ TrainSummary Job::run() {
         progress.update(by_time ? static_cast<uint64_t>(w - wall0)
                                 : static_cast<uint64_t>(std::max<int64_t>(0, c_.env_steps - start_steps)),
                         fmt::format("{}upd {} ({:.1f}/s)  ep {}  succ {}  ret {}  "
-                                    "Lq {:.3g}  Lpi {:.3g}  alpha {:.3f}",
+                                    "Lq {:.3g}  Lpi {:.3g}  alpha {:.3f}{}{}",
                                     by_time ? fmt::format("steps {} ({:.0f}/s)  ", c_.env_steps,
                                                           static_cast<double>(c_.env_steps - start_steps) /
                                                               std::max(1e-3, session_s))
@@ -510,7 +585,13 @@ TrainSummary Job::run() {
                                     std::isfinite(recent[0]) ? fmt::format("{:.0f}%", 100.0 * recent[0]) : "-",
                                     std::isfinite(recent[1]) ? fmt::format("{:.1f}", recent[1]) : "-",
                                     last_.critic_loss,
-                                    last_.actor_loss, last_.alpha_mean));
+                                    last_.actor_loss, last_.alpha_mean,
+                                    layout_.expert ? fmt::format("  bc {:.3g}{}", last_.bc_loss,
+                                                                 last_options_.bc_only ? " (warm start)" : "")
+                                                   : "",
+                                    blowups_ + dropped_items_ > 0
+                                        ? fmt::format("  blow-ups {}  dropped {}", blowups_, dropped_items_)
+                                        : ""));
       }
       if (!stop_reason.empty()) break;
     }
@@ -523,15 +604,16 @@ TrainSummary Job::run() {
   stop = true;
   transport_.close();
   collector.join();
-  if (collector_error) std::rethrow_exception(collector_error);
+  collector_failure.rethrow();
 
   const double w = wall();
   run_eval(w);
   write_checkpoint();
   const ActorModel actor = current_actor();
   actor.save(dir_ / "actor.pt");
-  progress.finish(fmt::format("{}: {} steps, {} episodes, {} updates ({} skipped)", stop_reason,
-                              c_.env_steps, c_.episodes, learner_.updates(), learner_.skipped()));
+  progress.finish(fmt::format("{}: {} steps, {} episodes, {} updates ({} skipped), {} numerical "
+                              "blow-ups, {} non-finite items dropped", stop_reason, c_.env_steps,
+                              c_.episodes, learner_.updates(), learner_.skipped(), blowups_, dropped_items_));
   if (run_.plots) {
     const std::string cmd = fmt::format("/usr/bin/python3 '{}/plot_train.py' '{}' > /dev/null 2>&1",
                                         COADM_SCRIPTS_DIR, dir_.string());

@@ -23,6 +23,8 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -40,6 +42,10 @@ struct TrainRun {
   bool progress = true;   // progress line on stderr
   bool plots = true;      // learning_curves.png at the end
   std::string description;  // echoed in run.json
+  // Builds the expert planner named by cfg.expert (one per collecting world);
+  // required when cfg.expert is not "none" (the CLI takes it from the
+  // evaluation registry, so rl does not depend on the planners).
+  std::function<std::unique_ptr<sim::Policy>()> make_expert;
 };
 
 struct EvalResult {
@@ -51,9 +57,12 @@ struct EvalResult {
   double crash_rate = 0;      // crashed UAVs / all UAVs
   double return_mean = 0;     // mean over UAVs and episodes of the summed reward
   double completion_time_s = 0;  // mean over successful episodes (NaN if none)
-  double vssim = 0;           // mean (NaN if undefined)
-  double extra_distance_m = 0;   // Eq. 15 swarm sum, mean over successful episodes (NaN if none)
-  double curvature_inv_m = 0;    // mean Menger curvature, mean over episodes
+  // Means over the successful episodes only (NaN if none), so that a swarm
+  // that crashes early cannot look good:
+  double vssim = 0;              // formation dissimilarity 1 - SSIM (Eq. 18)
+  double extra_distance_m = 0;   // Eq. 15 swarm sum
+  double curvature_inv_m = 0;    // mean Menger curvature
+  int successes = 0;             // n of those means
 };
 
 struct TrainSummary {

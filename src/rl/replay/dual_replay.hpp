@@ -56,7 +56,9 @@ struct ReplayConfig {
 
 enum class PoolId : uint8_t { kSafe = 0, kDanger = 1 };
 
-// One prioritized FIFO pool.
+// One prioritized FIFO pool. It keeps its own copy of the configuration: a
+// pool built from a temporary config, or copied or moved (with its
+// DualReplay), never refers to another object's.
 class PriorityPool {
  public:
   PriorityPool(size_t capacity, size_t payload_dim, size_t key_dim, PoolId id,
@@ -89,7 +91,7 @@ class PriorityPool {
 
   size_t capacity_, payload_dim_, key_dim_;
   PoolId id_;
-  const ReplayConfig& cfg_;
+  ReplayConfig cfg_;  // by value (see above)
   SumTree tree_;
   std::vector<float> payload_, key_;
   std::vector<uint64_t> stamp_;
@@ -119,7 +121,7 @@ class DualReplay {
   const PriorityPool& pool(PoolId id) const { return id == PoolId::kSafe ? safe_ : danger_; }
   std::span<const float> payload(PoolId id, size_t slot) const { return pool(id).payload(slot); }
   size_t size() const { return safe_.size() + danger_.size(); }
-  const ReplayConfig& config() const { return cfg_; }
+  const ReplayConfig& config() const { return cfg_; }  // held by value, like the pools'
   // Eq. 9: the largest cosine similarity of key to the recent danger keys.
   double danger_similarity(std::span<const float> key) const;
   // Both pools and the recent danger keys (checkpoints with save_replay).

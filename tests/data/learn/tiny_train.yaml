@@ -22,3 +22,5 @@ eval_every: 16000
 eval_episodes: 10
 log_every_s: 2
 seed: 1
+network_noise: 0.2
+noise_decay_steps: 80000

@@ -146,6 +146,112 @@ TEST(Learner, NanLossIsSkippedCountedAndNeverSaved) {
   EXPECT_TRUE(actor_params(l) == before);
 }
 
+TEST(Learner, ANonFiniteActorLossStepsNothing) {
+  // Every loss is checked before anything is stepped: a bad actor loss must
+  // leave the critics, mixers, targets and temperatures as they were too.
+  Fixture fx(layout());
+  Learner l(LearnerConfig{}, fx.L);
+  l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
+  const double before = l.parameter_checksum();
+  const std::string saved = l.save();
+  l.inject_nan_for_test(/*actor=*/true);
+  EXPECT_TRUE(l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td).skipped);
+  EXPECT_EQ(l.parameter_checksum(), before);
+  l.inject_nan_for_test(/*actor=*/false);
+  EXPECT_TRUE(l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td).skipped);
+  EXPECT_EQ(l.parameter_checksum(), before);
+  EXPECT_EQ(l.skipped(), 2u);
+  // The checksum sees a real update.
+  EXPECT_FALSE(l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td).skipped);
+  EXPECT_NE(l.parameter_checksum(), before);
+}
+
+TEST(Learner, BehaviourCloningPullsTheActorToTheExpertsActions) {
+  SequenceLayout L = layout();
+  L.expert = true;
+  Fixture fx(L);
+  // The expert always commands (0.5, -0.5, 0.25, 0) for every flying UAV.
+  const float want[4] = {0.5f, -0.5f, 0.25f, 0.0f};
+  for (int s = 0; s < 8; ++s) {
+    for (int f = 0; f < L.frames(); ++f) {
+      float* fr = fx.batch.data() + static_cast<size_t>(s) * L.size() + L.frame_begin(f);
+      for (int i = 0; i < L.n; ++i) {
+        for (int a = 0; a < 4; ++a) fr[L.expert_off() + static_cast<size_t>(i * 4 + a)] = want[a];
+      }
+    }
+  }
+  LearnerConfig cfg;
+  cfg.actor_lr = 3e-3;
+  Learner l(cfg, L);
+  UpdateOptions warm;
+  warm.bc_weight = 1.0;
+  warm.bc_only = true;
+  const double first = l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td, warm).bc_loss;
+  double last = first;
+  for (int k = 0; k < 150; ++k) last = l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td, warm).bc_loss;
+  EXPECT_GT(first, 0.05);
+  EXPECT_LT(last, 0.1 * first);
+  // Without the warm start the SAC term joins in and the BC term still holds.
+  UpdateOptions joint;
+  joint.bc_weight = 1.0;
+  const UpdateStats st = l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td, joint);
+  EXPECT_FALSE(st.skipped);
+  EXPECT_LT(st.bc_loss, 0.2 * first);
+}
+
+TEST(Learner, TeamRewardSumsOrAveragesTheUavsRewards) {
+  // gamma = 0: Q_tot regresses onto r_tot itself; every UAV gets reward 1.
+  auto fitted_q = [](bool sum) {
+    SequenceLayout L = layout();
+    Fixture fx(L);
+    for (int s = 0; s < 8; ++s) {
+      for (int f = 0; f < L.frames(); ++f) {
+        float* fr = fx.batch.data() + static_cast<size_t>(s) * L.size() + L.frame_begin(f);
+        for (int i = 0; i < L.n; ++i) fr[L.reward_off() + static_cast<size_t>(i)] = 1.0f;
+      }
+    }
+    LearnerConfig cfg;
+    cfg.gamma = 0.0;
+    cfg.critic_lr = 3e-3;
+    cfg.team_sum = sum;
+    Learner l(cfg, L);
+    double q = 0;
+    for (int k = 0; k < 300; ++k) q = l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td).q_mean;
+    return q;
+  };
+  EXPECT_NEAR(fitted_q(false), 1.0, 0.15);
+  EXPECT_NEAR(fitted_q(true), 3.0, 0.3);  // n = 3 UAVs
+}
+
+TEST(Learner, LocalCreditLossFitsEachUtilityToItsAllocatedReward) {
+  // gamma = 0 and UAV 0 earns -1 while the others earn +1: the global loss
+  // alone cannot tell the utilities apart, the local credit loss fits each
+  // Q_n to its own allocated reward r_n (= R_n here: rho > 1, sum R_n = r_tot).
+  SequenceLayout L = layout();
+  Fixture fx(L);
+  for (int s = 0; s < 8; ++s) {
+    for (int f = 0; f < L.frames(); ++f) {
+      float* fr = fx.batch.data() + static_cast<size_t>(s) * L.size() + L.frame_begin(f);
+      for (int i = 0; i < L.n; ++i) fr[L.reward_off() + static_cast<size_t>(i)] = i == 0 ? -1.0f : 1.0f;
+    }
+  }
+  LearnerConfig cfg;
+  cfg.gamma = 0.0;
+  cfg.critic_lr = 3e-3;
+  cfg.team_sum = true;
+  Learner off(cfg, L);
+  EXPECT_EQ(off.update(fx.batch, fx.w, fx.on, fx.sn, fx.td).local_loss, 0.0);
+  cfg.credit_weight = 1.0;
+  Learner l(cfg, L);
+  const UpdateStats first = l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
+  EXPECT_GT(first.local_loss, 0.5);
+  EXPECT_NEAR(first.credit_spread, 0.0, 1e-5);
+  UpdateStats last = first;
+  for (int k = 0; k < 600; ++k) last = l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
+  EXPECT_FALSE(last.skipped);
+  EXPECT_LT(last.local_loss, 0.3 * first.local_loss);
+}
+
 TEST(Learner, StateRoundTripsAndMismatchIsRefused) {
   Fixture fx(layout());
   Learner a(LearnerConfig{}, fx.L);

@@ -11,6 +11,7 @@
 #include "core/error.hpp"
 #include "core/files.hpp"
 #include "rl/bundle.hpp"
+#include "sim/scripted.hpp"
 
 namespace coadm::rl {
 
@@ -33,6 +34,9 @@ TrainRun smoke_run(const fs::path& out) {
   r.out_dir = out.string();
   r.progress = false;
   r.plots = false;
+  // The config's expert planner (apfcp) lives in the planners library; the
+  // scripted potential-field controller stands in for it here.
+  r.make_expert = [] { return std::make_unique<sim::PotentialFieldPolicy>(); };
   return r;
 }
 
@@ -126,6 +130,50 @@ TEST(Train, SmokeRunWritesEverythingAndResumes) {
   } catch (const UserError& e) {
     EXPECT_NE(std::string(e.what()).find("checkpoint.bin"), std::string::npos) << e.what();
   }
+}
+
+TEST(Train, ExpertLabelsDemonstrationsAndBehaviourCloningRun) {
+  const fs::path out = fresh_dir("expert");
+  TrainRun run = smoke_run(out);
+  ASSERT_NE(run.cfg.expert, "none");
+  run.cfg.demo_steps = 200;
+  run.cfg.bc_pretrain_updates = 5;
+  run.cfg.stepsize = 1200;
+  const TrainSummary s = train(run);
+  EXPECT_GT(s.updates, 5);
+  EXPECT_EQ(s.skipped, 0);
+  // The log carries the behaviour-cloning loss and weight, finite and positive.
+  const auto rows = lines(out / "train_log.csv");
+  ASSERT_GE(rows.size(), 2u);
+  const std::string& header = rows.front();
+  EXPECT_NE(header.find("bc_loss,bc_weight,local_loss,credit_spread,blowups,dropped_items"), std::string::npos);
+  std::istringstream hs(header), rs(rows.back());
+  std::string h, c;
+  int columns = 0;
+  while (std::getline(hs, h, ',')) {
+    ASSERT_TRUE(std::getline(rs, c, ',')) << "row shorter than the header at " << h;
+    ++columns;
+    if (h == "bc_loss" || h == "bc_weight" || h == "local_loss") {
+      EXPECT_GT(std::stod(c), 0.0) << h << " = " << c;
+    }
+  }
+  EXPECT_FALSE(std::getline(rs, c, ',')) << "row longer than the header";
+  EXPECT_GT(columns, 20);
+}
+
+TEST(Train, ACollectorFailureReachesTheTrainer) {
+  TrainRun run = smoke_run(fresh_dir("collector_failure"));
+  run.make_expert = []() -> std::unique_ptr<sim::Policy> { throw UserError("the expert exploded"); };
+  try {
+    train(run);
+    FAIL() << "a failing collector went unnoticed";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("the expert exploded"), std::string::npos) << e.what();
+  }
+  // An expert named in the config but no way to build it is refused up front.
+  TrainRun bare = smoke_run(fresh_dir("no_expert"));
+  bare.make_expert = nullptr;
+  EXPECT_THROW(train(bare), UserError);
 }
 
 TEST(Train, LearnsTheTinyOpenFieldTask) {

@@ -4,6 +4,9 @@
 
 #include <cmath>
 #include <map>
+#include <memory>
+#include <optional>
+#include <utility>
 
 #include "core/error.hpp"
 
@@ -20,6 +23,34 @@ ReplayConfig small(int safe = 100, int danger = 100) {
 }
 
 std::vector<float> key_of(float a, float b) { return {a, b, 0.0f}; }
+
+// Eq. 10 and Eq. 3 for the only item of a pool: newest (t = 1), unused, TD
+// error 1 (the initial largest |delta|).
+double first_item_priority(const ReplayConfig& c, PoolId id) {
+  const double w = id == PoolId::kSafe ? c.eps0 + c.eps1 + c.eps2 : c.eps3 + c.eps4;
+  return w * std::pow(1.0 + c.td_eps, c.alpha);
+}
+
+ReplayConfig odd_config() {
+  ReplayConfig c = small(4, 4);
+  c.eps0 = 2.0;
+  c.eps1 = 3.0;
+  c.eps2 = 0.25;
+  c.eps3 = 5.0;
+  c.eps4 = 7.0;
+  c.alpha = 0.5;
+  c.td_eps = 0.5;
+  return c;
+}
+
+// The safe and danger priority of one new item in each pool of r.
+// r must be empty.
+std::pair<double, double> first_priorities(DualReplay& r) {
+  EXPECT_EQ(r.size(), 0u);
+  EXPECT_EQ(r.insert(std::vector<float>{1.0f}, key_of(1, 0), false), PoolId::kSafe);
+  EXPECT_EQ(r.insert(std::vector<float>{2.0f}, key_of(0, 1), true), PoolId::kDanger);
+  return {r.pool(PoolId::kSafe).priority(0), r.pool(PoolId::kDanger).priority(0)};
+}
 
 }  // namespace
 
@@ -168,6 +199,63 @@ TEST(DualReplay, SaveAndLoadKeepItemsPrioritiesAndRouting) {
   DualReplay other(small(16, 8), 2, 3, 1);
   EXPECT_THROW(other.load(bytes, "ckpt"), UserError);
   EXPECT_THROW(back.load(bytes.substr(0, bytes.size() / 2), "ckpt"), UserError);
+}
+
+TEST(DualReplay, BuiltFromATemporaryConfigKeepsIt) {
+  // The config argument is gone when the constructor returns.
+  DualReplay r(odd_config(), 1, 3, 1);
+  EXPECT_EQ(r.config().eps2, 0.25);
+  const auto [safe, danger] = first_priorities(r);
+  EXPECT_DOUBLE_EQ(safe, first_item_priority(odd_config(), PoolId::kSafe));
+  EXPECT_DOUBLE_EQ(danger, first_item_priority(odd_config(), PoolId::kDanger));
+  EXPECT_EQ(r.pool(PoolId::kSafe).capacity(), 4u);
+  const SampledBatch b = r.sample(4);
+  EXPECT_EQ(b.slot.size(), 4u);
+
+  // A pool alone, from a temporary and from a config that changes and goes away.
+  PriorityPool temp(4, 1, 3, PoolId::kSafe, odd_config());
+  temp.insert(std::vector<float>{1.0f}, key_of(1, 0));
+  EXPECT_DOUBLE_EQ(temp.priority(0), first_item_priority(odd_config(), PoolId::kSafe));
+  auto cfg = std::make_unique<ReplayConfig>(odd_config());
+  PriorityPool pool(4, 1, 3, PoolId::kDanger, *cfg);
+  cfg->eps3 = 100.0;
+  cfg->alpha = 3.0;
+  pool.insert(std::vector<float>{1.0f}, key_of(1, 0));
+  EXPECT_DOUBLE_EQ(pool.priority(0), first_item_priority(odd_config(), PoolId::kDanger));
+  cfg.reset();
+  pool.refresh();
+  EXPECT_DOUBLE_EQ(pool.priority(0), first_item_priority(odd_config(), PoolId::kDanger));
+}
+
+TEST(DualReplay, CopiesAndMovesOutliveTheirSource) {
+  const ReplayConfig a = odd_config();
+  ReplayConfig other = small(4, 4);
+  other.eps2 = 40.0;
+  other.eps4 = 60.0;
+  std::optional<DualReplay> src;
+  src.emplace(a, 1, 3, 1);
+  DualReplay copied(*src);
+  DualReplay copy_assigned(other, 1, 3, 2);
+  copy_assigned = *src;
+  DualReplay moved(std::move(*src));
+  src.reset();
+  src.emplace(a, 1, 3, 1);
+  DualReplay move_assigned(other, 1, 3, 2);
+  move_assigned = std::move(*src);
+  // The sources are gone and a replay of another config lives where they were.
+  src.reset();
+  src.emplace(other, 1, 3, 3);
+  const double safe = first_item_priority(a, PoolId::kSafe), danger = first_item_priority(a, PoolId::kDanger);
+  for (DualReplay* r : {&copied, &copy_assigned, &moved, &move_assigned}) {
+    EXPECT_EQ(r->config().eps2, a.eps2);
+    const auto [s, d] = first_priorities(*r);
+    EXPECT_DOUBLE_EQ(s, safe);
+    EXPECT_DOUBLE_EQ(d, danger);
+    EXPECT_EQ(r->sample(2).slot.size(), 2u);
+  }
+  const auto [s, d] = first_priorities(*src);
+  EXPECT_DOUBLE_EQ(s, first_item_priority(other, PoolId::kSafe));
+  EXPECT_DOUBLE_EQ(d, first_item_priority(other, PoolId::kDanger));
 }
 
 }  // namespace coadm::rl

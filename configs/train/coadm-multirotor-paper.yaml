@@ -1,0 +1,35 @@
+# Paper-faithful COADM on the multirotor swarm: Table 4 of the paper with its names,
+# no demonstrations or behaviour cloning; --preset paper|demo|smoke scales the budget.
+description: "COADM, multirotor, forest (paper-faithful: no demonstrations)"
+airframe: ../airframes/multirotor.yaml
+scenario: ../scenarios/forest.yaml
+# --- Table 4 ---
+actor_learning_rate: 0.0003
+critic_learning_rate: 0.0003
+alpha_learning_rate: 0.0003
+agent_num: 7
+safety_buffer: 50000
+danger_buffer: 50000
+network_noise: 0.8
+rnn_hidden_dim: 128
+qmix_hidden_dim: 128
+gamma: 0.99
+entropy: 0.2
+episodes: 60000
+net_update_rate: 0.001
+stepsize: 3000000
+simulation_stepsize: 0.01
+# --- not in Table 4 ---
+critic_hidden_dim: 128
+batch_size: 256
+sequence_length: 8
+burn_in: 4
+danger_share: 0.3
+num_envs: 8
+threads: 2
+seed: 1
+# hybrid credit allocation (section 5), part of the paper's method
+credit_weight: 1.0
+credit_rho: 2.0
+team_reward: sum         # the paper's Eq. 7
+noise_decay_steps: 200000
