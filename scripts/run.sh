@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # The main job on its embedded default, one process on one machine: installs
 # the dependencies, builds coadm, trains COADM with the `demo` preset on the
-# multi-rotor forest (20 obstacles; runs/demo/, a few minutes here), then
+# multi-rotor forest (20 obstacles; runs/demo/, ten minutes), then
 # compares the trained actor with the classical baselines (APFCP, APPATT,
-# PICO, ORCA-3D) on identical seeds in the forest with 10, 30 and 50
-# obstacles, writing out/eval/report.md, CSVs and plots. Running it again
+# PICO, ORCA-3D) on identical seeds in the forest with 10, 20 (the trained
+# count), 30 and 50 obstacles, writing out/eval/report.md, CSVs and plots. Running it again
 # reuses the trained actor (delete runs/demo to train anew); an interrupted
 # training resumes from its checkpoint. Extra arguments go to `coadm eval`.
 set -euo pipefail
@@ -22,5 +22,5 @@ else
     --out "$run" "${resume[@]}"
 fi
 "$coadm" eval --method coadm,apfcp,appatt,pico,orca --policy "$run/actor.pt" --uav multirotor \
-  --out out/eval "$@"
+  --obstacles 10,20,30,50 --out out/eval "$@"
 echo "report: out/eval/report.md; learning curves: $run/learning_curves.png"

@@ -43,7 +43,6 @@ bc_pretrain_updates: 2000
 bc_weight: 2.5
 bc_final_weight: 1.0
 bc_decay_steps: 3000000
-network_noise: 0.1       # exploration noise std on the behaviour actions (Table 4 has 0.8)
-noise_decay_steps: 500000
+noise_decay_steps: 500000   # Table 4 network_noise 0.8 decays to 0 over these world decisions
 learning_starts: 4000
 eval_every: 100000

@@ -1,5 +1,7 @@
 #include "core/yaml.hpp"
 
+#include <set>
+
 #include <cmath>
 #include <filesystem>
 #include <fmt/format.h>
@@ -34,7 +36,21 @@ YamlMap YamlMap::parse(const std::string& text, const std::string& file) {
 }
 
 YamlMap::YamlMap(YAML::Node node, std::string file, std::string path)
-    : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)) {}
+    : node_(std::move(node)), file_(std::move(file)), path_(std::move(path)) {
+  // yaml-cpp keeps both entries of a key given twice and looks up the first:
+  // the second would be silently ignored, so refuse it.
+  if (!node_.IsMap()) return;
+  std::set<std::string> seen;
+  for (const auto& kv : node_) {
+    if (!kv.first.IsScalar()) continue;
+    const std::string k = kv.first.as<std::string>();
+    if (!seen.insert(k).second) {
+      YAML::Emitter em;
+      em << YAML::Flow << kv.second;
+      throw ConfigError(file_, key_path(k), em.c_str(), "key given twice (only one value can apply)");
+    }
+  }
+}
 
 std::string YamlMap::key_path(const std::string& key) const {
   return path_.empty() ? key : path_ + "." + key;

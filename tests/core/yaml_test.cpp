@@ -48,6 +48,16 @@ TEST(YamlMap, ErrorsNameFileKeyAndValue) {
             "air.yaml: key 'sub.speed' = 'fast': expected a finite number");
 }
 
+TEST(YamlMap, AKeyGivenTwiceIsRejected) {
+  // yaml-cpp would keep the first value and silently drop the second.
+  EXPECT_EQ(error_of([] { YamlMap::parse("noise: 0.8\nother: 1\nnoise: 0.1\n", "t.yaml"); }),
+            "t.yaml: key 'noise' = '0.1': key given twice (only one value can apply)");
+  auto m = YamlMap::parse("sub: {a: 1, b: 2}\nsub2: {a: 1, a: 3}\n", "n.yaml");
+  EXPECT_NO_THROW(m.child("sub"));
+  EXPECT_EQ(error_of([&] { m.child("sub2"); }),
+            "n.yaml: key 'sub2.a' = '3': key given twice (only one value can apply)");
+}
+
 TEST(YamlMap, UnknownKeyIsRejected) {
   auto m = YamlMap::parse("mass: 1\nmas_kg: 2\n", "f.yaml");
   double mass = 0;
