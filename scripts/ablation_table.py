@@ -23,8 +23,8 @@ def main(argv):
     if len(argv) < 2:
         print(__doc__, file=sys.stderr)
         return 2
-    print("| run | config | world decisions | updates | success (final) | UAVs at goal | VSSIM | CT [s] | wall to 80% success |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| run | config | world decisions | updates | success (final) | best success (at) | UAVs at goal | VSSIM | CT [s] | wall to 80% success |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for d in map(Path, argv[1:]):
         ev_path, run_path = d / "eval.csv", d / "run.json"
         if not ev_path.exists() or not run_path.exists():
@@ -33,14 +33,16 @@ def main(argv):
         rows = list(csv.DictReader(ev_path.open()))
         run = json.loads(run_path.read_text())
         if not rows:
-            print(f"| {d.name} | {run.get('config', '?')} | - | - | - | - | - | - | - |")
+            print(f"| {d.name} | {run.get('config', '?')} | - | - | - | - | - | - | - | - |")
             continue
         last = rows[-1]
         n = int(float(last["eval_episodes"]))
         succ = round(float(last["success_rate"]) * n)
+        best = max(rows, key=lambda r: float(r["success_rate"]))
         to80 = next((float(r["wall_s"]) for r in rows if float(r["success_rate"]) >= 0.8), None)
         print(f"| {d.name} | {run.get('config', '?')} | {int(float(last['env_steps']))} | "
               f"{int(float(last['updates']))} | {100 * succ / n:.0f}% ({succ}/{n}) | "
+              f"{100 * float(best['success_rate']):.0f}% ({float(best['wall_s']) / 60:.1f} min) | "
               f"{100 * float(last['uav_done_rate']):.0f}% | {fmt(last['vssim'])} (n={succ}) | "
               f"{fmt(last['completion_time_s'], '{:.1f}')} (n={succ}) | "
               f"{'-' if to80 is None else f'{to80 / 60:.1f} min'} |")
