@@ -197,13 +197,16 @@ UpdateStats Learner::update(std::span<const float> items, std::span<const float>
       tanh_gaussian_log_prob(u.reshape({-1, A}), mean.reshape({-1, A}), log_std.reshape({-1, A}))
           .view({K + 1, S, n});
 
-  if (options.bc_only && L.expert) {
-    // Behaviour-cloning warm start: the actor alone, no critic work.
+  // L_bc over the loss frames' flying UAVs (needs expert labels).
+  auto behaviour_cloning_loss = [&] {
     const torch::Tensor agent_mask = alive.slice(0, B, B + K) * step_ok.slice(0, B, B + K).unsqueeze(2);
     const torch::Tensor a_exp = I.tensor(I.expert, {T, S * n, A}).slice(0, B, B + K).view({K, S, n, A});
     const torch::Tensor a_det = torch::tanh(mean.slice(0, 0, K)).view({K, S, n, A});
-    const torch::Tensor bc_loss =
-        ((a_det - a_exp).pow(2).sum(3) * agent_mask).sum() / agent_mask.sum().clamp_min(1.0);
+    return ((a_det - a_exp).pow(2).sum(3) * agent_mask).sum() / agent_mask.sum().clamp_min(1.0);
+  };
+  if (options.bc_only && L.expert) {
+    // Behaviour-cloning warm start: the actor alone, no critic work.
+    const torch::Tensor bc_loss = behaviour_cloning_loss();
     UpdateStats st;
     st.bc_loss = bc_loss.item<double>();
     st.actor_loss = st.bc_loss;
@@ -214,7 +217,7 @@ UpdateStats Learner::update(std::span<const float> items, std::span<const float>
       return st;
     }
     I.actor_opt->zero_grad();
-    (std::max(options.bc_weight, 1e-6) * bc_loss).backward();
+    bc_loss.backward();  // alone, its weight would only rescale the step Adam normalizes
     torch::nn::utils::clip_grad_norm_(I.actor->parameters(), I.cfg.grad_clip);
     I.actor_opt->step();
     st.td_valid = false;
@@ -270,45 +273,41 @@ UpdateStats Learner::update(std::span<const float> items, std::span<const float>
   torch::Tensor local_loss = torch::zeros({}, critic_loss.options());
   double credit_spread = 0;
   if (local) {
-    // Per-UAV rewards by hybrid credit allocation on the host (batched).
-    torch::NoGradGuard g;
-    const torch::Tensor y_part = I.cfg.gamma * not_term.unsqueeze(2) * v_agent;  // (K, S, n)
-    const torch::Tensor c = qa1.detach() - y_part;
-    const torch::Tensor m_agent = (alive_c * mask.unsqueeze(2)).contiguous();
-    auto host = [](const torch::Tensor& t, std::vector<float>& v) {
-      const torch::Tensor h = t.to(torch::kCPU).contiguous();
-      v.assign(h.data_ptr<float>(), h.data_ptr<float>() + h.numel());
-    };
-    host(c, I.credit_c);
-    host(R_agent, I.credit_R);
-    host(r_tot * mask, I.credit_tot);
-    host(m_agent, I.credit_alive);
-    I.credit_r.assign(I.credit_c.size(), 0.0f);
-    const bool finite = std::all_of(I.credit_c.begin(), I.credit_c.end(), [](float x) { return std::isfinite(x); });
-    if (finite) {
-      CreditBatch<float> in;
-      in.agents = static_cast<size_t>(n);
-      in.value_reward = I.credit_c;
-      in.local_reward = I.credit_R;
-      in.team_reward = I.credit_tot;
-      in.alive = I.credit_alive;
-      CreditResult<float> out;
-      out.reward = I.credit_r;
-      I.credit->allocate(in, out);
-      const torch::Tensor r_n = I.tensor(I.credit_r, {K, S, n});
-      credit_spread = ((r_n - R_agent).abs() * m_agent).sum().item<double>() /
-                      std::max(1.0, m_agent.sum().item<double>());
-    } else {  // non-finite values: the loss turns NaN and the batch is skipped
+    // Per-UAV rewards r_n by hybrid credit allocation on the host (batched),
+    // then the local TD loss of every utility on its own r_n.
+    const torch::Tensor m_agent = (alive_c * mask.unsqueeze(2)).contiguous();  // (K, S, n)
+    const torch::Tensor y_part = I.cfg.gamma * not_term.unsqueeze(2) * v_agent;
+    {
+      torch::NoGradGuard g;
+      auto host = [](const torch::Tensor& t, std::vector<float>& v) {
+        const torch::Tensor h = t.to(torch::kCPU).contiguous();
+        v.assign(h.data_ptr<float>(), h.data_ptr<float>() + h.numel());
+      };
+      host(qa1.detach() - y_part, I.credit_c);
+      host(R_agent, I.credit_R);
+      host(r_tot * mask, I.credit_tot);
+      host(m_agent, I.credit_alive);
       I.credit_r.assign(I.credit_c.size(), std::numeric_limits<float>::quiet_NaN());
+      // Non-finite values leave r_n NaN: the loss turns NaN and the batch is skipped.
+      if (std::all_of(I.credit_c.begin(), I.credit_c.end(), [](float x) { return std::isfinite(x); })) {
+        CreditBatch<float> in;
+        in.agents = static_cast<size_t>(n);
+        in.value_reward = I.credit_c;
+        in.local_reward = I.credit_R;
+        in.team_reward = I.credit_tot;
+        in.alive = I.credit_alive;
+        CreditResult<float> out;
+        out.reward = I.credit_r;
+        I.credit->allocate(in, out);
+      }
     }
-  }
-  if (local) {
-    const torch::Tensor y_n = I.tensor(I.credit_r, {K, S, n}) +
-                              I.cfg.gamma * not_term.unsqueeze(2) * v_agent;
-    const torch::Tensor m_agent = alive_c * mask.unsqueeze(2) * isw.view({1, S, 1});
-    local_loss = (m_agent * ((qa1 - y_n).pow(2) + (qa2 - y_n).pow(2))).sum() /
-                 (alive_c * mask.unsqueeze(2)).sum().clamp_min(1.0);
+    const torch::Tensor r_n = I.tensor(I.credit_r, {K, S, n});
+    const torch::Tensor y_n = r_n + y_part;
+    const torch::Tensor agent_count = m_agent.sum().clamp_min(1.0);
+    local_loss = (m_agent * isw.view({1, S, 1}) * ((qa1 - y_n).pow(2) + (qa2 - y_n).pow(2))).sum() /
+                 agent_count;
     critic_loss = critic_loss + I.cfg.credit_weight * local_loss;
+    credit_spread = ((r_n - R_agent).abs() * m_agent).sum().div(agent_count).item<double>();
   }
   if (inject_nan_) {
     critic_loss = critic_loss * std::numeric_limits<float>::quiet_NaN();
@@ -326,12 +325,7 @@ UpdateStats Learner::update(std::span<const float> items, std::span<const float>
   const torch::Tensor sac_loss = (mask * (ent_now - qp)).sum() / count;
   const torch::Tensor agent_mask = alive_c * mask.unsqueeze(2);  // (K, S, n)
   const torch::Tensor agent_count = agent_mask.sum().clamp_min(1.0);
-  torch::Tensor bc_loss = torch::zeros({}, sac_loss.options());
-  if (L.expert) {
-    const torch::Tensor a_exp = I.tensor(I.expert, {T, S * n, A}).slice(0, B, B + K).view({K, S, n, A});
-    const torch::Tensor a_det = torch::tanh(mean.slice(0, 0, K)).view({K, S, n, A});
-    bc_loss = ((a_det - a_exp).pow(2).sum(3) * agent_mask).sum() / agent_count;
-  }
+  const torch::Tensor bc_loss = L.expert ? behaviour_cloning_loss() : torch::zeros({}, sac_loss.options());
   torch::Tensor actor_loss = sac_loss;
   if (bc) {
     const torch::Tensor q_scale = (qp.detach().abs() * mask).sum().div(count).clamp_min(1.0);

@@ -219,7 +219,6 @@ class Job {
                          : 0.0;
     o.bc_weight = cfg_.bc_weight + (cfg_.bc_final_weight - cfg_.bc_weight) * f;
     o.bc_only = learner_.updates() < static_cast<uint64_t>(cfg_.bc_pretrain_updates);
-    if (o.bc_only && o.bc_weight <= 0) o.bc_weight = 1.0;
     return o;
   }
   // Success rate, mean return and crashed share of the recent training
