@@ -41,7 +41,11 @@ Collector::Collector(const sim::WorldConfig& world, const CollectorConfig& cfg,
     }
     expert_.assign(rows * sim::kActionDim, 0.0f);
     expert_rec_.assign(rows * static_cast<size_t>(expert_rec_size_), 0.0f);
-    for (int m = 0; m < cfg.num_envs; ++m) reset_expert(m);
+    expert_episode_.assign(static_cast<size_t>(cfg.num_envs), 0);
+    for (int m = 0; m < cfg.num_envs; ++m) {
+      reset_expert(m);
+      expert_episode_[static_cast<size_t>(m)] = rng_.uniform(0.0, 1.0) < expert_share_at(cfg.step0);
+    }
   }
 }
 
@@ -49,6 +53,17 @@ double Collector::noise_at(int64_t k) const {
   if (cfg_.noise <= 0) return 0.0;
   if (cfg_.noise_decay_steps <= 0) return cfg_.noise;
   return cfg_.noise * std::max(0.0, 1.0 - static_cast<double>(k) / static_cast<double>(cfg_.noise_decay_steps));
+}
+
+double Collector::expert_share_at(int64_t k) const {
+  if (cfg_.expert_share <= 0) return 0.0;
+  if (cfg_.expert_share_decay_steps <= 0) return cfg_.expert_share;
+  return cfg_.expert_share *
+         std::max(0.0, 1.0 - static_cast<double>(k) / static_cast<double>(cfg_.expert_share_decay_steps));
+}
+
+bool Collector::expert_flies(int m) const {
+  return layout_.expert && expert_episode_[static_cast<size_t>(m)] != 0;
 }
 
 void Collector::reset_expert(int m) {
@@ -117,12 +132,22 @@ bool Collector::step() {
   const int64_t k = cfg_.step0 + env_steps_;
   const bool demo = layout_.expert && k < cfg_.demo_steps;
   const bool random = !demo && k < cfg_.random_steps;
-  model_->act(env_.obs(), agents_, hidden_, action_, random || demo ? nullptr : &rng_);
+  model_->act(env_.obs(), agents_, hidden_, action_, random || demo || !cfg_.sample ? nullptr : &rng_);
   if (layout_.expert) label_expert();
   if (demo) {
     std::copy(expert_.begin(), expert_.end(), action_.begin());
+    std::fill(expert_episode_.begin(), expert_episode_.end(), 1);
   } else if (random) {
     for (float& a : action_) a = static_cast<float>(rng_.uniform(-1.0, 1.0));
+  }
+  if (layout_.expert && !demo) {
+    const size_t row = static_cast<size_t>(n) * sim::kActionDim;
+    for (int m = 0; m < M; ++m) {
+      if (!expert_episode_[static_cast<size_t>(m)]) continue;
+      const auto first = expert_.begin() + static_cast<std::ptrdiff_t>(static_cast<size_t>(m) * row);
+      std::copy(first, first + static_cast<std::ptrdiff_t>(row),
+                action_.begin() + static_cast<std::ptrdiff_t>(static_cast<size_t>(m) * row));
+    }
   }
   if (const double sigma = random ? 0.0 : noise_at(k); sigma > 0) {
     for (float& a : action_) a = std::clamp(a + static_cast<float>(rng_.normal(0.0, sigma)), -1.0f, 1.0f);
@@ -171,7 +196,15 @@ bool Collector::step() {
       }
     }
   }
-  for (const sim::EpisodeSummary& e : env_.finished()) chunk_.episodes.push_back(e);
+  for (const sim::EpisodeSummary& e : env_.finished()) {
+    chunk_.episodes.push_back(e);
+    if (!layout_.expert) continue;
+    // Who flew it, then who flies the world's next episode.
+    char& by_expert = expert_episode_[static_cast<size_t>(e.env)];
+    chunk_.by_expert.resize(chunk_.episodes.size() - 1, 0);
+    chunk_.by_expert.push_back(by_expert);
+    by_expert = rng_.uniform(0.0, 1.0) < expert_share_at(k + 1);
+  }
   if (steps_in_chunk_ >= cfg_.chunk_steps) return flush();  // chunk_steps VecEnv steps
   return true;
 }

@@ -23,8 +23,12 @@ namespace coadm::rl {
 // Behaviour at VecEnv step k (counted from step0, so a resumed run continues
 // its schedules), for every flying UAV:
 //   k < demo_steps:    the expert's action (demonstrations)
+//   expert world:      the expert's action (DAgger mixing: each episode that
+//                      starts at step k is flown by the expert with probability
+//                      expert_share * max(0, 1 - k / expert_share_decay_steps))
 //   k < random_steps:  uniform in [-1, 1] (exploration warm-up)
-//   otherwise:         tanh-Gaussian sample of the newest actor
+//   otherwise:         tanh-Gaussian sample of the newest actor (sample: true)
+//                      or its deterministic action tanh(mean) (sample: false)
 // plus N(0, sigma_k^2) exploration noise on each component, clipped to [-1, 1],
 // sigma_k = noise * max(0, 1 - k / noise_decay_steps) (constant when
 // noise_decay_steps is 0; none during the uniform warm-up).
@@ -39,7 +43,10 @@ struct CollectorConfig {
   int64_t step0 = 0;            // VecEnv steps already taken (resumed runs)
   int64_t random_steps = 0;     // VecEnv steps of uniform warm-up
   int64_t demo_steps = 0;       // VecEnv steps flown by the expert
+  double expert_share = 0.0;    // probability that an episode is flown by the expert
+  int64_t expert_share_decay_steps = 0;  // VecEnv steps of its linear decay (0: constant)
   double noise = 0.0;           // exploration noise std (Table 4 network_noise)
+  bool sample = true;           // behaviour samples the actor's distribution
   int64_t noise_decay_steps = 0;  // VecEnv steps of its linear decay (0: constant)
   // Builds one expert planner per world (empty: no expert).
   std::function<std::unique_ptr<sim::Policy>()> make_expert;
@@ -63,6 +70,11 @@ class Collector {
   sim::VecEnv& env() { return env_; }
   // Exploration noise std at VecEnv step k (see above).
   double noise_at(int64_t k) const;
+  // Probability that an episode starting at VecEnv step k is flown by the expert.
+  double expert_share_at(int64_t k) const;
+  // Whether world m's current episode is flown by the expert (demonstrations
+  // included).
+  bool expert_flies(int m) const;
 
  private:
   bool refresh_policy(bool wait);
@@ -82,6 +94,7 @@ class Collector {
   std::vector<float> hidden_, hidden_before_, action_, alive_, final_alive_;
   std::vector<std::unique_ptr<sim::Policy>> experts_;  // (M) one per world
   std::vector<float> expert_, expert_rec_;             // (M x n x 4), (M x n x recurrent)
+  std::vector<char> expert_episode_;                   // (M) episode drawn for the expert
   int expert_rec_size_ = 0;
   ExperienceChunk chunk_;
   int64_t env_steps_ = 0,  // VecEnv steps (x num_envs world decisions)

@@ -69,6 +69,7 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
   m.get("safety_buffer", c.safety_buffer, Range{1, 1e8});
   m.get("danger_buffer", c.danger_buffer, Range{0, 1e8});
   m.get("network_noise", c.network_noise, NonNegative{});
+  m.get("policy_sampling", c.policy_sampling);
   m.get("rnn_hidden_dim", c.rnn_hidden_dim, Range{1, 4096});
   m.get("qmix_hidden_dim", c.qmix_hidden_dim, Range{1, 4096});
   m.get("gamma", c.gamma, Range{0.0, 1.0});
@@ -104,6 +105,8 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
   };
   get_count("noise_decay_steps", c.noise_decay_steps);
   get_count("demo_steps", c.demo_steps);
+  get_count("expert_share_decay_steps", c.expert_share_decay_steps);
+  m.get("expert_share", c.expert_share, Range{0.0, 1.0});
   get_count("bc_decay_steps", c.bc_decay_steps);
   get_count("bc_pretrain_updates", c.bc_pretrain_updates);
   m.get("expert", c.expert);
@@ -117,11 +120,11 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
   if (c.team_reward != "sum" && c.team_reward != "mean") {
     throw ConfigError(file, "team_reward", c.team_reward, "expected sum (the paper) or mean");
   }
-  const bool needs_expert = c.demo_steps > 0 || c.bc_weight > 0 || c.bc_final_weight > 0 ||
-                            c.bc_pretrain_updates > 0;
+  const bool needs_expert = c.demo_steps > 0 || c.expert_share > 0 || c.bc_weight > 0 ||
+                            c.bc_final_weight > 0 || c.bc_pretrain_updates > 0;
   if (needs_expert && c.expert == "none") {
     throw ConfigError(file, "expert", c.expert,
-                      "demo_steps, bc_weight and bc_pretrain_updates need an expert planner "
+                      "demo_steps, expert_share, bc_weight and bc_pretrain_updates need an expert planner "
                       "(apfcp, appatt, orca or pico)");
   }
   m.get("publish_every", c.publish_every, Range{1, 1e9});
@@ -154,7 +157,11 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
       *p = (dir / *p).lexically_normal().string();
     }
   }
+  // The evaluation period is not a budget: a file that names it keeps it
+  // under every preset.
+  const int64_t eval_every = c.eval_every;
   apply_preset(c, preset);
+  if (m.has("eval_every") && preset != Preset::kSmoke) c.eval_every = eval_every;
   return c;
 }
 

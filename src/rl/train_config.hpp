@@ -28,6 +28,9 @@ struct TrainConfig {
                                // collector adds to every behaviour action (in [-1, 1], then
                                // clipped), on top of the policy's own sampling, decaying
                                // linearly to 0 over noise_decay_steps world decisions
+  bool policy_sampling = true; // behaviour actions sample the actor's tanh-Gaussian (SAC);
+                               // false: its deterministic action tanh(mean), explored by
+                               // network_noise alone
   int rnn_hidden_dim = 128;
   int qmix_hidden_dim = 128;
   double gamma = 0.99;
@@ -81,6 +84,10 @@ struct TrainConfig {
   std::string expert = "none";     // none | apfcp | appatt | orca | pico
   int64_t demo_steps = 0;          // first world decisions flown by the expert (its actions plus
                                    // the exploration noise): demonstrations into the pools
+  double expert_share = 0.0;       // after the demonstrations, the probability that an episode is
+                                   // flown by the expert (DAgger mixing: the pools keep expert
+                                   // experience, the labels cover the actor's own states)
+  int64_t expert_share_decay_steps = 0;  // world decisions of its linear decay to 0 (0: constant)
   double bc_weight = 0.0;          // weight of the behaviour-cloning term of the actor loss:
                                    // mean over flying UAVs of |tanh(mean) - a_expert|^2
   double bc_final_weight = 0.0;    // the weight after bc_decay_steps

@@ -32,6 +32,8 @@ struct ExperienceChunk {
   int64_t uav_decisions = 0;      // policy decisions since the previous chunk
   SequenceItems items;
   std::vector<sim::EpisodeSummary> episodes;  // episodes finished since the previous chunk
+  std::vector<char> by_expert;  // per episode: the expert flew some of its decisions
+                                // (demonstrations or DAgger mixing; empty: none did)
 };
 
 // A published actor: an actor file's bytes (rl/actor_model.hpp) and its version.

@@ -43,6 +43,10 @@ TEST(TrainConfig, PresetsShrinkTheBudget) {
   EXPECT_DOUBLE_EQ(demo.max_minutes, 10.0);  // the demo is a ten-minute run
   EXPECT_LT(smoke.stepsize, 3000000);
   EXPECT_LE(smoke.demo_steps, smoke.stepsize);
+  // A file's evaluation period survives the demo preset (it is not a budget).
+  const TrainConfig ablation = load_train_config(
+      std::string(COADM_SOURCE_DIR) + "/configs/train/ablation/mr-full.yaml", Preset::kDemo);
+  EXPECT_EQ(ablation.eval_every, 25000);
   EXPECT_EQ(preset_from_string("smoke"), Preset::kSmoke);
   EXPECT_THROW(preset_from_string("huge"), UserError);
 }
@@ -62,6 +66,9 @@ TEST(TrainConfig, ErrorsNameKeyAndValue) {
   EXPECT_NE(error("rnn_hiden_dim: 64\n").find("key 'rnn_hiden_dim' = '64': unknown key"),
             std::string::npos);
   EXPECT_NE(error("entropy: 0\n").find("key 'entropy' = '0': must be positive"), std::string::npos);
+  EXPECT_NE(error("expert: pico\nexpert_share: 1.5\n").find("key 'expert_share' = '1.5'"),
+            std::string::npos);
+  EXPECT_NE(error("expert_share: 0.2\n").find("need an expert planner"), std::string::npos);
   TrainConfig t;
   t.agent_num = 5;
   t.source = "t.yaml";

@@ -290,9 +290,13 @@ void Job::ingest(ExperienceChunk&& chunk) {
                    it.danger[k] != 0);
   }
   c_.collected += it.loss_frames;
-  for (const sim::EpisodeSummary& e : chunk.episodes) {
+  for (size_t j = 0; j < chunk.episodes.size(); ++j) {
+    const sim::EpisodeSummary& e = chunk.episodes[j];
     ++c_.episodes;
     blowups_ += e.crashes[static_cast<size_t>(sim::CrashCause::kNumerical)];
+    // The training success shows the learned actor: episodes the expert flew
+    // count towards the budget only.
+    if (j < chunk.by_expert.size() && chunk.by_expert[j]) continue;
     const int n = layout_.n;
     recent_.push_back({e.end == sim::EpisodeEnd::kSuccess ? 1.0 : 0.0, e.return_mean,
                        static_cast<double>(e.uavs_crashed) / n});
@@ -456,7 +460,10 @@ TrainSummary Job::run() {
                              {"bc_weight", cfg_.bc_weight}, {"bc_final_weight", cfg_.bc_final_weight},
                              {"bc_decay_steps", cfg_.bc_decay_steps},
                              {"bc_pretrain_updates", cfg_.bc_pretrain_updates},
+                             {"expert_share", cfg_.expert_share},
+                             {"expert_share_decay_steps", cfg_.expert_share_decay_steps},
                              {"network_noise", cfg_.network_noise},
+                             {"policy_sampling", cfg_.policy_sampling},
                              {"noise_decay_steps", cfg_.noise_decay_steps},
                              {"team_reward", cfg_.team_reward},
                              {"credit_weight", cfg_.credit_weight}, {"credit_rho", cfg_.credit_rho}, {"reward_scale", cfg_.reward_scale},
@@ -475,7 +482,10 @@ TrainSummary Job::run() {
   cc.step0 = c_.env_steps / M;
   cc.random_steps = cfg_.random_steps / M;
   cc.demo_steps = cfg_.demo_steps / M;
+  cc.expert_share = cfg_.expert_share;
+  cc.expert_share_decay_steps = cfg_.expert_share_decay_steps / M;
   cc.noise = cfg_.network_noise;
+  cc.sample = cfg_.policy_sampling;
   cc.noise_decay_steps = cfg_.noise_decay_steps / M;
   if (layout_.expert) {
     if (!run_.make_expert) {
