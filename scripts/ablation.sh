@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # The multi-rotor ablation of issue 8: trains every configuration of
 # configs/train/ablation/ on the same seed and wall-clock budget (forest, 20
-# obstacles), two at a time (one core each on a 2-core machine), then writes
-# the table of their validation evaluations.
-#   bash scripts/ablation.sh [MINUTES=5] [OUT=runs/ablation]  -> OUT/ablation.md
+# obstacles), PARALLEL at a time (2: about one core each on a 2-core machine),
+# then writes the table of their validation evaluations.
+#   bash scripts/ablation.sh [MINUTES=5] [OUT=runs/ablation] [PARALLEL=2]  -> OUT/ablation.md
 # An existing run directory is skipped (delete it to train again).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 minutes="${1:-5}"
 out="${2:-runs/ablation}"
+parallel="${3:-2}"
 coadm=./build/src/cli/coadm
 [ -x "$coadm" ] || bash scripts/build.sh coadm
 mkdir -p "$out"
@@ -22,9 +23,8 @@ run_one() {
     --out "$out/$name" > "$out/$name.log" 2>&1
   echo "ablation: $name: $(tail -n 4 "$out/$name.log" | head -n 1)"
 }
-for ((i = 0; i < ${#configs[@]}; i += 2)); do
-  run_one "${configs[i]}" &
-  if [ $((i + 1)) -lt ${#configs[@]} ]; then run_one "${configs[i + 1]}" & fi
+for ((i = 0; i < ${#configs[@]}; i += parallel)); do
+  for ((j = i; j < i + parallel && j < ${#configs[@]}; ++j)); do run_one "${configs[j]}" & done
   wait
 done
 dirs=()

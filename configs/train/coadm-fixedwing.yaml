@@ -10,7 +10,8 @@ alpha_learning_rate: 0.0003
 agent_num: 7
 safety_buffer: 50000
 danger_buffer: 50000
-network_noise: 0.8
+network_noise: 0.1        # Table 4 says 0.8 (the -paper config keeps it); after a warm start it crashes the cloned actor
+policy_sampling: false    # behaviour: the actor's deterministic action plus network_noise
 rnn_hidden_dim: 128
 qmix_hidden_dim: 128
 gamma: 0.99
@@ -43,6 +44,6 @@ bc_pretrain_updates: 2000
 bc_weight: 2.5
 bc_final_weight: 1.0
 bc_decay_steps: 3000000
-noise_decay_steps: 500000   # Table 4 network_noise 0.8 decays to 0 over these world decisions
+noise_decay_steps: 500000   # network_noise decays to 0 over these world decisions
 learning_starts: 4000
-eval_every: 100000
+eval_every: 50000

@@ -143,7 +143,7 @@ bool Collector::step() {
   if (layout_.expert && !demo) {
     const size_t row = static_cast<size_t>(n) * sim::kActionDim;
     for (int m = 0; m < M; ++m) {
-      if (!expert_episode_[static_cast<size_t>(m)]) continue;
+      if (!expert_flies(m)) continue;
       const auto first = expert_.begin() + static_cast<std::ptrdiff_t>(static_cast<size_t>(m) * row);
       std::copy(first, first + static_cast<std::ptrdiff_t>(row),
                 action_.begin() + static_cast<std::ptrdiff_t>(static_cast<size_t>(m) * row));

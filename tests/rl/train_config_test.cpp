@@ -10,16 +10,22 @@
 namespace coadm::rl {
 
 TEST(TrainConfig, RepositoryFilesCarryTable4) {
-  for (const char* a : {"multirotor", "fixedwing"}) {
-    const std::string f = std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-" + a + ".yaml";
+  // The paper-faithful files carry Table 4 as it is; the full ones differ in
+  // the exploration noise only (their speed levers are not in the table).
+  for (const char* file : {"multirotor-paper", "fixedwing-paper", "multirotor", "fixedwing"}) {
+    const std::string f = std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-" + file + ".yaml";
     const TrainConfig c = load_train_config(f);
+    const bool paper = std::string(file).ends_with("-paper");
+    SCOPED_TRACE(f);
     EXPECT_DOUBLE_EQ(c.actor_learning_rate, 3e-4);
     EXPECT_DOUBLE_EQ(c.critic_learning_rate, 3e-4);
     EXPECT_DOUBLE_EQ(c.alpha_learning_rate, 3e-4);
     EXPECT_EQ(c.agent_num, 7);
     EXPECT_EQ(c.safety_buffer, 50000);
     EXPECT_EQ(c.danger_buffer, 50000);
-    EXPECT_DOUBLE_EQ(c.network_noise, 0.8);
+    EXPECT_DOUBLE_EQ(c.network_noise, paper ? 0.8 : 0.1);
+    EXPECT_EQ(c.policy_sampling, paper);
+    EXPECT_EQ(c.expert == "none", paper);
     EXPECT_EQ(c.rnn_hidden_dim, 128);
     EXPECT_EQ(c.qmix_hidden_dim, 128);
     EXPECT_DOUBLE_EQ(c.gamma, 0.99);

@@ -139,12 +139,15 @@ struct Counters {
   int64_t env_steps = 0, episodes = 0, collected = 0, sampled = 0, uav_decisions = 0;
   int64_t next_eval = 0, evals = 0;
   double wall_s = 0;  // wall time of earlier sessions of this run
+  // The best validation evaluation so far (success, then return): actor_best.pt.
+  double best_success = -1, best_return = -1e300;
 };
 
 nlohmann::json counters_json(const Counters& c) {
   return {{"env_steps", c.env_steps}, {"episodes", c.episodes}, {"collected", c.collected},
           {"sampled", c.sampled},     {"uav_decisions", c.uav_decisions},
-          {"next_eval", c.next_eval}, {"evals", c.evals},       {"wall_s", c.wall_s}};
+          {"next_eval", c.next_eval}, {"evals", c.evals},       {"wall_s", c.wall_s},
+          {"best_success", c.best_success}, {"best_return", c.best_return}};
 }
 
 class Job {
@@ -348,11 +351,22 @@ void Job::write_log_row(double wall_s, double steps_rate, double upd_rate) {
 }
 
 void Job::run_eval(double wall_s) {
-  EvalResult r = evaluate_actor(current_actor(), run_.world, cfg_.eval_episodes, kValidationSeed0);
+  ActorModel actor = current_actor();
+  EvalResult r = evaluate_actor(actor, run_.world, cfg_.eval_episodes, kValidationSeed0);
   r.env_steps = c_.env_steps;
   r.wall_s = wall_s;
   ++c_.evals;
   summary_.evals.push_back(r);
+  // Model selection on the validation seeds: the best actor so far is kept
+  // beside the last one.
+  if (r.success_rate > c_.best_success ||
+      (r.success_rate == c_.best_success && r.return_mean > c_.best_return)) {
+    c_.best_success = r.success_rate;
+    c_.best_return = r.return_mean;
+    actor.info["validation"] = {{"success_rate", r.success_rate}, {"return_mean", r.return_mean},
+                                {"episodes", r.episodes}, {"wall_s", wall_s}};
+    actor.save(dir_ / "actor_best.pt");
+  }
   std::ofstream f(dir_ / "eval.csv", std::ios::app);
   f << fmt::format("{:.2f},{},{},{},{},{},{},{},{},{},{},{},{}\n", wall_s, c_.env_steps, c_.episodes,
                    learner_.updates(), r.episodes, num(r.success_rate), num(r.uav_done_rate),
@@ -418,6 +432,8 @@ void Job::load_checkpoint() {
     c_.next_eval = c.at("next_eval");
     c_.evals = c.at("evals");
     c_.wall_s = c.at("wall_s");
+    c_.best_success = c.value("best_success", -1.0);  // absent in older checkpoints
+    c_.best_return = c.value("best_return", -1e300);
   } catch (const nlohmann::json::exception& e) {
     throw UserError(origin + ": checkpoint counters malformed: " + e.what());
   }

@@ -63,7 +63,7 @@ TEST(Train, SmokeRunWritesEverythingAndResumes) {
   EXPECT_GE(s.env_steps, run.cfg.stepsize);
   EXPECT_GT(s.updates, 0);
   EXPECT_EQ(s.skipped, 0);
-  for (const char* f : {"run.json", "train_log.csv", "eval.csv", "checkpoint.bin", "actor.pt"}) {
+  for (const char* f : {"run.json", "train_log.csv", "eval.csv", "checkpoint.bin", "actor.pt", "actor_best.pt"}) {
     EXPECT_TRUE(fs::exists(out / f)) << f;
   }
   const ActorModel actor = ActorModel::load(out / "actor.pt");
@@ -71,6 +71,10 @@ TEST(Train, SmokeRunWritesEverythingAndResumes) {
   EXPECT_EQ(actor.version, static_cast<uint64_t>(s.updates));
   EXPECT_GT(actor.normalizer().count(), 0);
   ASSERT_EQ(s.evals.size(), 1u);  // smoke: evaluation at the end only
+  // The best validation actor so far: here the only one evaluated, the last.
+  const ActorModel best = ActorModel::load(out / "actor_best.pt");
+  EXPECT_EQ(best.version, actor.version);
+  EXPECT_DOUBLE_EQ(best.info.at("validation").at("success_rate").get<double>(), s.evals[0].success_rate);
 
   // The same directory again without --resume is refused, nothing touched.
   const std::string ckpt_before = read_file(out / "checkpoint.bin");

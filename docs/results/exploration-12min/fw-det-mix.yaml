@@ -1,0 +1,50 @@
+# COADM training on the fixedwing swarm. Table 4 of the paper, with its names;
+# --preset paper|demo|smoke scales episodes, stepsize and buffers.
+description: "COADM, fixedwing, forest (full configuration with the speed levers)"
+airframe: ../../../configs/airframes/fixedwing.yaml
+scenario: ../../../configs/scenarios/forest.yaml
+# --- Table 4 ---
+actor_learning_rate: 0.0003
+critic_learning_rate: 0.0003
+alpha_learning_rate: 0.0003
+agent_num: 7
+safety_buffer: 50000
+danger_buffer: 50000
+network_noise: 0.1
+policy_sampling: false
+rnn_hidden_dim: 128
+qmix_hidden_dim: 128
+gamma: 0.99
+entropy: 0.2
+episodes: 60000
+net_update_rate: 0.001
+stepsize: 3000000
+simulation_stepsize: 0.01
+# --- not in Table 4 ---
+critic_hidden_dim: 128
+batch_size: 256
+sequence_length: 8
+burn_in: 4
+danger_share: 0.3
+num_envs: 8
+threads: 2
+seed: 1
+# --- hybrid credit allocation (section 5): local TD loss on each Q_n ---
+credit_weight: 1.0
+credit_rho: 2.0
+team_reward: mean        # sum is the paper's Eq. 7; mean keeps the scale independent of n
+# --- speed levers beyond the paper (coadm-fixedwing-paper.yaml has them off) ---
+# The appatt planner labels every collected decision with the action it would
+# take on the same local observation; its first demo_steps world decisions fly
+# the worlds (demonstrations); the actor is warm-started by behaviour cloning
+# and keeps a decaying behaviour-cloning term beside the SAC loss.
+expert: appatt
+demo_steps: 40000
+expert_share: 0.25
+bc_pretrain_updates: 2000
+bc_weight: 2.5
+bc_final_weight: 1.0
+bc_decay_steps: 3000000
+noise_decay_steps: 500000   # Table 4 network_noise 0.8 decays to 0 over these world decisions
+learning_starts: 4000
+eval_every: 25000
