@@ -3,7 +3,7 @@
 # configs/train/ablation/ on the same seed and wall-clock budget (forest, 20
 # obstacles), PARALLEL at a time (2: about one core each on a 2-core machine),
 # then writes the table of their validation evaluations.
-#   bash scripts/ablation.sh [MINUTES=5] [OUT=runs/ablation] [PARALLEL=2]  -> OUT/ablation.md
+#   bash scripts/ablation.sh [MINUTES=5] [OUT=runs/ablation] [PARALLEL=2]  -> OUT/ablation.md, OUT/ablation-curves.png
 # An existing run directory is skipped (delete it to train again).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,5 +29,6 @@ for ((i = 0; i < ${#configs[@]}; i += parallel)); do
 done
 dirs=()
 for cfg in "${configs[@]}"; do dirs+=("$out/$(basename "$cfg" .yaml)"); done
-/usr/bin/python3 scripts/ablation_table.py "${dirs[@]}" > "$out/ablation.md"
-echo "ablation table: $out/ablation.md"
+/usr/bin/python3 scripts/ablation_table.py --plot "$out/ablation-curves.png" "${dirs[@]}" > "$out/ablation.md.tmp"
+mv "$out/ablation.md.tmp" "$out/ablation.md"
+echo "ablation table: $out/ablation.md; curves: $out/ablation-curves.png"

@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Markdown table of training runs for an ablation: for each run directory,
 the final evaluation (success, VSSIM, CT on the validation seeds, n beside
-every mean) and the wall time to the first evaluation with >= 80% success.
+every mean) and the wall time to the first evaluation with >= 80% success. With --plot PNG it
+also draws every run's validation success against wall time.
 
-    scripts/ablation_table.py runs/abl-full runs/abl-no-credit ... > docs/results/ablation.md
+    scripts/ablation_table.py [--plot curves.png] runs/abl-full runs/abl-no-credit ... > ablation.md
 """
 import csv
 import json
@@ -19,7 +20,34 @@ def fmt(v, spec="{:.3f}"):
     return "-" if x != x else spec.format(x)
 
 
+def plot(dirs, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for d in dirs:
+        rows = list(csv.DictReader((d / "eval.csv").open()))
+        if rows:
+            ax.plot([float(r["wall_s"]) / 60 for r in rows], [100 * float(r["success_rate"]) for r in rows],
+                    marker="o", markersize=3, label=d.name)
+    ax.axhline(80, color="grey", linewidth=0.8, linestyle="--")
+    ax.set_xlabel("wall time [min]")
+    ax.set_ylabel("validation swarm success [%]")
+    ax.set_ylim(-3, 103)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    tmp = Path(str(path) + ".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    tmp.replace(path)
+
+
 def main(argv):
+    argv = list(argv)
+    plot_path = None
+    if len(argv) > 2 and argv[1] == "--plot":
+        plot_path = Path(argv[2])
+        del argv[1:3]
     if len(argv) < 2:
         print(__doc__, file=sys.stderr)
         return 2
@@ -46,6 +74,8 @@ def main(argv):
               f"{100 * float(last['uav_done_rate']):.0f}% | {fmt(last['vssim'])} (n={succ}) | "
               f"{fmt(last['completion_time_s'], '{:.1f}')} (n={succ}) | "
               f"{'-' if to80 is None else f'{to80 / 60:.1f} min'} |")
+    if plot_path is not None:
+        plot(list(map(Path, argv[1:])), plot_path)
     return 0
 
 

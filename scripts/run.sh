@@ -20,6 +20,7 @@ else
   if [ -f "$run/checkpoint.bin" ]; then resume=(--resume); fi
   "$coadm" train --config configs/train/coadm-multirotor.yaml --preset demo --obstacles 20 \
     --out "$run" "${resume[@]}"
+  rm -rf out/eval  # the report of an earlier actor
 fi
 "$coadm" eval --method coadm,apfcp,appatt,pico,orca --policy "$run/actor.pt" --uav multirotor \
   --obstacles 10,20,30,50 --out out/eval "$@"

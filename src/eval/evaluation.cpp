@@ -171,6 +171,26 @@ void validate_spec(const EvalSpec& s) {
 
 namespace {
 
+uint64_t fnv1a(const std::string& bytes) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+// What the rows of an output directory depend on beyond their keys: the
+// scenario, the first seed and the content of every policy and parameter
+// file. Resuming a directory whose rows came from anything else would mix two
+// experiments in one report.
+std::string run_identity(const EvalSpec& s) {
+  auto content = [](const std::string& file) {
+    return file.empty() ? std::string("none") : fmt::format("{:016x}", fnv1a(read_file(file)));
+  };
+  std::string id = fmt::format("scenario: {}\nseed: {}\npolicy: {}\n", s.scenario, s.seed,
+                               content(s.policy_file));
+  for (const auto& [method, file] : s.params) id += fmt::format("params {}: {}\n", method, content(file));
+  return id;
+}
+
 EpisodeRow run_episode(const EvalSpec& s, const std::string& method, const std::string& airframe,
                        int obstacles, int episode) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -215,15 +235,26 @@ EvalSummary run_evaluation(const EvalSpec& s) {
   const fs::path csv = fs::path(s.out) / "episodes.csv";
 
   // Resume: keep the complete rows of an earlier run, drop a torn last line.
+  // Only rows of the same run (scenario, seed, policy and parameter files).
+  const fs::path id_file = fs::path(s.out) / "run_identity.txt";
+  const std::string id = run_identity(s);
   std::vector<EpisodeRow> rows;
   if (fs::exists(csv)) {
     rows = read_episodes_csv(csv.string());
+    const std::string earlier = fs::exists(id_file) ? read_file(id_file) : std::string();
+    if (!rows.empty() && earlier != id) {
+      throw UserError(fmt::format(
+          "{} holds episodes of another run ({}); use another --out or delete it.\nthis run:\n{}",
+          s.out, earlier.empty() ? "no run_identity.txt beside them" : "its run_identity.txt:\n" + earlier,
+          id));
+    }
     std::string text = episodes_csv_header() + "\n";
     for (const auto& r : rows) text += to_csv(r) + "\n";
     write_text_atomic(csv, text);
   } else {
     write_text_atomic(csv, episodes_csv_header() + "\n");
   }
+  write_text_atomic(id_file, id);
   std::set<Key> done;
   for (const auto& r : rows) done.insert(key_of(r));
 

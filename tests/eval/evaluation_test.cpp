@@ -357,6 +357,26 @@ TEST(Report, PlotsLeaveOutPointsWithoutEpisodes) {
   EXPECT_NE(got.find("mixed success_rate [5, 10] ['1', '0']"), std::string::npos) << got;
 }
 
+TEST(Evaluation, ADirectoryOfAnotherRunIsNotResumed) {
+  EvalSpec s = small_spec("coadm_eval_other_run");
+  run_evaluation(s);
+  const fs::path csv = fs::path(s.out) / "episodes.csv";
+  const std::string before = read(csv);
+  // Another first seed: its rows would carry other scenarios under the same keys.
+  EvalSpec other = s;
+  other.seed = s.seed + 100;
+  try {
+    run_evaluation(other);
+    FAIL() << "a run with another seed resumed the directory";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("another run"), std::string::npos) << e.what();
+  }
+  // Rows without an identity (an older tool) are refused as well.
+  fs::remove(fs::path(s.out) / "run_identity.txt");
+  EXPECT_THROW(run_evaluation(s), UserError);
+  EXPECT_EQ(read(csv), before);
+}
+
 TEST(Evaluation, ForeignCsvIsNotOverwritten) {
   const EvalSpec s = small_spec("coadm_eval_foreign");
   fs::create_directories(s.out);
