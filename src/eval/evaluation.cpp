@@ -16,6 +16,7 @@
 
 #include "core/error.hpp"
 #include "core/files.hpp"
+#include "core/hash.hpp"
 #include "core/progress.hpp"
 #include "core/thread_pool.hpp"
 #include "eval/registry.hpp"
@@ -170,12 +171,6 @@ void validate_spec(const EvalSpec& s) {
 }
 
 namespace {
-
-uint64_t fnv1a(const std::string& bytes) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
-  return h;
-}
 
 // What the rows of an output directory depend on beyond their keys: the
 // scenario, the first seed and the content of every policy and parameter

@@ -4,6 +4,7 @@
 
 #include "core/error.hpp"
 #include "core/files.hpp"
+#include "core/hash.hpp"
 
 namespace coadm::rl {
 
@@ -11,15 +12,6 @@ namespace {
 
 constexpr char kMagic[8] = {'C', 'O', 'A', 'D', 'M', 'B', 'N', 'D'};
 constexpr uint32_t kVersion = 1;
-
-uint64_t fnv1a(const std::string& s) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
-}
 
 template <typename T>
 void put(std::string& out, T v) {

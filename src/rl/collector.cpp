@@ -201,8 +201,7 @@ bool Collector::step() {
     if (!layout_.expert) continue;
     // Who flew it, then who flies the world's next episode.
     char& by_expert = expert_episode_[static_cast<size_t>(e.env)];
-    chunk_.by_expert.resize(chunk_.episodes.size() - 1, 0);
-    chunk_.by_expert.push_back(by_expert);
+    chunk_.by_expert.push_back(by_expert);  // one per episode: the layout keeps its expert
     by_expert = rng_.uniform(0.0, 1.0) < expert_share_at(k + 1);
   }
   if (steps_in_chunk_ >= cfg_.chunk_steps) return flush();  // chunk_steps VecEnv steps

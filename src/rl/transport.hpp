@@ -33,7 +33,7 @@ struct ExperienceChunk {
   SequenceItems items;
   std::vector<sim::EpisodeSummary> episodes;  // episodes finished since the previous chunk
   std::vector<char> by_expert;  // per episode: the expert flew some of its decisions
-                                // (demonstrations or DAgger mixing; empty: none did)
+                                // (demonstrations or DAgger mixing; empty without an expert)
 };
 
 // A published actor: an actor file's bytes (rl/actor_model.hpp) and its version.

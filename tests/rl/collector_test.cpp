@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 
 #include "sim/config.hpp"
 #include "sim/scripted.hpp"
@@ -32,6 +33,19 @@ ActorModel random_actor(int obs_dim) {
   return m;
 }
 
+// Two single-threaded worlds, short chunks, the test actor's GRU width.
+CollectorConfig small_config(uint64_t seed) {
+  CollectorConfig cc;
+  cc.num_envs = 2;
+  cc.threads = 1;
+  cc.seed = seed;
+  cc.chunk_steps = 4;
+  cc.hidden = kHidden;
+  return cc;
+}
+
+std::unique_ptr<sim::Policy> make_expert() { return std::make_unique<sim::PotentialFieldPolicy>(); }
+
 struct Collected {
   int frames = 0, expert_frames = 0;  // flying-UAV decisions; those equal to the expert's label
   int episodes = 0, by_expert = 0;
@@ -40,14 +54,9 @@ struct Collected {
 Collected collect(double share, int steps) {
   const sim::WorldConfig world = short_world();
   InProcessTransport transport(1 << 20);
-  CollectorConfig cc;
-  cc.num_envs = 2;
-  cc.threads = 1;
-  cc.seed = 3;
-  cc.chunk_steps = 4;
-  cc.hidden = kHidden;
+  CollectorConfig cc = small_config(3);
   cc.expert_share = share;
-  cc.make_expert = [] { return std::make_unique<sim::PotentialFieldPolicy>(); };
+  cc.make_expert = make_expert;
   Collector collector(world, cc, transport, transport);
   transport.publish({1, random_actor(collector.layout().obs_dim).to_bundle().serialize()});
   for (int s = 0; s < steps; ++s) EXPECT_TRUE(collector.step());
@@ -115,12 +124,7 @@ TEST(Collector, AnExpertShareDrawsWholeEpisodes) {
 double deterministic_share(bool sample) {
   const sim::WorldConfig world = short_world();
   InProcessTransport transport(1 << 20);
-  CollectorConfig cc;
-  cc.num_envs = 2;
-  cc.threads = 1;
-  cc.seed = 4;
-  cc.chunk_steps = 4;
-  cc.hidden = kHidden;
+  CollectorConfig cc = small_config(4);
   cc.sample = sample;
   Collector collector(world, cc, transport, transport);
   const ActorModel actor = random_actor(collector.layout().obs_dim);
@@ -166,13 +170,10 @@ TEST(Collector, WithoutSamplingTheBehaviourIsTheDeterministicAction) {
 TEST(Collector, TheExpertShareDecaysLinearly) {
   const sim::WorldConfig world = short_world();
   InProcessTransport transport;
-  CollectorConfig cc;
-  cc.num_envs = 1;
-  cc.threads = 1;
-  cc.hidden = kHidden;
+  CollectorConfig cc = small_config(1);
   cc.expert_share = 0.6;
   cc.expert_share_decay_steps = 100;
-  cc.make_expert = [] { return std::make_unique<sim::PotentialFieldPolicy>(); };
+  cc.make_expert = make_expert;
   const Collector collector(world, cc, transport, transport);
   EXPECT_DOUBLE_EQ(collector.expert_share_at(0), 0.6);
   EXPECT_DOUBLE_EQ(collector.expert_share_at(50), 0.3);
