@@ -29,6 +29,8 @@ if(NOT COADM_ONLY_GEOMETRY)
   coadm_add_bench(rl_bench.cpp coadm_rl_learn)
   target_precompile_headers(rl_bench REUSE_FROM coadm_rl_nets)
   target_include_directories(rl_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # support/rl_items.hpp
+  coadm_add_bench(predict_bench.cpp coadm_rl_predict coadm_planners)
+  target_precompile_headers(predict_bench REUSE_FROM coadm_rl_nets)
 endif()
 if(NOT COADM_ONLY_GEOMETRY)
   coadm_add_bench(credit_bench.cpp coadm_rl GLPK::GLPK)

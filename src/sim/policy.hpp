@@ -62,11 +62,13 @@ struct LocalView {
   // Obstacles within sensing range and the field they index into.
   std::span<const int> sensed_obstacles;
   // The nearest of them (at most sensor.obstacle_features, nearest first):
-  // closest surface point (world frame, with range noise) and clearance
-  // (distance to the surface minus the body radius) [m].
+  // closest surface point (world frame, with range noise), clearance
+  // (distance to the surface minus the body radius) [m] and the obstacle's
+  // index in the field (what tracks an obstacle from one decision to the next).
   struct ObstaclePoint {
     Eigen::Vector3d closest = Eigen::Vector3d::Zero();
     double clearance = 0.0;
+    int id = -1;
   };
   std::span<const ObstaclePoint> nearest_obstacles;
   const geom::ObstacleField* field = nullptr;

@@ -556,7 +556,7 @@ void World::sense(int i, bool advance_waypoint) {
       Vector3d c;
       const double d = field.distance(id, s.pos[i], &c);
       if (d > sc.range_m) continue;
-      cand.push_back({c, d - body});
+      cand.push_back({c, d - body, id});
     }
     const size_t k = std::min(cand.size(), static_cast<size_t>(layout_.obstacles));
     std::partial_sort(cand.begin(), cand.begin() + static_cast<std::ptrdiff_t>(k), cand.end(),

@@ -1,0 +1,165 @@
+#include "rl/predict/predictor_model.hpp"
+
+#include <cmath>
+
+#include "core/error.hpp"
+
+namespace coadm::rl::predict {
+
+namespace {
+using F = NodeFeature;
+
+struct Offsets {
+  size_t w1, b1, w2, b2, wih, whh, bih, bhh, wd, bd, end;
+};
+
+Offsets offsets_of(const PredictorShape& s) {
+  const size_t f = F::kSize, g = static_cast<size_t>(s.gcn_hidden),
+               l = static_cast<size_t>(s.lstm_hidden);
+  Offsets o{};
+  size_t at = 0;
+  auto take = [&](size_t n) {
+    const size_t here = at;
+    at += n;
+    return here;
+  };
+  o.w1 = take(g * f);
+  o.b1 = take(g);
+  o.w2 = take(g * g);
+  o.b2 = take(g);
+  o.wih = take(4 * l * g);
+  o.whh = take(4 * l * l);
+  o.bih = take(4 * l);
+  o.bhh = take(4 * l);
+  o.wd = take(kTargetSize * l);
+  o.bd = take(kTargetSize);
+  o.end = at;
+  return o;
+}
+
+float sigmoid(float v) { return 1.0f / (1.0f + std::exp(-v)); }
+}  // namespace
+
+size_t PredictorShape::parameter_count() const { return offsets_of(*this).end; }
+
+nlohmann::json to_json(const PredictorShape& s) {
+  return {{"uav_nodes", s.graph.uavs}, {"obstacle_nodes", s.graph.obstacles},
+          {"window", s.graph.window},  {"gcn_hidden", s.gcn_hidden},
+          {"lstm_hidden", s.lstm_hidden}, {"horizon", s.horizon},
+          {"cv_gain", s.cv_gain},      {"node_features", F::kSize}};
+}
+
+PredictorShape predictor_shape_from_json(const nlohmann::json& j, const std::string& origin) {
+  PredictorShape s;
+  try {
+    if (j.at("node_features").get<int>() != F::kSize) {
+      throw UserError(origin + ": predictor node_features " + j.at("node_features").dump() +
+                      " (this build reads " + std::to_string(F::kSize) + ")");
+    }
+    s.graph.uavs = j.at("uav_nodes").get<int>();
+    s.graph.obstacles = j.at("obstacle_nodes").get<int>();
+    s.graph.window = j.at("window").get<int>();
+    s.gcn_hidden = j.at("gcn_hidden").get<int>();
+    s.lstm_hidden = j.at("lstm_hidden").get<int>();
+    s.horizon = j.at("horizon").get<int>();
+    s.cv_gain = j.at("cv_gain").get<float>();
+  } catch (const nlohmann::json::exception& e) {
+    throw UserError(origin + ": predictor meta: " + e.what());
+  }
+  if (s.graph.uavs < 1 || s.graph.obstacles < 0 || s.graph.window < 1 || s.gcn_hidden < 1 ||
+      s.lstm_hidden < 1 || s.horizon < 1) {
+    throw UserError(origin + ": predictor meta has a non-positive size: " + j.dump());
+  }
+  return s;
+}
+
+PredictorModel::PredictorModel(const PredictorShape& shape)
+    : shape_(shape), params_(shape.parameter_count(), 0.0f) {}
+
+void PredictorModel::set_parameters(std::span<const float> flat) {
+  COADM_CHECK(flat.size() == params_.size(), "predictor parameter count");
+  params_.assign(flat.begin(), flat.end());
+}
+
+void PredictorModel::forward(std::span<const float> x, std::span<const float> adj,
+                             std::span<const float> mask, std::span<float> out,
+                             std::span<float> embedding) const {
+  using Map = Eigen::Map<const RowMatrix>;
+  using MapOut = Eigen::Map<RowMatrix>;
+  using Vec = Eigen::Map<const Eigen::RowVectorXf>;
+  const Eigen::Index T = shape_.graph.window, N = shape_.graph.nodes(), Fs = F::kSize,
+                     G = shape_.gcn_hidden, L = shape_.lstm_hidden;
+  const Eigen::Index frames_total = static_cast<Eigen::Index>(mask.size()) / N;
+  const Eigen::Index B = frames_total / T;
+  COADM_CHECK(B * T * N == static_cast<Eigen::Index>(mask.size()) &&
+                  x.size() == static_cast<size_t>(B * T * N * Fs) &&
+                  adj.size() == static_cast<size_t>(B * T * N * N) &&
+                  out.size() == static_cast<size_t>(B * N * kTargetSize) &&
+                  (embedding.empty() || embedding.size() == static_cast<size_t>(B * N * L)),
+              "predictor input sizes");
+  const Offsets o = offsets_of(shape_);
+  const float* p = params_.data();
+  const Eigen::Index rows = B * T * N;
+
+  // Encoder: two graph convolutions per frame, Z = X W^T for all rows, then
+  // A_hat Z per frame, bias, relu and the node mask.
+  auto convolve = [&](const RowMatrix& z, const float* bias, RowMatrix& h) {
+    h.resize(rows, G);
+    const Vec b(bias, G);
+    for (Eigen::Index f = 0; f < B * T; ++f) {
+      const Map a(adj.data() + f * N * N, N, N);
+      h.middleRows(f * N, N).noalias() = a * z.middleRows(f * N, N);
+      for (Eigen::Index q = 0; q < N; ++q) {
+        const float m = mask[static_cast<size_t>(f * N + q)];
+        h.row(f * N + q) = ((h.row(f * N + q) + b).cwiseMax(0.0f)) * m;
+      }
+    }
+  };
+  const Map X(x.data(), rows, Fs);
+  z_.noalias() = X * Map(p + o.w1, G, Fs).transpose();
+  convolve(z_, p + o.b1, h1_);
+  z_.noalias() = h1_ * Map(p + o.w2, G, G).transpose();
+  convolve(z_, p + o.b2, h2_);
+
+  // Temporal: input gates of every frame at once, then the recurrence.
+  gates_.noalias() = h2_ * Map(p + o.wih, 4 * L, G).transpose();
+  gates_.rowwise() += Vec(p + o.bih, 4 * L) + Vec(p + o.bhh, 4 * L);
+  h_.setZero(B * N, L);
+  c_.setZero(B * N, L);
+  RowMatrix hw(B * N, 4 * L);
+  const Map Whh(p + o.whh, 4 * L, L);
+  for (Eigen::Index t = 0; t < T; ++t) {
+    hw.noalias() = h_ * Whh.transpose();
+    for (Eigen::Index b = 0; b < B; ++b) {
+      for (Eigen::Index q = 0; q < N; ++q) {
+        const Eigen::Index r = b * N + q;
+        const auto gi = gates_.row((b * T + t) * N + q);
+        for (Eigen::Index k = 0; k < L; ++k) {
+          const float ig = sigmoid(gi(k) + hw(r, k));
+          const float fg = sigmoid(gi(L + k) + hw(r, L + k));
+          const float gg = std::tanh(gi(2 * L + k) + hw(r, 2 * L + k));
+          const float og = sigmoid(gi(3 * L + k) + hw(r, 3 * L + k));
+          const float c = fg * c_(r, k) + ig * gg;
+          c_(r, k) = c;
+          h_(r, k) = og * std::tanh(c);
+        }
+      }
+    }
+  }
+
+  // Decoder: a residual over the constant-velocity prediction, masked by the last frame.
+  MapOut y(out.data(), B * N, kTargetSize);
+  y.noalias() = h_ * Map(p + o.wd, kTargetSize, L).transpose();
+  y.rowwise() += Vec(p + o.bd, kTargetSize);
+  for (Eigen::Index b = 0; b < B; ++b) {
+    for (Eigen::Index q = 0; q < N; ++q) {
+      const Eigen::Index r = b * N + q;
+      const Eigen::Index last = (b * T + T - 1) * N + q;
+      for (int a = 0; a < 3; ++a) y(r, a) += shape_.cv_gain * X(last, F::kVel + a);
+      y.row(r) *= mask[static_cast<size_t>(last)];
+    }
+  }
+  if (!embedding.empty()) MapOut(embedding.data(), B * N, L) = h_;
+}
+
+}  // namespace coadm::rl::predict

@@ -1,0 +1,150 @@
+#include "rl/predict/predictor_net.hpp"
+
+#include "core/error.hpp"
+
+namespace coadm::rl::predict {
+
+namespace {
+namespace TF = torch::nn::functional;
+
+torch::Tensor from(const std::vector<float>& v, size_t offset, size_t count,
+                   std::vector<int64_t> shape) {
+  return torch::from_blob(const_cast<float*>(v.data() + offset), {static_cast<int64_t>(count)},
+                          torch::kFloat32)
+      .view(shape)
+      .clone();
+}
+}  // namespace
+
+PredictorNetImpl::PredictorNetImpl(const PredictorShape& shape) : shape_(shape) {
+  gcn1_ = register_module("gcn1", torch::nn::Linear(NodeFeature::kSize, shape.gcn_hidden));
+  gcn2_ = register_module("gcn2", torch::nn::Linear(shape.gcn_hidden, shape.gcn_hidden));
+  lstm_ = register_module(
+      "lstm", torch::nn::LSTM(torch::nn::LSTMOptions(shape.gcn_hidden, shape.lstm_hidden).batch_first(true)));
+  dec_ = register_module("dec", torch::nn::Linear(shape.lstm_hidden, kTargetSize));
+}
+
+PredictorOutput PredictorNetImpl::forward(const torch::Tensor& x, const torch::Tensor& adj,
+                                          const torch::Tensor& mask) {
+  const int64_t B = x.size(0), T = x.size(1), N = x.size(2);
+  const torch::Tensor m = mask.unsqueeze(-1);  // (B, T, N, 1)
+  // Encoder: relu(A_hat X W^T + b), masked, twice.
+  auto conv = [&](const torch::Tensor& h, torch::nn::Linear& lin) {
+    return torch::relu(torch::matmul(adj, TF::linear(h, lin->weight)) + lin->bias) * m;
+  };
+  const torch::Tensor h2 = conv(conv(x, gcn1_), gcn2_);  // (B, T, N, G)
+  // Temporal: one LSTM per node over the window.
+  const torch::Tensor seq = h2.permute({0, 2, 1, 3}).reshape({B * N, T, shape_.gcn_hidden});
+  const auto [out, state] = lstm_->forward(seq);
+  const torch::Tensor last = std::get<0>(state).squeeze(0).view({B, N, shape_.lstm_hidden});
+  // Decoder: residual over the constant-velocity prediction, masked by the last frame.
+  const torch::Tensor x_last = x.select(1, T - 1);  // (B, N, F)
+  const torch::Tensor cv = torch::cat(
+      {shape_.cv_gain * x_last.slice(2, NodeFeature::kVel, NodeFeature::kVel + 3),
+       torch::zeros({B, N, 3}, x.options())},
+      2);
+  const torch::Tensor y = (cv + dec_->forward(last)) * mask.select(1, T - 1).unsqueeze(-1);
+  return {y, last};
+}
+
+torch::Tensor masked_mse(const torch::Tensor& prediction, const torch::Tensor& target,
+                         const torch::Tensor& mask) {
+  const torch::Tensor m = mask.unsqueeze(-1);
+  const torch::Tensor se = ((prediction - target).pow(2) * m).sum();
+  return se / (mask.sum() * kTargetSize).clamp_min(1.0);
+}
+
+void export_predictor_weights(PredictorNetImpl& net, PredictorModel& model) {
+  torch::NoGradGuard g;
+  COADM_CHECK(net.shape() == model.shape(), "predictor shapes differ");
+  const auto named = net.named_parameters();
+  std::vector<float> flat;
+  flat.reserve(model.shape().parameter_count());
+  for (const char* name : {"gcn1.weight", "gcn1.bias", "gcn2.weight", "gcn2.bias",
+                           "lstm.weight_ih_l0", "lstm.weight_hh_l0", "lstm.bias_ih_l0",
+                           "lstm.bias_hh_l0", "dec.weight", "dec.bias"}) {
+    const torch::Tensor t = named[name].detach().to(torch::kCPU).to(torch::kFloat32).contiguous();
+    flat.insert(flat.end(), t.data_ptr<float>(), t.data_ptr<float>() + t.numel());
+  }
+  model.set_parameters(flat);
+}
+
+PredictorBatch make_batch(const PredictionSamples& s, const std::vector<size_t>& index) {
+  const int64_t B = static_cast<int64_t>(index.size()), T = s.shape.window, N = s.shape.nodes();
+  PredictorBatch b;
+  std::vector<torch::Tensor> x, adj, mask, target, tmask, cv;
+  for (size_t i : index) {
+    COADM_CHECK(i < s.count, "sample index");
+    x.push_back(from(s.x, i * s.x_size(), s.x_size(), {T, N, NodeFeature::kSize}));
+    adj.push_back(from(s.adj, i * s.adj_size(), s.adj_size(), {T, N, N}));
+    mask.push_back(from(s.mask, i * s.mask_size(), s.mask_size(), {T, N}));
+    target.push_back(from(s.target, i * s.target_size(), s.target_size(), {N, kTargetSize}));
+    tmask.push_back(from(s.target_mask, i * static_cast<size_t>(N), static_cast<size_t>(N), {N}));
+    cv.push_back(from(s.constant_velocity, i * s.target_size(), s.target_size(), {N, kTargetSize}));
+  }
+  (void)B;
+  b.x = torch::stack(x);
+  b.adj = torch::stack(adj);
+  b.mask = torch::stack(mask);
+  b.target = torch::stack(target);
+  b.target_mask = torch::stack(tmask);
+  b.constant_velocity = torch::stack(cv);
+  return b;
+}
+
+PredictorTrainer::PredictorTrainer(const PredictorShape& shape, double learning_rate, uint64_t seed)
+    : net_([&] {
+        torch::manual_seed(seed);
+        return PredictorNet(shape);
+      }()),
+      opt_(net_->parameters(), torch::optim::AdamOptions(learning_rate)) {}
+
+double PredictorTrainer::update(const PredictionSamples& samples, int batch, Rng& rng) {
+  COADM_CHECK(samples.count > 0 && batch > 0, "predictor update needs samples");
+  std::vector<size_t> index(static_cast<size_t>(batch));
+  for (size_t& i : index) i = rng.below(samples.count);
+  const PredictorBatch b = make_batch(samples, index);
+  net_->train();
+  const torch::Tensor loss = masked_mse(net_->forward(b.x, b.adj, b.mask).prediction, b.target,
+                                        b.target_mask);
+  opt_.zero_grad();
+  loss.backward();
+  opt_.step();
+  return loss.item<double>();
+}
+
+double PredictorTrainer::loss(const PredictionSamples& samples) {
+  torch::NoGradGuard g;
+  net_->eval();
+  double se = 0.0, n = 0.0;
+  const size_t chunk = 256;
+  for (size_t at = 0; at < samples.count; at += chunk) {
+    std::vector<size_t> index;
+    for (size_t i = at; i < std::min(samples.count, at + chunk); ++i) index.push_back(i);
+    const PredictorBatch b = make_batch(samples, index);
+    const double m = b.target_mask.sum().item<double>();
+    se += masked_mse(net_->forward(b.x, b.adj, b.mask).prediction, b.target, b.target_mask)
+              .item<double>() * m;
+    n += m;
+  }
+  return n > 0 ? se / n : 0.0;
+}
+
+double PredictorTrainer::constant_velocity_loss(const PredictionSamples& s) {
+  double se = 0.0, n = 0.0;
+  const size_t N = static_cast<size_t>(s.shape.nodes());
+  for (size_t i = 0; i < s.count; ++i) {
+    for (size_t q = 0; q < N; ++q) {
+      if (s.target_mask[i * N + q] <= 0.0f) continue;
+      for (int a = 0; a < kTargetSize; ++a) {
+        const size_t k = i * s.target_size() + q * kTargetSize + static_cast<size_t>(a);
+        const double d = s.constant_velocity[k] - s.target[k];
+        se += d * d;
+      }
+      n += kTargetSize;
+    }
+  }
+  return n > 0 ? se / n : 0.0;
+}
+
+}  // namespace coadm::rl::predict
