@@ -34,11 +34,11 @@ credit_weight: 1.0
 credit_rho: 2.0
 team_reward: mean        # sum is the paper's Eq. 7; mean keeps the scale independent of n
 # --- speed levers beyond the paper (coadm-fixedwing-paper.yaml has them off) ---
-# The appatt planner labels every collected decision with the action it would
+# The pico planner labels every collected decision with the action it would
 # take on the same local observation; its first demo_steps world decisions fly
 # the worlds (demonstrations); the actor is warm-started by behaviour cloning
 # and keeps a decaying behaviour-cloning term beside the SAC loss.
-expert: appatt
+expert: pico
 demo_steps: 40000
 bc_pretrain_updates: 2000
 bc_weight: 2.5

@@ -1,6 +1,7 @@
 // coadm train: the COADM learner on vectorized worlds, one process (the
 // collector on its own thread, in-process transport).
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <atomic>
 #include <csignal>
@@ -31,6 +32,7 @@ struct TrainOptions {
   int64_t steps = 0;
   uint64_t seed = 0;
   bool seed_set = false;
+  std::vector<std::string> ablate;
 };
 
 }  // namespace
@@ -59,6 +61,9 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--seed", o->seed, "seed (overrides the config's)")->each([o](const std::string&) {
     o->seed_set = true;
   });
+  cmd->add_option("--ablate", o->ablate,
+                  "parts of COADM to turn off, comma separated: credit, dual-pool (the ablations)")
+      ->delimiter(',');
   cmd->add_flag("--no-plots", o->no_plots, "skip learning_curves.png");
   cmd->add_flag("--quiet", o->quiet, "no progress line");
   cmd->callback([o] {
@@ -70,6 +75,7 @@ void add_train_command(CLI::App& app) {
     if (o->steps > 0) run.cfg.stepsize = o->steps;
     if (o->envs > 0) run.cfg.num_envs = o->envs;
     if (o->seed_set) run.cfg.seed = o->seed;
+    rl::apply_ablation(run.cfg, o->ablate);
     run.world = sim::resolve_world_config(run.cfg.airframe, run.cfg.scenario, o->obstacles);
     run.out_dir = o->out.empty()
                       ? "runs/" + std::filesystem::path(o->config).stem().string() + "-" + o->preset
@@ -78,6 +84,7 @@ void add_train_command(CLI::App& app) {
     run.plots = !o->no_plots;
     run.progress = !o->quiet;
     run.description = fmt::format("coadm train --config {} --preset {}", o->config, o->preset);
+    if (!o->ablate.empty()) run.description += fmt::format(" --ablate {}", fmt::join(o->ablate, ","));
     if (run.cfg.expert != "none") {
       // The expert planner comes from the evaluation registry (built-in
       // parameters, configs/planners/*.yaml document them); one per world.

@@ -16,6 +16,7 @@ void add_check_config_command(CLI::App& app);
 void add_traj_command(CLI::App& app);
 void add_metrics_command(CLI::App& app);
 void add_train_command(CLI::App& app);
+void add_experiment_command(CLI::App& app);
 // command_line is recorded in the report.
 void add_eval_command(CLI::App& app, const std::string& command_line);
 

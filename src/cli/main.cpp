@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   coadm::cli::add_traj_command(app);
   coadm::cli::add_metrics_command(app);
   coadm::cli::add_train_command(app);
+  coadm::cli::add_experiment_command(app);
   std::string command_line = "coadm";
   for (int i = 1; i < argc; ++i) command_line += std::string(" ") + argv[i];
   coadm::cli::add_eval_command(app, command_line);

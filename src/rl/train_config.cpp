@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "core/error.hpp"
 #include "core/yaml.hpp"
@@ -163,6 +164,26 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
   apply_preset(c, preset);
   if (m.has("eval_every") && preset != Preset::kSmoke) c.eval_every = eval_every;
   return c;
+}
+
+const std::vector<std::string>& ablation_parts() {
+  static const std::vector<std::string> parts = {"credit", "dual-pool"};
+  return parts;
+}
+
+void apply_ablation(TrainConfig& c, const std::vector<std::string>& parts) {
+  for (const std::string& p : parts) {
+    const auto& known = ablation_parts();
+    if (std::find(known.begin(), known.end(), p) == known.end()) {
+      throw UserError(fmt::format("--ablate: unknown part '{}' (expected {})", p, fmt::join(known, ", ")));
+    }
+    if (std::find(c.ablated.begin(), c.ablated.end(), p) != c.ablated.end()) {
+      throw UserError(fmt::format("--ablate: '{}' named twice", p));
+    }
+    if (p == "credit") c.credit_weight = 0.0;
+    if (p == "dual-pool") c.dual_pool = false;
+    c.ablated.push_back(p);
+  }
 }
 
 void validate(const TrainConfig& t, const sim::WorldConfig& w) {

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "sim/config.hpp"
 
@@ -99,12 +100,22 @@ struct TrainConfig {
   std::string airframe = "multirotor";   // name or YAML path
   std::string scenario = "forest";       // name or YAML path
   std::string source = "(defaults)";
+  std::vector<std::string> ablated;  // parts turned off by apply_ablation (run.json)
 };
 
 // Loads a training YAML; `preset` scales the budget (episodes, stepsize,
 // buffers) of the paper values down for demo and smoke runs.
 TrainConfig load_train_config(const std::string& file, Preset preset = Preset::kPaper);
 void apply_preset(TrainConfig& c, Preset p);
+// The parts of COADM an ablation can turn off (`coadm train --ablate`):
+//   credit     hybrid credit allocation: credit_weight = 0 (global TD loss only)
+//   dual-pool  one prioritized pool instead of the safe and danger pools (dual_pool = false)
+// (the prediction network joins this list when the learner trains it).
+const std::vector<std::string>& ablation_parts();
+// Turns the named parts off (each at most once); throws UserError naming an
+// unknown part and the known ones.
+void apply_ablation(TrainConfig& c, const std::vector<std::string>& parts);
+
 // Checks the training config against the world it trains in (agent count,
 // simulation step); throws ConfigError naming the key.
 void validate(const TrainConfig& t, const sim::WorldConfig& w);

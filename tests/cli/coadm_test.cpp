@@ -199,3 +199,44 @@ TEST(Coadm, TrainSmokeThenEvalTheActorBesideTheBaselines) {
   EXPECT_EQ(g.code, 2) << g.output;
   EXPECT_NE(g.output.find("gamma"), std::string::npos) << g.output;
 }
+
+// The ablation experiment end to end on the smoke budget: both arms train,
+// the results are written, a second start finds them finished, another plan
+// in the same directory and unknown parts are refused.
+TEST(Coadm, ExperimentAblationTrainsEveryArmResumesAndRefusesAnotherPlan) {
+  const fs::path out = tmpdir("experiment");
+  const std::string cfg = std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-multirotor.yaml";
+  const std::string base = "experiment ablation --config " + cfg +
+                           " --preset smoke --obstacles 10 --envs 2 --seeds 1 --parallel 2 --no-plots --out " +
+                           out.string();
+  const Result r = run(base + " --ablate credit");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("decisions (100%)"), std::string::npos) << r.output;  // the progress line
+  for (const char* arm : {"full", "no-credit"}) {
+    EXPECT_TRUE(fs::exists(out / arm / "seed-1" / "actor.pt")) << arm;
+    EXPECT_TRUE(fs::exists(out / arm / "seed-1" / "done")) << arm;
+  }
+  std::ifstream runs(out / "runs.csv");
+  std::string all((std::istreambuf_iterator<char>(runs)), std::istreambuf_iterator<char>());
+  EXPECT_NE(all.find("\nfull,,1,"), std::string::npos) << all;
+  EXPECT_NE(all.find("\nno-credit,credit,1,"), std::string::npos) << all;
+  const nlohmann::json run_json =
+      nlohmann::json::parse(std::ifstream(out / "no-credit" / "seed-1" / "run.json"));
+  EXPECT_EQ(run_json["ablated"], nlohmann::json::array({"credit"}));
+  EXPECT_EQ(run_json["credit_weight"], 0.0);
+  EXPECT_TRUE(fs::exists(out / "ablation.md"));
+
+  const Result again = run(base + " --ablate credit");
+  ASSERT_EQ(again.code, 0) << again.output;
+  EXPECT_NE(again.output.find("2 of 2 runs finished already"), std::string::npos) << again.output;
+  const Result other = run(base + " --ablate dual-pool");
+  EXPECT_EQ(other.code, 2) << other.output;
+  EXPECT_NE(other.output.find("another plan"), std::string::npos) << other.output;
+  const Result bogus = run(base + " --ablate bogus");
+  EXPECT_EQ(bogus.code, 2) << bogus.output;
+  EXPECT_NE(bogus.output.find("'bogus'"), std::string::npos) << bogus.output;
+  const Result train_bogus = run("train --config " + cfg + " --preset smoke --ablate nothing --out " +
+                                 tmpdir("train_bogus").string());
+  EXPECT_EQ(train_bogus.code, 2) << train_bogus.output;
+  EXPECT_NE(train_bogus.output.find("'nothing'"), std::string::npos) << train_bogus.output;
+}

@@ -1,1 +1,2 @@
 coadm_add_test(evaluation_test.cpp coadm_eval)
+coadm_add_test(experiment_test.cpp coadm_eval)

@@ -87,3 +87,29 @@ TEST(TrainConfig, ErrorsNameKeyAndValue) {
 }
 
 }  // namespace coadm::rl
+
+namespace coadm::rl {
+
+TEST(TrainConfig, AblationTurnsThePartsOffAndNamesUnknownOnes) {
+  TrainConfig c;
+  ASSERT_GT(c.credit_weight, 0.0);
+  ASSERT_TRUE(c.dual_pool);
+  apply_ablation(c, {"credit"});
+  EXPECT_EQ(c.credit_weight, 0.0);
+  EXPECT_TRUE(c.dual_pool);
+  apply_ablation(c, {"dual-pool"});
+  EXPECT_FALSE(c.dual_pool);
+  EXPECT_EQ(c.ablated, (std::vector<std::string>{"credit", "dual-pool"}));
+  TrainConfig d;
+  try {
+    apply_ablation(d, {"bogus"});
+    FAIL() << "no error";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("'bogus'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("credit, dual-pool"), std::string::npos) << e.what();
+  }
+  TrainConfig twice;
+  EXPECT_THROW(apply_ablation(twice, {"credit", "credit"}), UserError);
+}
+
+}  // namespace coadm::rl

@@ -1,0 +1,70 @@
+// coadm experiment ablation: full COADM and each ablation on the same seeds
+// and budget (eval/experiment.hpp), resumable, one progress line.
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "cli/commands.hpp"
+#include "core/error.hpp"
+#include "eval/experiment.hpp"
+#include "rl/train_config.hpp"
+
+namespace coadm::cli {
+
+namespace {
+// This binary, to start the training runs with.
+std::string self_path() {
+  std::error_code ec;
+  const auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) throw UserError("cannot find the coadm binary (/proc/self/exe): " + ec.message());
+  return p.string();
+}
+}  // namespace
+
+void add_experiment_command(CLI::App& app) {
+  CLI::App* exp = app.add_subcommand("experiment", "experiments over many training runs");
+  exp->require_subcommand(1);
+  auto p = std::make_shared<eval::AblationPlan>();
+  p->parts = rl::ablation_parts();
+  auto quiet = std::make_shared<bool>(false);
+  CLI::App* cmd = exp->add_subcommand(
+      "ablation", "train full COADM and COADM without each part on the same seeds and budget; "
+                  "table, curves and the paper's Fig. 6 beside the measured effect");
+  cmd->add_option("--config", p->config, "training YAML (configs/train/coadm-*.yaml)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--preset", p->preset, "budget preset of every run: paper, demo, smoke")
+      ->check(CLI::IsMember({"paper", "demo", "smoke"}))
+      ->capture_default_str();
+  cmd->add_option("--minutes", p->minutes, "wall-clock budget per run (default: the preset's)")
+      ->check(CLI::Range(0.0, 1e6));
+  cmd->add_option("--steps", p->steps, "world-decision budget per run (default: the preset's)")
+      ->check(CLI::Range(int64_t{1}, int64_t{1} << 50));
+  cmd->add_option("--seeds", p->seeds, "training seeds 1..N per arm")->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  cmd->add_option("--ablate", p->parts, "parts to ablate, one arm each (comma separated)")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--obstacles", p->obstacles, "override the scenario's obstacle count")
+      ->check(CLI::Range(0, 10000));
+  cmd->add_option("--envs", p->envs, "vectorized worlds per run (overrides num_envs)")
+      ->check(CLI::Range(1, 4096));
+  cmd->add_option("--parallel", p->parallel, "runs at a time (2 on a 2-core machine: one core each)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  cmd->add_option("--threshold", p->threshold, "validation success that counts as trained")
+      ->check(CLI::Range(0.01, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--out", p->out, "experiment directory (an existing one is resumed)")
+      ->capture_default_str();
+  cmd->add_flag("--no-plots", [p](int64_t) { p->plots = false; }, "skip curves.png and fig6.png");
+  cmd->add_flag("--quiet", *quiet, "no progress line");
+  cmd->callback([p, quiet] {
+    eval::run_ablation_experiment(*p, self_path(), !*quiet);
+    fmt::print("ablation: {}/ablation.md (runs.csv, summary.csv, fig6.csv{})\n", p->out,
+               p->plots ? ", curves.png, fig6.png" : "");
+  });
+}
+
+}  // namespace coadm::cli

@@ -1,0 +1,423 @@
+#include "eval/experiment.hpp"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <signal.h>
+#include <spawn.h>
+#include <spdlog/spdlog.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "core/error.hpp"
+#include "core/files.hpp"
+#include "core/progress.hpp"
+#include "metrics/metrics.hpp"
+#include "rl/train_config.hpp"
+
+extern char** environ;
+
+#ifndef COADM_SCRIPTS_DIR
+#define COADM_SCRIPTS_DIR "scripts"
+#endif
+
+namespace coadm::eval {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// The paper's Fig. 6 claims for the dual experience pool.
+constexpr double kPaperTimeSavedPct = 25.71, kPaperRewardGainPct = 64.71;
+
+// The plan's training-relevant part: a directory trained under another plan is refused.
+nlohmann::json plan_identity(const AblationPlan& p) {
+  return {{"config", fs::weakly_canonical(p.config).string()},
+          {"preset", p.preset}, {"minutes", p.minutes}, {"steps", p.steps},
+          {"obstacles", p.obstacles}, {"envs", p.envs}, {"parts", p.parts}};
+}
+
+// Rows of a CSV file with a header: column name -> values (as text).
+struct Csv {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  int col(const std::string& name) const {
+    const auto it = std::find(header.begin(), header.end(), name);
+    return it == header.end() ? -1 : static_cast<int>(it - header.begin());
+  }
+};
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) out.push_back(cell);
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
+}
+
+Csv read_csv(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw UserError("cannot read " + path.string());
+  Csv c;
+  std::string line;
+  if (std::getline(in, line)) c.header = split(line);
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    auto r = split(line);
+    if (r.size() == c.header.size()) c.rows.push_back(std::move(r));
+  }
+  return c;
+}
+
+double num(const std::string& s) {
+  try {
+    size_t used = 0;
+    const double v = std::stod(s, &used);
+    return used == s.size() ? v : kNaN;
+  } catch (const std::exception&) {
+    return kNaN;
+  }
+}
+
+// The last row of a run's train_log.csv: (wall_s, env_steps), zeros if none yet.
+std::pair<double, double> last_log_row(const fs::path& log) {
+  std::ifstream in(log);
+  std::string line, last;
+  while (std::getline(in, line)) {
+    if (!line.empty()) last = line;
+  }
+  const auto cells = split(last);
+  if (cells.size() < 2) return {0.0, 0.0};
+  const double w = num(cells[0]), s = num(cells[1]);
+  return {std::isfinite(w) ? w : 0.0, std::isfinite(s) ? s : 0.0};
+}
+
+std::string arm_name(const std::string& part) { return part.empty() ? "full" : "no-" + part; }
+
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  std::vector<char*> argv;
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) throw UserError(fmt::format("cannot start {}: {}", args[0], std::strerror(rc)));
+  return pid;
+}
+
+std::string tail_of(const fs::path& log, int lines) {
+  std::ifstream in(log);
+  std::vector<std::string> all;
+  std::string line;
+  while (std::getline(in, line)) all.push_back(line);
+  std::string out;
+  for (size_t i = all.size() > static_cast<size_t>(lines) ? all.size() - lines : 0; i < all.size(); ++i) {
+    out += "  " + all[i] + "\n";
+  }
+  return out;
+}
+
+// "mean ± ci (n=k)"; a single run has no interval: "mean (n=1)".
+std::string val(const metrics::MeanCi& m, const char* spec = "{:.3f}", double scale = 1.0,
+                const char* suffix = "") {
+  if (m.n == 0 || !std::isfinite(m.mean)) return "-";
+  const std::string mean = fmt::format(fmt::runtime(spec), scale * m.mean) + suffix;
+  if (m.n < 2) return fmt::format("{} (n={})", mean, m.n);
+  return fmt::format("{} ± {} (n={})", mean, fmt::format(fmt::runtime(spec), scale * m.ci95), m.n);
+}
+std::string pct(const metrics::MeanCi& m) { return val(m, "{:.0f}", 100.0, "%"); }
+std::string csv_num(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : ""; }
+
+}  // namespace
+
+void validate_plan(const AblationPlan& p) {
+  if (p.config.empty() || !fs::is_regular_file(p.config)) {
+    throw UserError("--config: no training YAML at '" + p.config + "'");
+  }
+  rl::preset_from_string(p.preset);  // throws with the expected names
+  if (p.seeds < 1) throw UserError(fmt::format("--seeds {}: must be at least 1", p.seeds));
+  if (p.parallel < 1) throw UserError(fmt::format("--parallel {}: must be at least 1", p.parallel));
+  if (!(p.threshold > 0.0 && p.threshold <= 1.0)) {
+    throw UserError(fmt::format("--threshold {}: must be in (0, 1]", p.threshold));
+  }
+  if (p.parts.empty()) throw UserError("--ablate: name at least one part");
+  rl::TrainConfig probe;
+  rl::apply_ablation(probe, p.parts);  // unknown or repeated parts
+  rl::load_train_config(p.config, rl::preset_from_string(p.preset));  // the file itself
+}
+
+std::vector<AblationRun> plan_runs(const AblationPlan& p) {
+  std::vector<AblationRun> runs;
+  std::vector<std::string> arms = {""};
+  arms.insert(arms.end(), p.parts.begin(), p.parts.end());
+  for (const std::string& part : arms) {
+    for (int k = 1; k <= p.seeds; ++k) {
+      runs.push_back({arm_name(part), part, k,
+                      (fs::path(p.out) / arm_name(part) / fmt::format("seed-{}", k)).string()});
+    }
+  }
+  return runs;
+}
+
+void run_ablation_experiment(const AblationPlan& plan, const std::string& exe, bool progress) {
+  validate_plan(plan);
+  ensure_directory(plan.out);
+  const fs::path ident = fs::path(plan.out) / "experiment.json";
+  const nlohmann::json id = plan_identity(plan);
+  if (fs::exists(ident)) {
+    const nlohmann::json old = nlohmann::json::parse(read_file(ident), nullptr, false);
+    if (old.is_discarded() || old != id) {
+      throw UserError(fmt::format("{} holds an experiment of another plan ({}); use another --out",
+                                  plan.out, ident.string()));
+    }
+  } else {
+    write_text_atomic(ident, id.dump(2) + "\n");
+  }
+
+  // Each run's budget, for the progress line: wall seconds when the runs are
+  // limited by time, else world decisions.
+  rl::TrainConfig cfg = rl::load_train_config(plan.config, rl::preset_from_string(plan.preset));
+  if (plan.minutes >= 0) cfg.max_minutes = plan.minutes;
+  if (plan.steps > 0) cfg.stepsize = plan.steps;
+  const bool by_time = cfg.max_minutes > 0;
+  const double budget = by_time ? cfg.max_minutes * 60.0 : static_cast<double>(cfg.stepsize);
+
+  const std::vector<AblationRun> runs = plan_runs(plan);
+  std::vector<const AblationRun*> pending;
+  int finished = 0;
+  for (const AblationRun& r : runs) {
+    if (fs::exists(fs::path(r.dir) / "done")) {
+      ++finished;
+    } else {
+      pending.push_back(&r);
+    }
+  }
+  if (finished > 0) spdlog::info("experiment: {} of {} runs finished already", finished, runs.size());
+  std::unique_ptr<Progress> bar;
+  if (progress) {
+    bar = std::make_unique<Progress>("ablation", static_cast<uint64_t>(budget * runs.size()),
+                                     by_time ? "run-s" : "decisions");
+  }
+  std::map<pid_t, const AblationRun*> running;
+  std::string failure;
+  size_t next = 0;
+  while (next < pending.size() || !running.empty()) {
+    // Start runs up to `parallel` (none after a failure).
+    while (failure.empty() && next < pending.size() && static_cast<int>(running.size()) < plan.parallel) {
+      const AblationRun& r = *pending[next++];
+      const fs::path dir(r.dir);
+      ensure_directory(dir.parent_path());
+      const bool resume = fs::exists(dir / "checkpoint.bin");
+      if (!resume) fs::remove_all(dir);  // a start that never checkpointed
+      std::vector<std::string> args = {exe, "train", "--config", plan.config, "--preset", plan.preset,
+                                       "--seed", std::to_string(r.seed), "--out", r.dir, "--quiet"};
+      if (plan.minutes >= 0) args.insert(args.end(), {"--minutes", fmt::format("{}", plan.minutes)});
+      if (plan.steps > 0) args.insert(args.end(), {"--steps", std::to_string(plan.steps)});
+      if (plan.obstacles >= 0) args.insert(args.end(), {"--obstacles", std::to_string(plan.obstacles)});
+      if (plan.envs > 0) args.insert(args.end(), {"--envs", std::to_string(plan.envs)});
+      if (!r.ablated.empty()) args.insert(args.end(), {"--ablate", r.ablated});
+      if (resume) args.push_back("--resume");
+      const fs::path log = dir.string() + ".log";
+      {
+        std::ofstream(log, std::ios::app) << "$ " << fmt::format("{}", fmt::join(args, " ")) << "\n";
+      }
+      running[spawn(args, log)] = &r;
+    }
+    // Collect finished children.
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    if (pid > 0 && running.count(pid)) {
+      const AblationRun& r = *running[pid];
+      running.erase(pid);
+      if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+        write_text_atomic(fs::path(r.dir) / "done", "ok\n");
+        ++finished;
+      } else if (failure.empty()) {
+        failure = fmt::format("run {} seed {} failed ({}); its log {}.log ends:\n{}", r.arm, r.seed,
+                              WIFEXITED(status) ? fmt::format("exit {}", WEXITSTATUS(status))
+                                                : fmt::format("signal {}", WTERMSIG(status)),
+                              r.dir, tail_of(r.dir + ".log", 8));
+      }
+      continue;
+    }
+    if (bar) {
+      double done = budget * finished;
+      for (const auto& [p, r] : running) {
+        const auto [wall, steps] = last_log_row(fs::path(r->dir) / "train_log.csv");
+        done += std::min(budget, by_time ? wall : steps);
+      }
+      bar->update(static_cast<uint64_t>(done), fmt::format("{}/{} runs done, {} running", finished,
+                                                           runs.size(), running.size()));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+  if (bar) bar->finish(fmt::format("{} runs", runs.size()));
+  if (!failure.empty()) throw UserError(failure);
+  write_ablation_results(plan);
+}
+
+RunOutcome read_run_outcome(const std::string& eval_csv, double threshold) {
+  const Csv c = read_csv(eval_csv);
+  const int cw = c.col("wall_s"), cs = c.col("env_steps"), csr = c.col("success_rate"),
+            cr = c.col("return_mean"), cv = c.col("vssim"), ct = c.col("completion_time_s"),
+            ce = c.col("eval_episodes");
+  if (cw < 0 || cs < 0 || csr < 0 || cr < 0 || cv < 0 || ct < 0 || ce < 0) {
+    throw UserError(eval_csv + ": not a training eval.csv (columns missing)");
+  }
+  RunOutcome o;
+  o.evaluations = static_cast<int>(c.rows.size());
+  if (c.rows.empty()) return o;
+  for (const auto& row : c.rows) {
+    if (num(row[static_cast<size_t>(csr)]) >= threshold - 1e-9) {
+      o.time_to_threshold_s = num(row[static_cast<size_t>(cw)]);
+      o.decisions_to_threshold = static_cast<int64_t>(num(row[static_cast<size_t>(cs)]));
+      break;
+    }
+  }
+  const auto& last = c.rows.back();
+  o.final_success = num(last[static_cast<size_t>(csr)]);
+  o.final_return = num(last[static_cast<size_t>(cr)]);
+  o.final_successes = static_cast<int>(std::lround(o.final_success * num(last[static_cast<size_t>(ce)])));
+  o.final_vssim = o.final_successes > 0 ? num(last[static_cast<size_t>(cv)]) : kNaN;
+  o.final_ct_s = o.final_successes > 0 ? num(last[static_cast<size_t>(ct)]) : kNaN;
+  o.wall_s = num(last[static_cast<size_t>(cw)]);
+  o.env_steps = static_cast<int64_t>(num(last[static_cast<size_t>(cs)]));
+  return o;
+}
+
+void write_ablation_results(const AblationPlan& plan) {
+  const std::vector<AblationRun> runs = plan_runs(plan);
+  std::ostringstream rows;
+  rows << "arm,ablated,seed,evaluations,wall_s,env_steps,final_success,final_return,final_vssim,"
+          "final_successes,final_ct_s,time_to_threshold_s,decisions_to_threshold\n";
+  struct Arm {
+    std::vector<double> success, ret, vssim, ct, t_thr, d_thr;
+    int runs = 0, reached = 0;
+  };
+  std::vector<std::string> order;
+  std::map<std::string, Arm> arms;
+  for (const AblationRun& r : runs) {
+    if (std::find(order.begin(), order.end(), r.arm) == order.end()) order.push_back(r.arm);
+    if (!fs::exists(fs::path(r.dir) / "done")) continue;
+    const RunOutcome o = read_run_outcome((fs::path(r.dir) / "eval.csv").string(), plan.threshold);
+    rows << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", r.arm, r.ablated, r.seed,
+                        o.evaluations, csv_num(o.wall_s), o.env_steps, csv_num(o.final_success),
+                        csv_num(o.final_return), csv_num(o.final_vssim), o.final_successes,
+                        csv_num(o.final_ct_s),
+                        o.time_to_threshold_s >= 0 ? csv_num(o.time_to_threshold_s) : "",
+                        o.decisions_to_threshold >= 0 ? std::to_string(o.decisions_to_threshold) : "");
+    Arm& a = arms[r.arm];
+    ++a.runs;
+    a.success.push_back(o.final_success);
+    a.ret.push_back(o.final_return);
+    a.vssim.push_back(o.final_vssim);
+    a.ct.push_back(o.final_ct_s);
+    if (o.time_to_threshold_s >= 0) {
+      ++a.reached;
+      a.t_thr.push_back(o.time_to_threshold_s);
+      a.d_thr.push_back(static_cast<double>(o.decisions_to_threshold));
+    }
+  }
+  write_text_atomic(fs::path(plan.out) / "runs.csv", rows.str());
+
+  const int thr = static_cast<int>(std::lround(100 * plan.threshold));
+  std::ostringstream sum, md;
+  sum << "arm,runs,reached_threshold,metric,mean,ci95,n\n";
+  md << fmt::format("# Ablation: {} (preset {}", plan.config, plan.preset);
+  if (plan.minutes >= 0) md << fmt::format(", {} min per run", plan.minutes);
+  if (plan.steps > 0) md << fmt::format(", {} world decisions per run", plan.steps);
+  if (plan.obstacles >= 0) md << fmt::format(", {} obstacles", plan.obstacles);
+  md << fmt::format(", training seeds 1..{})\n\n", plan.seeds);
+  md << "Every run evaluates its deterministic actor on the trainer's fixed validation seeds "
+        "(1000001..); finals are each run's last evaluation. Values: mean ± 95% CI over the "
+        "training seeds (n = the runs the mean averages); VSSIM and CT average the runs whose last "
+        "evaluation had a successful episode; the time and decisions to the threshold average the "
+        "runs that reached it.\n\n";
+  md << fmt::format("| arm | runs | success (final) | return (final) | VSSIM | CT [s] | reached {}% | "
+                    "wall to {}% [min] | decisions to {}% |\n",
+                    thr, thr, thr);
+  md << "|---|---|---|---|---|---|---|---|---|\n";
+  std::map<std::string, std::map<std::string, metrics::MeanCi>> stats;
+  for (const std::string& name : order) {
+    const Arm& a = arms[name];
+    auto& s = stats[name];
+    s["final_success"] = metrics::mean_ci(a.success);
+    s["final_return"] = metrics::mean_ci(a.ret);
+    s["final_vssim"] = metrics::mean_ci(a.vssim);
+    s["final_ct_s"] = metrics::mean_ci(a.ct);
+    s["time_to_threshold_s"] = metrics::mean_ci(a.t_thr);
+    s["decisions_to_threshold"] = metrics::mean_ci(a.d_thr);
+    for (const auto& [metric, m] : s) {
+      sum << fmt::format("{},{},{},{},{},{},{}\n", name, a.runs, a.reached, metric,
+                         m.n > 0 ? csv_num(m.mean) : "", m.n > 0 ? csv_num(m.ci95) : "", m.n);
+    }
+    metrics::MeanCi minutes = s["time_to_threshold_s"];
+    minutes.mean /= 60.0;
+    minutes.ci95 /= 60.0;
+    md << fmt::format("| {} | {} | {} | {} | {} | {} | {}/{} | {} | {} |\n", name, a.runs,
+                      pct(s["final_success"]), val(s["final_return"], "{:.1f}"), val(s["final_vssim"]),
+                      val(s["final_ct_s"], "{:.1f}"), a.reached, a.runs, val(minutes, "{:.1f}"),
+                      val(s["decisions_to_threshold"], "{:.0f}"));
+  }
+  write_text_atomic(fs::path(plan.out) / "summary.csv", sum.str());
+
+  // The dual pool as the paper states its effect (Fig. 6).
+  std::ostringstream fig6;
+  fig6 << "claim,paper_pct,measured_pct,full,ablated\n";
+  if (stats.count("full") && stats.count("no-dual-pool")) {
+    const metrics::MeanCi tf = stats["full"]["time_to_threshold_s"],
+                          tn = stats["no-dual-pool"]["time_to_threshold_s"];
+    const metrics::MeanCi rf = stats["full"]["final_return"], rn = stats["no-dual-pool"]["final_return"];
+    const double saved = (tf.n > 0 && tn.n > 0) ? 100.0 * (tn.mean - tf.mean) / tn.mean : kNaN;
+    const double gained =
+        (rf.n > 0 && rn.n > 0 && rn.mean != 0.0) ? 100.0 * (rf.mean - rn.mean) / std::abs(rn.mean) : kNaN;
+    fig6 << fmt::format("training time saved by the dual pool,{},{},{},{}\n", kPaperTimeSavedPct,
+                        csv_num(saved), csv_num(tf.mean), csv_num(tn.mean));
+    fig6 << fmt::format("reward gained by the dual pool,{},{},{},{}\n", kPaperRewardGainPct,
+                        csv_num(gained), csv_num(rf.mean), csv_num(rn.mean));
+    md << "\n## The dual experience pool against the paper's Fig. 6\n\n";
+    md << "| effect of the dual pool | paper | measured |\n|---|---|---|\n";
+    md << fmt::format("| training time saved (wall time to {}% success, full against no-dual-pool) | "
+                      "{:.2f}% | {} |\n",
+                      thr, kPaperTimeSavedPct,
+                      std::isfinite(saved)
+                          ? fmt::format("{:.1f}% ({:.1f} against {:.1f} min)", saved, tf.mean / 60, tn.mean / 60)
+                          : std::string("- (an arm never reached the threshold)"));
+    md << fmt::format("| reward gained (final validation return) | {:.2f}% | {} |\n", kPaperRewardGainPct,
+                      std::isfinite(gained)
+                          ? fmt::format("{:.1f}% ({:.1f} against {:.1f})", gained, rf.mean, rn.mean)
+                          : std::string("-"));
+  }
+  write_text_atomic(fs::path(plan.out) / "fig6.csv", fig6.str());
+  if (plan.plots) {
+    const std::string cmd = fmt::format("/usr/bin/python3 '{}/plot_ablation.py' '{}' >/dev/null",
+                                        COADM_SCRIPTS_DIR, plan.out);
+    if (std::system(cmd.c_str()) == 0) {
+      md << "\nPlots: `curves.png` (validation success and return against wall time, mean and 95% "
+            "band over seeds), `fig6.png` (the paper's claims beside the measured values).\n";
+    } else {
+      spdlog::warn("plots skipped: /usr/bin/python3 with matplotlib not available");
+    }
+  }
+  write_text_atomic(fs::path(plan.out) / "ablation.md", md.str());
+}
+
+}  // namespace coadm::eval
