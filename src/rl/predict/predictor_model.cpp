@@ -37,7 +37,6 @@ Offsets offsets_of(const PredictorShape& s) {
   return o;
 }
 
-float sigmoid(float v) { return 1.0f / (1.0f + std::exp(-v)); }
 }  // namespace
 
 size_t PredictorShape::parameter_count() const { return offsets_of(*this).end; }
@@ -126,25 +125,18 @@ void PredictorModel::forward(std::span<const float> x, std::span<const float> ad
   gates_.rowwise() += Vec(p + o.bih, 4 * L) + Vec(p + o.bhh, 4 * L);
   h_.setZero(B * N, L);
   c_.setZero(B * N, L);
-  RowMatrix hw(B * N, 4 * L);
+  RowMatrix z(B * N, 4 * L);
   const Map Whh(p + o.whh, 4 * L, L);
+  auto sigmoid = [](const auto& v) { return (1.0f + (-v).exp()).inverse(); };
   for (Eigen::Index t = 0; t < T; ++t) {
-    hw.noalias() = h_ * Whh.transpose();
-    for (Eigen::Index b = 0; b < B; ++b) {
-      for (Eigen::Index q = 0; q < N; ++q) {
-        const Eigen::Index r = b * N + q;
-        const auto gi = gates_.row((b * T + t) * N + q);
-        for (Eigen::Index k = 0; k < L; ++k) {
-          const float ig = sigmoid(gi(k) + hw(r, k));
-          const float fg = sigmoid(gi(L + k) + hw(r, L + k));
-          const float gg = std::tanh(gi(2 * L + k) + hw(r, 2 * L + k));
-          const float og = sigmoid(gi(3 * L + k) + hw(r, 3 * L + k));
-          const float c = fg * c_(r, k) + ig * gg;
-          c_(r, k) = c;
-          h_(r, k) = og * std::tanh(c);
-        }
-      }
-    }
+    // Frame t's input gates of every window (N rows each), plus h W_hh^T.
+    for (Eigen::Index b = 0; b < B; ++b) z.middleRows(b * N, N) = gates_.middleRows((b * T + t) * N, N);
+    z.noalias() += h_ * Whh.transpose();
+    // Vectorized gate nonlinearities (Eigen's packet exp and tanh).
+    const auto zi = z.leftCols(L).array(), zf = z.middleCols(L, L).array(),
+               zg = z.middleCols(2 * L, L).array(), zo = z.rightCols(L).array();
+    c_.array() = sigmoid(zf) * c_.array() + sigmoid(zi) * zg.tanh();
+    h_.array() = sigmoid(zo) * c_.array().tanh();
   }
 
   // Decoder: a residual over the constant-velocity prediction, masked by the last frame.
