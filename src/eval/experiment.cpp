@@ -23,6 +23,7 @@
 
 #include "core/error.hpp"
 #include "core/files.hpp"
+#include "core/hash.hpp"
 #include "core/progress.hpp"
 #include "metrics/metrics.hpp"
 #include "rl/train_config.hpp"
@@ -43,9 +44,12 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // The paper's Fig. 6 claims for the dual experience pool.
 constexpr double kPaperTimeSavedPct = 25.71, kPaperRewardGainPct = 64.71;
 
-// The plan's training-relevant part: a directory trained under another plan is refused.
+// The plan's training-relevant part: a directory trained under another plan
+// is refused. The configuration counts by its content (the experiment
+// directory and the checkout may move).
 nlohmann::json plan_identity(const AblationPlan& p) {
-  return {{"config", fs::weakly_canonical(p.config).string()},
+  return {{"config", fs::path(p.config).filename().string()},
+          {"config_fnv1a", fmt::format("{:016x}", fnv1a(read_file(p.config)))},
           {"preset", p.preset}, {"minutes", p.minutes}, {"steps", p.steps},
           {"obstacles", p.obstacles}, {"envs", p.envs}, {"parts", p.parts}};
 }

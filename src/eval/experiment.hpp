@@ -8,8 +8,8 @@
 // --ablate p), `parallel` at a time, in OUT/<arm>/seed-<k>/ with its log
 // beside it (OUT/<arm>/seed-<k>.log). Resumable: a finished run (OUT/<arm>/
 // seed-<k>/done) is kept, an interrupted one resumes from its checkpoint;
-// OUT/experiment.json records the plan and a directory of another plan is
-// refused. A progress line covers the whole experiment (run budget done,
+// OUT/experiment.json records the plan (the configuration by its content) and a
+// directory of another plan is refused. A progress line covers the whole experiment (run budget done,
 // rate, ETA).
 //
 // Results (validation evaluations of each run's eval.csv: the trainer's
