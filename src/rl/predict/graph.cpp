@@ -257,13 +257,20 @@ void PredictionSamples::add_episode(std::span<const GraphFrame> episode, const G
     for (int k = std::max(0, t - shape.window + 1); k <= t; ++k) {
       ptrs.push_back(&episode[static_cast<size_t>(k)]);
     }
-    const size_t s = count++;
-    x.resize(count * x_size());
-    adj.resize(count * adj_size());
-    mask.resize(count * mask_size());
-    target.resize(count * target_size());
-    target_mask.resize(count * static_cast<size_t>(shape.nodes()));
-    constant_velocity.resize(count * target_size());
+    // The slot: appended, or the oldest one of a full ring.
+    size_t s = count;
+    if (capacity > 0 && count == capacity) {
+      s = next;
+    } else {
+      ++count;
+      x.resize(count * x_size());
+      adj.resize(count * adj_size());
+      mask.resize(count * mask_size());
+      target.resize(count * target_size());
+      target_mask.resize(count * static_cast<size_t>(shape.nodes()));
+      constant_velocity.resize(count * target_size());
+    }
+    if (capacity > 0) next = (s + 1) % capacity;
     write_window(ptrs, shape, std::span<float>(x).subspan(s * x_size(), x_size()),
                  std::span<float>(adj).subspan(s * adj_size(), adj_size()),
                  std::span<float>(mask).subspan(s * mask_size(), mask_size()));

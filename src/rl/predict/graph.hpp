@@ -158,7 +158,9 @@ void constant_velocity_prediction(const GraphFrame& now, const GraphShape& shape
 struct PredictionSamples {
   GraphShape shape;
   int horizon = 1;
-  size_t count = 0;
+  size_t capacity = 0;  // 0: unbounded; else a FIFO ring: new samples overwrite the oldest
+  size_t count = 0;     // samples held (at most capacity)
+  size_t next = 0;      // ring slot the next sample goes to (capacity > 0)
   std::vector<float> x, adj, mask, target, target_mask, constant_velocity;
   size_t x_size() const { return static_cast<size_t>(shape.window) * shape.frame_floats(); }
   size_t adj_size() const {

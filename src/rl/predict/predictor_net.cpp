@@ -1,5 +1,9 @@
 #include "rl/predict/predictor_net.hpp"
 
+#include <limits>
+#include <sstream>
+#include <string>
+
 #include "core/error.hpp"
 
 namespace coadm::rl::predict {
@@ -145,6 +149,72 @@ double PredictorTrainer::constant_velocity_loss(const PredictionSamples& s) {
     }
   }
   return n > 0 ? se / n : 0.0;
+}
+
+OnlinePredictor::OnlinePredictor(const PredictorShape& shape, const GraphScale& scale,
+                                 double learning_rate, size_t capacity, uint64_t seed)
+    : scale_(scale), trainer_(shape, learning_rate, seed) {
+  COADM_CHECK(capacity > 0, "predictor buffer capacity");
+  samples_.shape = shape.graph;
+  samples_.horizon = shape.horizon;
+  samples_.capacity = capacity;
+}
+
+void OnlinePredictor::add_episode(std::span<const GraphFrame> frames) {
+  samples_.add_episode(frames, scale_);
+}
+
+double OnlinePredictor::update(int batch, Rng& rng) {
+  if (samples_.count < static_cast<size_t>(batch)) return std::numeric_limits<double>::quiet_NaN();
+  return trainer_.update(samples_, batch, rng);
+}
+
+PredictorModel OnlinePredictor::model() {
+  PredictorModel m(trainer_.net()->shape());
+  export_predictor_weights(*trainer_.net(), m);
+  return m;
+}
+
+namespace {
+// A torch archive as a length-prefixed blob (two archives share one stream).
+void put_blob(std::ostream& out, const std::string& bytes) {
+  const uint64_t n = bytes.size();
+  out.write(reinterpret_cast<const char*>(&n), sizeof n);
+  out.write(bytes.data(), static_cast<std::streamsize>(n));
+}
+std::string get_blob(std::istream& in) {
+  uint64_t n = 0;
+  in.read(reinterpret_cast<char*>(&n), sizeof n);
+  if (!in || n > (uint64_t{1} << 34)) throw UserError("predictor checkpoint: truncated or damaged");
+  std::string bytes(n, '\0');
+  in.read(bytes.data(), static_cast<std::streamsize>(n));
+  if (!in) throw UserError("predictor checkpoint: truncated");
+  return bytes;
+}
+}  // namespace
+
+void OnlinePredictor::save(std::ostream& out) {
+  torch::serialize::OutputArchive net, opt;
+  trainer_.net()->save(net);
+  trainer_.optimizer().save(opt);
+  std::ostringstream a, b;
+  net.save_to(a);
+  opt.save_to(b);
+  put_blob(out, a.str());
+  put_blob(out, b.str());
+}
+
+void OnlinePredictor::load(std::istream& in) {
+  std::istringstream a(get_blob(in)), b(get_blob(in));
+  try {
+    torch::serialize::InputArchive net, opt;
+    net.load_from(a);
+    trainer_.net()->load(net);
+    opt.load_from(b);
+    trainer_.optimizer().load(opt);
+  } catch (const c10::Error& e) {
+    throw UserError(std::string("predictor checkpoint: ") + e.what_without_backtrace());
+  }
 }
 
 }  // namespace coadm::rl::predict

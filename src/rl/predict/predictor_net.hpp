@@ -9,6 +9,9 @@
 #include <torch/torch.h>
 
 #include <cstdint>
+#include <istream>
+#include <ostream>
+#include <span>
 #include <vector>
 
 #include "core/rng.hpp"
@@ -65,6 +68,29 @@ class PredictorTrainer {
  private:
   PredictorNet net_;
   torch::optim::Adam opt_;
+};
+
+// The learner's predictor (trained online): a FIFO of the most recent windows,
+// filled with whole UAV episodes of frames, and one Adam step per update().
+// save/load carry the network and its optimizer (checkpoint entries).
+class OnlinePredictor {
+ public:
+  OnlinePredictor(const PredictorShape& shape, const GraphScale& scale, double learning_rate,
+                  size_t capacity, uint64_t seed);
+  void add_episode(std::span<const GraphFrame> frames);
+  const PredictionSamples& samples() const { return samples_; }
+  // One step on `batch` windows drawn uniformly from the buffer; the loss
+  // before the step, or NaN (no step) while the buffer holds fewer than `batch`.
+  double update(int batch, Rng& rng);
+  // The network as the torch-free model (collectors, actor file).
+  PredictorModel model();
+  void save(std::ostream& out);
+  void load(std::istream& in);  // throws UserError on a foreign or damaged stream
+
+ private:
+  GraphScale scale_;
+  PredictionSamples samples_;
+  PredictorTrainer trainer_;
 };
 
 }  // namespace coadm::rl::predict

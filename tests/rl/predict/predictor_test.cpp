@@ -3,10 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <numeric>
+#include <sstream>
 #include <vector>
 
+#include "core/error.hpp"
 #include "planners/apfcp.hpp"
 #include "rl/predict/record.hpp"
 
@@ -195,6 +198,55 @@ TEST(Predictor, LearnsRecordedTrajectoriesAndBeatsConstantVelocity) {
               before, after, held, cv, train.count, held_out.count);
   EXPECT_LT(after, 0.8 * before);
   EXPECT_LT(held, cv);
+}
+
+}  // namespace coadm::rl::predict
+
+namespace coadm::rl::predict {
+
+// The online predictor keeps the newest `capacity` windows, trains on them,
+// and its checkpoint restores the network and the optimizer exactly.
+TEST(Predictor, OnlineBufferIsAFifoAndItsCheckpointRestoresTraining) {
+  sim::WorldConfig c =
+      sim::default_world_config(sim::AirframeType::kMultirotor, sim::ScenarioType::kForest);
+  c.scenario.obstacles = 20;
+  PredictorShape s;
+  s.graph = graph_shape(c, 4);
+  s.gcn_hidden = 16;
+  s.lstm_hidden = 16;
+  const GraphScale sc = graph_scale(c);
+  s.cv_gain = static_cast<float>(sc.speed_mps * sc.decision_dt_s / sc.position_m);
+  sim::World w(c, 11);
+  w.reset(11);
+  planners::ApfcpPolicy apfcp;
+  const auto frames = record_frames(w, apfcp, s.graph, sc);
+  OnlinePredictor p(s, sc, 1e-3, 300, 5);
+  Rng rng(1);
+  EXPECT_TRUE(std::isnan(p.update(64, rng)));  // empty buffer: no step
+  for (const auto& f : frames) p.add_episode(f);
+  ASSERT_EQ(p.samples().count, 300u);  // far more windows were added
+  // The ring's newest window is the last one of the last UAV's episode.
+  PredictionSamples last;
+  last.shape = s.graph;
+  last.add_episode(frames.back(), sc);
+  const size_t newest = (p.samples().next + 299) % 300;
+  for (size_t k = 0; k < last.target_size(); ++k) {
+    ASSERT_EQ(p.samples().target[newest * last.target_size() + k],
+              last.target[(last.count - 1) * last.target_size() + k]);
+  }
+  for (int k = 0; k < 20; ++k) EXPECT_TRUE(std::isfinite(p.update(32, rng)));
+
+  std::stringstream ckpt;
+  p.save(ckpt);
+  OnlinePredictor q(s, sc, 1e-3, 300, 99);  // other initial weights
+  for (const auto& f : frames) q.add_episode(f);
+  q.load(ckpt);
+  EXPECT_EQ(q.model().parameters(), p.model().parameters());
+  Rng r1(7), r2(7);
+  EXPECT_DOUBLE_EQ(p.update(32, r1), q.update(32, r2));
+  EXPECT_EQ(q.model().parameters(), p.model().parameters());  // same Adam state, same step
+  std::stringstream junk("not a checkpoint");
+  EXPECT_THROW(q.load(junk), UserError);
 }
 
 }  // namespace coadm::rl::predict
