@@ -19,12 +19,7 @@ using namespace coadm::rl::predict;
 namespace {
 
 PredictorShape bench_shape() {
-  const sim::WorldConfig w = sim::resolve_world_config("multirotor", "forest", 20);
-  PredictorShape s;
-  s.graph = graph_shape(w, 8);
-  const GraphScale sc = graph_scale(w);
-  s.cv_gain = static_cast<float>(sc.speed_mps * sc.decision_dt_s / sc.position_m);
-  return s;
+  return predictor_shape(sim::resolve_world_config("multirotor", "forest", 20), 8);
 }
 
 // B windows recorded from one forest episode flown by APFCP.

@@ -5,7 +5,7 @@
 
 OUT/curves.png: validation success and return against wall time per arm, the
 mean over the training seeds with its 95% band (Student t), each seed's curve
-held at its last evaluation; OUT/fig6.png: the paper's Fig. 6 claims for the
+held at its last evaluation, drawn from the time every seed has evaluated; OUT/fig6.png: the paper's Fig. 6 claims for the
 dual pool (time saved, reward gained) beside the measured values of OUT/fig6.csv.
 """
 import csv
@@ -66,9 +66,9 @@ def curves(out):
             mean, lo, hi, ts = [], [], [], []
             for t in grid:
                 vals = [held(r, t, k) for r in runs]
-                vals = [scale * v for v in vals if v is not None and not math.isnan(v)]
-                if not vals:
-                    continue
+                if any(v is None or math.isnan(v) for v in vals):
+                    continue  # a mean of fewer seeds than the legend's n would mislead
+                vals = [scale * v for v in vals]
                 m = sum(vals) / len(vals)
                 sd = math.sqrt(sum((v - m) ** 2 for v in vals) / (len(vals) - 1)) if len(vals) > 1 else 0.0
                 h = t95(len(vals) - 1) * sd / math.sqrt(len(vals))

@@ -7,6 +7,7 @@
 #include <functional>
 #include <ostream>
 #include <string>
+#include <vector>
 
 namespace coadm {
 
@@ -23,5 +24,8 @@ std::string read_file(const std::filesystem::path& path);
 
 // Creates a directory (and parents); throws UserError naming it on failure.
 void ensure_directory(const std::filesystem::path& dir);
+
+// The fields of one delimited text line (CSV rows): "a,,b," -> {"a", "", "b", ""}.
+std::vector<std::string> split_fields(const std::string& line, char sep = ',');
 
 }  // namespace coadm

@@ -36,15 +36,6 @@ std::string num(double v) {
   return fmt::format("{:.6g}", v);
 }
 
-std::vector<std::string> split(const std::string& line, char sep) {
-  std::vector<std::string> out;
-  std::string cell;
-  std::stringstream ss(line);
-  while (std::getline(ss, cell, sep)) out.push_back(cell);
-  if (!line.empty() && line.back() == sep) out.emplace_back();
-  return out;
-}
-
 double parse_num(const std::string& s) {
   if (s == "nan" || s.empty()) return std::nan("");
   return std::stod(s);
@@ -102,7 +93,7 @@ std::vector<EpisodeRow> read_episodes_csv(const std::string& path) {
       }
       continue;
     }
-    const auto c = split(line, ',');
+    const auto c = split_fields(line);
     if (c.size() != 10 + std::size(kCauses) + 13) {
       throw UserError(fmt::format("{}:{}: expected {} columns, found {}", path, line_no,
                                   10 + std::size(kCauses) + 13, c.size()));

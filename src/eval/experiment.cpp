@@ -64,24 +64,15 @@ struct Csv {
   }
 };
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  std::string cell;
-  while (std::getline(ss, cell, ',')) out.push_back(cell);
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
-
 Csv read_csv(const fs::path& path) {
   std::ifstream in(path);
   if (!in) throw UserError("cannot read " + path.string());
   Csv c;
   std::string line;
-  if (std::getline(in, line)) c.header = split(line);
+  if (std::getline(in, line)) c.header = split_fields(line);
   while (std::getline(in, line)) {
     if (line.empty()) continue;
-    auto r = split(line);
+    auto r = split_fields(line);
     if (r.size() == c.header.size()) c.rows.push_back(std::move(r));
   }
   return c;
@@ -97,17 +88,20 @@ double num(const std::string& s) {
   }
 }
 
-// The last row of a run's train_log.csv: (wall_s, env_steps), zeros if none yet.
+// The last row of a run's train_log.csv: (wall_s, env_steps), zeros if none
+// yet. Reads only the file's tail (the log grows for the whole run).
 std::pair<double, double> last_log_row(const fs::path& log) {
-  std::ifstream in(log);
-  std::string line, last;
-  while (std::getline(in, line)) {
-    if (!line.empty()) last = line;
-  }
-  const auto cells = split(last);
+  std::ifstream in(log, std::ios::binary | std::ios::ate);
+  if (!in) return {0.0, 0.0};
+  const std::streamoff size = in.tellg(), back = std::min<std::streamoff>(size, 4096);
+  in.seekg(size - back);
+  std::string tail(static_cast<size_t>(back), '\0');
+  in.read(tail.data(), back);
+  while (!tail.empty() && tail.back() == '\n') tail.pop_back();
+  const auto cells = split_fields(tail.substr(tail.find_last_of('\n') + 1));
   if (cells.size() < 2) return {0.0, 0.0};
-  const double w = num(cells[0]), s = num(cells[1]);
-  return {std::isfinite(w) ? w : 0.0, std::isfinite(s) ? s : 0.0};
+  const double w = num(cells[0]), st = num(cells[1]);
+  return {std::isfinite(w) ? w : 0.0, std::isfinite(st) ? st : 0.0};
 }
 
 std::string arm_name(const std::string& part) { return part.empty() ? "full" : "no-" + part; }
@@ -223,6 +217,7 @@ void run_ablation_experiment(const AblationPlan& plan, const std::string& exe, b
   std::map<pid_t, const AblationRun*> running;
   std::string failure;
   size_t next = 0;
+  auto next_draw = std::chrono::steady_clock::now();
   while (next < pending.size() || !running.empty()) {
     // Start runs up to `parallel` (none after a failure).
     while (failure.empty() && next < pending.size() && static_cast<int>(running.size()) < plan.parallel) {
@@ -262,7 +257,8 @@ void run_ablation_experiment(const AblationPlan& plan, const std::string& exe, b
       }
       continue;
     }
-    if (bar) {
+    if (bar && std::chrono::steady_clock::now() >= next_draw) {
+      next_draw = std::chrono::steady_clock::now() + std::chrono::seconds(2);
       double done = budget * finished;
       for (const auto& [p, r] : running) {
         const auto [wall, steps] = last_log_row(fs::path(r->dir) / "train_log.csv");

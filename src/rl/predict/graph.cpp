@@ -57,23 +57,24 @@ void normalize_adjacency(std::span<const float> weights, std::span<const float> 
   const size_t n = static_cast<size_t>(nodes);
   COADM_CHECK(weights.size() == n * n && mask.size() == n && adj_hat.size() == n * n,
               "adjacency sizes");
-  // D_ii = 1 + sum_j A_ij over present j (the self loop of A + I).
-  std::vector<double> inv_sqrt_deg(n, 0.0);
+  // D_ii = 1 + sum_j A_ij over present j (the self loop of A + I); D_ii^-1/2
+  // waits on the diagonal (no scratch) until the off-diagonal entries are done.
+  auto inv_sqrt_deg = [&](size_t i) { return static_cast<double>(adj_hat[i * n + i]); };
   for (size_t i = 0; i < n; ++i) {
-    if (mask[i] <= 0.0f) continue;
     double d = 1.0;
     for (size_t j = 0; j < n; ++j) {
       if (j != i && mask[j] > 0.0f) d += weights[i * n + j];
     }
-    inv_sqrt_deg[i] = 1.0 / std::sqrt(d);
+    adj_hat[i * n + i] = mask[i] > 0.0f ? static_cast<float>(1.0 / std::sqrt(d)) : 0.0f;
   }
   for (size_t i = 0; i < n; ++i) {
     for (size_t j = 0; j < n; ++j) {
-      double a = 0.0;
-      if (mask[i] > 0.0f && mask[j] > 0.0f) a = (i == j) ? 1.0 : weights[i * n + j];
-      adj_hat[i * n + j] = static_cast<float>(inv_sqrt_deg[i] * a * inv_sqrt_deg[j]);
+      if (j == i) continue;
+      const double a = (mask[i] > 0.0f && mask[j] > 0.0f) ? weights[i * n + j] : 0.0;
+      adj_hat[i * n + j] = static_cast<float>(inv_sqrt_deg(i) * a * inv_sqrt_deg(j));
     }
   }
+  for (size_t i = 0; i < n; ++i) adj_hat[i * n + i] *= adj_hat[i * n + i];  // D^-1/2 I D^-1/2
 }
 
 void write_window(std::span<const GraphFrame* const> frames, const GraphShape& shape,
@@ -104,6 +105,7 @@ GraphBuilder::GraphBuilder(const GraphShape& shape, const GraphScale& scale)
 void GraphBuilder::reset() {
   prev_vel_.assign(static_cast<size_t>(shape_.uavs), Vector3d::Zero());
   prev_ok_.assign(static_cast<size_t>(shape_.uavs), 0);
+  seen_.assign(static_cast<size_t>(shape_.uavs), 0);
 }
 
 void GraphBuilder::build(const sim::LocalView& view, GraphFrame& out) {
@@ -112,7 +114,8 @@ void GraphBuilder::build(const sim::LocalView& view, GraphFrame& out) {
   const double h = view.formation_heading;
   const double dt = scale_.decision_dt_s;
   const Vector3d self_pos = to_formation(view.pos, h);
-  std::vector<uint8_t> seen(static_cast<size_t>(shape_.uavs), 0);
+  std::vector<uint8_t>& seen = seen_;
+  std::fill(seen.begin(), seen.end(), 0);
 
   // One UAV node: position, velocity, acceleration from its previous
   // velocity, and angular velocity (own body rates, or a neighbour's turn rate).

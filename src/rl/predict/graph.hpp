@@ -107,7 +107,8 @@ void write_window(std::span<const GraphFrame* const> frames, const GraphShape& s
                   std::span<float> x, std::span<float> adj, std::span<float> mask);
 
 // Builds one UAV's frames from its view, one per decision: keeps each UAV
-// node's previous velocity (by index) for the acceleration feature.
+// node's previous velocity (by index) for the acceleration feature. Building
+// into a frame of the same shape allocates nothing.
 class GraphBuilder {
  public:
   GraphBuilder(const GraphShape& shape, const GraphScale& scale);
@@ -123,6 +124,7 @@ class GraphBuilder {
   GraphScale scale_;
   std::vector<Eigen::Vector3d> prev_vel_;  // per UAV index, formation frame [m/s]
   std::vector<uint8_t> prev_ok_;
+  std::vector<uint8_t> seen_;   // scratch: UAV nodes present in the frame being built
   std::vector<float> weights_;  // N x N scratch
 };
 

@@ -125,7 +125,8 @@ void PredictorModel::forward(std::span<const float> x, std::span<const float> ad
   gates_.rowwise() += Vec(p + o.bih, 4 * L) + Vec(p + o.bhh, 4 * L);
   h_.setZero(B * N, L);
   c_.setZero(B * N, L);
-  RowMatrix z(B * N, 4 * L);
+  RowMatrix& z = zt_;
+  z.resize(B * N, 4 * L);
   const Map Whh(p + o.whh, 4 * L, L);
   auto sigmoid = [](const auto& v) { return (1.0f + (-v).exp()).inverse(); };
   for (Eigen::Index t = 0; t < T; ++t) {

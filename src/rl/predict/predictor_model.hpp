@@ -39,7 +39,7 @@ struct PredictorShape {
   int gcn_hidden = 32;   // G: wider is more expressive and slower (inference ~ G^2)
   int lstm_hidden = 32;  // L: the node embedding size
   int horizon = 1;       // H decisions ahead
-  float cv_gain = 0.0f;  // speed_mps H dt / position_m (graph_scale)
+  float cv_gain = 0.0f;  // speed_mps H dt / position_m (predictor_shape derives it)
   size_t parameter_count() const;
   bool operator==(const PredictorShape&) const = default;
 };
@@ -65,7 +65,7 @@ class PredictorModel {
   PredictorShape shape_;
   std::vector<float> params_;
   // Scratch (forward is logically const; not thread-safe per model).
-  mutable RowMatrix z_, h1_, h2_, gates_, h_, c_;
+  mutable RowMatrix z_, h1_, h2_, gates_, h_, c_, zt_;
 };
 
 }  // namespace coadm::rl::predict

@@ -1,5 +1,6 @@
 #include "rl/predict/predictor_net.hpp"
 
+#include <algorithm>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -8,17 +9,7 @@
 
 namespace coadm::rl::predict {
 
-namespace {
 namespace TF = torch::nn::functional;
-
-torch::Tensor from(const std::vector<float>& v, size_t offset, size_t count,
-                   std::vector<int64_t> shape) {
-  return torch::from_blob(const_cast<float*>(v.data() + offset), {static_cast<int64_t>(count)},
-                          torch::kFloat32)
-      .view(shape)
-      .clone();
-}
-}  // namespace
 
 PredictorNetImpl::PredictorNetImpl(const PredictorShape& shape) : shape_(shape) {
   gcn1_ = register_module("gcn1", torch::nn::Linear(NodeFeature::kSize, shape.gcn_hidden));
@@ -76,23 +67,26 @@ void export_predictor_weights(PredictorNetImpl& net, PredictorModel& model) {
 PredictorBatch make_batch(const PredictionSamples& s, const std::vector<size_t>& index) {
   const int64_t B = static_cast<int64_t>(index.size()), T = s.shape.window, N = s.shape.nodes();
   PredictorBatch b;
-  std::vector<torch::Tensor> x, adj, mask, target, tmask, cv;
-  for (size_t i : index) {
+  b.x = torch::empty({B, T, N, NodeFeature::kSize});
+  b.adj = torch::empty({B, T, N, N});
+  b.mask = torch::empty({B, T, N});
+  b.target = torch::empty({B, N, kTargetSize});
+  b.target_mask = torch::empty({B, N});
+  b.constant_velocity = torch::empty({B, N, kTargetSize});
+  // Sample i's block of each field into row r of its tensor.
+  auto put = [](torch::Tensor& t, const std::vector<float>& v, size_t i, size_t r, size_t size) {
+    std::copy_n(v.data() + i * size, size, t.data_ptr<float>() + r * size);
+  };
+  for (size_t r = 0; r < index.size(); ++r) {
+    const size_t i = index[r];
     COADM_CHECK(i < s.count, "sample index");
-    x.push_back(from(s.x, i * s.x_size(), s.x_size(), {T, N, NodeFeature::kSize}));
-    adj.push_back(from(s.adj, i * s.adj_size(), s.adj_size(), {T, N, N}));
-    mask.push_back(from(s.mask, i * s.mask_size(), s.mask_size(), {T, N}));
-    target.push_back(from(s.target, i * s.target_size(), s.target_size(), {N, kTargetSize}));
-    tmask.push_back(from(s.target_mask, i * static_cast<size_t>(N), static_cast<size_t>(N), {N}));
-    cv.push_back(from(s.constant_velocity, i * s.target_size(), s.target_size(), {N, kTargetSize}));
+    put(b.x, s.x, i, r, s.x_size());
+    put(b.adj, s.adj, i, r, s.adj_size());
+    put(b.mask, s.mask, i, r, s.mask_size());
+    put(b.target, s.target, i, r, s.target_size());
+    put(b.target_mask, s.target_mask, i, r, static_cast<size_t>(N));
+    put(b.constant_velocity, s.constant_velocity, i, r, s.target_size());
   }
-  (void)B;
-  b.x = torch::stack(x);
-  b.adj = torch::stack(adj);
-  b.mask = torch::stack(mask);
-  b.target = torch::stack(target);
-  b.target_mask = torch::stack(tmask);
-  b.constant_velocity = torch::stack(cv);
   return b;
 }
 

@@ -12,6 +12,15 @@ GraphShape graph_shape(const sim::WorldConfig& cfg, int window) {
   return s;
 }
 
+PredictorShape predictor_shape(const sim::WorldConfig& cfg, int window, int horizon) {
+  const GraphScale sc = graph_scale(cfg);
+  PredictorShape s;
+  s.graph = graph_shape(cfg, window);
+  s.horizon = horizon;
+  s.cv_gain = static_cast<float>(sc.speed_mps * horizon * sc.decision_dt_s / sc.position_m);
+  return s;
+}
+
 std::vector<std::vector<GraphFrame>> record_frames(sim::World& w, sim::Policy& policy,
                                                    const GraphShape& shape, const GraphScale& scale) {
   const int n = w.n_uav();

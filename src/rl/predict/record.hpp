@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "rl/predict/graph.hpp"
+#include "rl/predict/predictor_model.hpp"
 #include "sim/policy.hpp"
 #include "sim/world.hpp"
 
@@ -14,6 +15,10 @@ namespace coadm::rl::predict {
 // The graph shape of a world: its swarm size, the observation's obstacle
 // count (sensor.obstacle_features) and a window of `window` frames.
 GraphShape graph_shape(const sim::WorldConfig& cfg, int window);
+
+// The predictor of a world: graph_shape(cfg, window), `horizon` decisions
+// ahead, and the constant-velocity gain speed_mps H dt / position_m of its scale.
+PredictorShape predictor_shape(const sim::WorldConfig& cfg, int window, int horizon = 1);
 
 // Flies w's current episode to its end with `policy` (configured here) and
 // returns per UAV its frames, oldest first.

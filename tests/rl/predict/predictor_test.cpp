@@ -180,10 +180,8 @@ TEST(Predictor, LearnsRecordedTrajectoriesAndBeatsConstantVelocity) {
   sim::WorldConfig c =
       sim::default_world_config(sim::AirframeType::kMultirotor, sim::ScenarioType::kForest);
   c.scenario.obstacles = 20;
-  PredictorShape s;
-  s.graph = graph_shape(c, 4);
-  const GraphScale sc = graph_scale(c);
-  s.cv_gain = static_cast<float>(sc.speed_mps * sc.decision_dt_s / sc.position_m);
+  const PredictorShape s = predictor_shape(c, 4);
+  ASSERT_GT(s.cv_gain, 0.0f);
   const PredictionSamples train = record(c, s.graph, 100, 2);
   const PredictionSamples held_out = record(c, s.graph, 200, 1);
   ASSERT_GT(train.count, 1000u);
@@ -210,12 +208,10 @@ TEST(Predictor, OnlineBufferIsAFifoAndItsCheckpointRestoresTraining) {
   sim::WorldConfig c =
       sim::default_world_config(sim::AirframeType::kMultirotor, sim::ScenarioType::kForest);
   c.scenario.obstacles = 20;
-  PredictorShape s;
-  s.graph = graph_shape(c, 4);
+  PredictorShape s = predictor_shape(c, 4);
   s.gcn_hidden = 16;
   s.lstm_hidden = 16;
   const GraphScale sc = graph_scale(c);
-  s.cv_gain = static_cast<float>(sc.speed_mps * sc.decision_dt_s / sc.position_m);
   sim::World w(c, 11);
   w.reset(11);
   planners::ApfcpPolicy apfcp;
