@@ -3,7 +3,8 @@
 //     for B UAVs (each its own graph of 7 UAV + 4 obstacle nodes over a window
 //     of 8 frames), the deployed path; UAV-predictions/s.
 //   BM_PredictorUpdate/B: one libtorch training step (forward, MSE, backward,
-//     Adam) on a batch of B windows; windows/s.
+//     Adam) on a batch of B windows (32: the configured predictor_batch, one per
+//     learner update); windows/s.
 //   BM_GraphFrame: building one UAV's frame from its view (forest, 20 obstacles).
 #include <benchmark/benchmark.h>
 
@@ -65,7 +66,7 @@ void BM_PredictorUpdate(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(t.update(data, static_cast<int>(state.range(0)), rng));
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
-BENCHMARK(BM_PredictorUpdate)->Arg(64)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PredictorUpdate)->Arg(32)->Arg(64)->Unit(benchmark::kMillisecond);
 
 void BM_GraphFrame(benchmark::State& state) {
   const sim::WorldConfig c = sim::resolve_world_config("multirotor", "forest", 20);

@@ -4,8 +4,14 @@
 //   BM_ActorInference/B: the deployed (torch-free) actor, one decision for B UAVs,
 //     with the vector kernel this CPU gets (ActorModel::kernel(), in the label);
 //     BM_ActorInferencePortable/B: the same with the portable (SSE) kernel.
-//   BM_Collection: collector step of 8 worlds x 7 UAVs (physics, sensing,
-//     rewards, batched inference, sequence building); UAV-decisions/s.
+//   BM_Collection/threads/predictor: collector step of 8 worlds x 7 UAVs (physics,
+//     sensing, rewards, batched inference, sequence building); UAV-decisions/s.
+//     predictor 1: with the prediction network (graph frames of every UAV, one
+//     predictor batch, 32-float embeddings in the actor input, rewards at the
+//     predicted state): the edge's cost of the predictor.
+//   BM_DeployedDecision/predictor: one UAV's decision through ActorPolicy, the
+//     path of the harness and the onboard module (predictor 1: its graph frame,
+//     the predictor over its window of 8, the actor on observation + embedding).
 #include <benchmark/benchmark.h>
 
 #include <malloc.h>
@@ -14,6 +20,7 @@
 #include "rl/actor_model.hpp"
 #include "rl/collector.hpp"
 #include "rl/learn/learner.hpp"
+#include "rl/predict/record.hpp"
 #include "sim/config.hpp"
 #include "sim/world.hpp"
 #include "support/rl_items.hpp"
@@ -101,21 +108,46 @@ struct FixedSource : rl::PolicySource {
   std::optional<rl::PolicySnapshot> wait_first() override { return snap; }
 };
 
-void BM_Collection(benchmark::State& state) {
-  const sim::WorldConfig w = sim::resolve_world_config("multirotor", "forest", 20);
+// The predictor of the full configurations: window 8, G = L = 16.
+constexpr int kEmbedding = 16;
+
+// A random full-size actor, with a random predictor when asked.
+rl::ActorModel bench_actor(const sim::WorldConfig& w, bool predictor) {
   sim::World probe(w, 1);
-  rl::ActorModel m(rl::ActorShape{probe.layout().size, 7, 128, 4});
+  const int L = predictor ? kEmbedding : 0;
+  rl::ActorModel m(rl::ActorShape{probe.layout().size + L, 7, 128, 4});
   m.airframe = "multirotor";
   Rng rng(5);
   std::vector<float> p(m.parameters().size());
   for (float& x : p) x = static_cast<float>(rng.normal() * 0.05);
   m.set_parameters(p);
+  if (predictor) {
+    rl::predict::PredictorShape ps = rl::predict::predictor_shape(w, 8);
+    ps.gcn_hidden = ps.lstm_hidden = kEmbedding;
+    rl::ActorPredictor ap{rl::predict::PredictorModel(ps), rl::predict::graph_scale(w), true};
+    std::vector<float> q(ps.parameter_count());
+    for (float& x : q) x = static_cast<float>(rng.normal() * 0.1);
+    ap.model.set_parameters(q);
+    m.predictor = std::move(ap);
+  }
+  return m;
+}
+
+void BM_Collection(benchmark::State& state) {
+  const sim::WorldConfig w = sim::resolve_world_config("multirotor", "forest", 20);
+  const bool predictor = state.range(1) != 0;
+  const rl::ActorModel m = bench_actor(w, predictor);
   NullSink sink;
   FixedSource src;
   src.snap = rl::PolicySnapshot{1, m.to_bundle().serialize()};
   rl::CollectorConfig cc;
   cc.num_envs = 8;
   cc.threads = static_cast<int>(state.range(0));
+  if (predictor) {
+    cc.predictor.on = true;
+    cc.predictor.embedding_dim = kEmbedding;
+    cc.predictor.reward = rl::predict::RewardMode::kPredicted;
+  }
   rl::Collector col(w, cc, sink, src);
   int64_t decisions = 0;
   for (auto _ : state) {
@@ -124,7 +156,24 @@ void BM_Collection(benchmark::State& state) {
   }
   state.counters["UAV-decisions/s"] = benchmark::Counter(static_cast<double>(decisions), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_Collection)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_Collection)->ArgNames({"threads", "predictor"})->Args({1, 0})->Args({2, 0})->Args({1, 1})->Args({2, 1})->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+void BM_DeployedDecision(benchmark::State& state) {
+  const sim::WorldConfig w = sim::resolve_world_config("multirotor", "forest", 20);
+  sim::World world(w, 1);
+  world.reset(1);
+  rl::ActorPolicy policy(bench_actor(w, state.range(0) != 0));
+  policy.configure(world.policy_spec());
+  std::vector<float> h(128), a(4);
+  policy.reset(0, h);
+  const sim::Observation o = world.observation(0);
+  for (auto _ : state) {
+    policy.act(o, h, a);  // a frame joins UAV 0's window every call, as at every decision
+    benchmark::DoNotOptimize(a.data());
+  }
+  state.counters["UAV-decisions/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_DeployedDecision)->ArgNames({"predictor"})->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -33,3 +33,17 @@ credit_weight: 1.0
 credit_rho: 2.0
 team_reward: sum         # the paper's Eq. 7
 noise_decay_steps: 200000
+# environment-information prediction network (section 5): GCN + LSTM over the
+# UAV's window of graphs; rewards at the predicted next state, its node
+# embedding in the actor's and critics' inputs
+predictor: true
+predictor_window: 8
+predictor_horizon: 1
+predictor_gcn_hidden: 16
+predictor_lstm_hidden: 16
+predictor_learning_rate: 0.001
+predictor_buffer: 8192
+predictor_batch: 32
+predictor_every: 1
+predictor_reward: predicted
+predictor_embedding: true

@@ -47,3 +47,19 @@ bc_decay_steps: 3000000
 noise_decay_steps: 500000   # network_noise decays to 0 over these world decisions
 learning_starts: 4000
 eval_every: 50000
+# --- environment-information prediction network (section 5) ---
+# GCN + LSTM over each UAV's window of graphs (itself, heard neighbours,
+# sensed obstacles), trained online; its prediction feeds the rewards and its
+# node embedding the actor's and critics' inputs (--ablate predictor: off)
+predictor: true
+predictor_window: 8
+predictor_horizon: 1
+predictor_gcn_hidden: 16
+predictor_lstm_hidden: 16
+predictor_learning_rate: 0.001
+predictor_buffer: 8192
+predictor_batch: 32
+predictor_every: 1
+predictor_reward: predicted   # predicted (the paper) | actual | blend
+predictor_reward_blend: 0.5
+predictor_embedding: true

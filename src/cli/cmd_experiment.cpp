@@ -50,6 +50,10 @@ void add_experiment_command(CLI::App& app) {
       ->check(CLI::Range(0, 10000));
   cmd->add_option("--envs", p->envs, "vectorized worlds per run (overrides num_envs)")
       ->check(CLI::Range(1, 4096));
+  cmd->add_option("--eval-every", p->eval_every,
+                  "world decisions between validation evaluations of every run (the curves' resolution; "
+                  "overrides eval_every)")
+      ->check(CLI::Range(int64_t{0}, int64_t{1} << 50));
   cmd->add_option("--parallel", p->parallel, "runs at a time (2 on a 2-core machine: one core each)")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();

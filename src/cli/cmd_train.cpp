@@ -28,6 +28,7 @@ struct TrainOptions {
   std::string config, preset = "paper", out, device;
   bool resume = false, no_plots = false, quiet = false;
   int obstacles = -1, envs = 0;
+  int64_t eval_every = -1;
   double minutes = -1;
   int64_t steps = 0;
   uint64_t seed = 0;
@@ -61,8 +62,12 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--seed", o->seed, "seed (overrides the config's)")->each([o](const std::string&) {
     o->seed_set = true;
   });
+  cmd->add_option("--eval-every", o->eval_every,
+                  "world decisions between validation evaluations (overrides eval_every; 0: only at the end)")
+      ->check(CLI::Range(int64_t{0}, int64_t{1} << 50));
   cmd->add_option("--ablate", o->ablate,
-                  "parts of COADM to turn off, comma separated: credit, dual-pool (the ablations)")
+                  fmt::format("parts of COADM to turn off, comma separated: {} (the ablations)",
+                              fmt::join(rl::ablation_parts(), ", ")))
       ->delimiter(',');
   cmd->add_flag("--no-plots", o->no_plots, "skip learning_curves.png");
   cmd->add_flag("--quiet", o->quiet, "no progress line");
@@ -74,6 +79,7 @@ void add_train_command(CLI::App& app) {
     if (o->minutes >= 0) run.cfg.max_minutes = o->minutes;
     if (o->steps > 0) run.cfg.stepsize = o->steps;
     if (o->envs > 0) run.cfg.num_envs = o->envs;
+    if (o->eval_every >= 0) run.cfg.eval_every = o->eval_every;
     if (o->seed_set) run.cfg.seed = o->seed;
     rl::apply_ablation(run.cfg, o->ablate);
     run.world = sim::resolve_world_config(run.cfg.airframe, run.cfg.scenario, o->obstacles);

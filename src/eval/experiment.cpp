@@ -51,7 +51,8 @@ nlohmann::json plan_identity(const AblationPlan& p) {
   return {{"config", fs::path(p.config).filename().string()},
           {"config_fnv1a", fmt::format("{:016x}", fnv1a(read_file(p.config)))},
           {"preset", p.preset}, {"minutes", p.minutes}, {"steps", p.steps},
-          {"obstacles", p.obstacles}, {"envs", p.envs}, {"parts", p.parts}};
+          {"obstacles", p.obstacles}, {"envs", p.envs}, {"eval_every", p.eval_every},
+          {"parts", p.parts}};
 }
 
 // Rows of a CSV file with a header: column name -> values (as text).
@@ -232,6 +233,7 @@ void run_ablation_experiment(const AblationPlan& plan, const std::string& exe, b
       if (plan.steps > 0) args.insert(args.end(), {"--steps", std::to_string(plan.steps)});
       if (plan.obstacles >= 0) args.insert(args.end(), {"--obstacles", std::to_string(plan.obstacles)});
       if (plan.envs > 0) args.insert(args.end(), {"--envs", std::to_string(plan.envs)});
+      if (plan.eval_every >= 0) args.insert(args.end(), {"--eval-every", std::to_string(plan.eval_every)});
       if (!r.ablated.empty()) args.insert(args.end(), {"--ablate", r.ablated});
       if (resume) args.push_back("--resume");
       const fs::path log = dir.string() + ".log";

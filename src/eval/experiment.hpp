@@ -41,6 +41,7 @@ struct AblationPlan {
   int64_t steps = 0;             // world-decision budget per run (0: the preset's)
   int obstacles = -1;            // scenario obstacle count override (-1: the scenario's)
   int envs = 0;                  // vectorized worlds override (0: the config's)
+  int64_t eval_every = -1;       // world decisions between validation evaluations (-1: the config's)
   int seeds = 3;                 // training seeds 1..seeds
   int parallel = 2;              // runs at a time
   std::vector<std::string> parts;  // ablated parts (default: all of rl::ablation_parts())

@@ -9,5 +9,5 @@ coadm_add_library(rl
   SOURCES train_config.cpp normalizer.cpp replay/sum_tree.cpp replay/dual_replay.cpp
           bundle.cpp actor_model.cpp sequence.cpp transport.cpp collector.cpp
           credit/credit.cpp predict/graph.cpp predict/predictor_model.cpp
-          predict/record.cpp
+          predict/record.cpp predict/predicted_reward.cpp
   DEPS coadm_sim Threads::Threads nlohmann_json::nlohmann_json fmt::fmt)

@@ -290,10 +290,19 @@ Bundle ActorModel::to_bundle() const {
                          {"info", info}};
   Bundle b;
   b.kind = "actor";
+  auto floats = [](const std::vector<float>& v) {
+    std::string w(v.size() * sizeof(float), '\0');
+    std::memcpy(w.data(), v.data(), w.size());
+    return w;
+  };
+  if (predictor) {
+    meta["predictor"] = {{"shape", predict::to_json(predictor->model.shape())},
+                         {"scale", predict::to_json(predictor->scale)},
+                         {"embedding", predictor->embedding}};
+    b.sections["predictor"] = floats(predictor->model.parameters());
+  }
   b.sections["meta"] = meta.dump();
-  std::string w(params_.size() * sizeof(float), '\0');
-  std::memcpy(w.data(), params_.data(), w.size());
-  b.sections["weights"] = std::move(w);
+  b.sections["weights"] = floats(params_);
   return b;
 }
 
@@ -326,6 +335,25 @@ ActorModel ActorModel::from_bundle(const Bundle& b, const std::string& origin) {
     }
     std::memcpy(m.params_.data(), w.data(), w.size());
     m.pack();
+    if (meta.contains("predictor")) {
+      const nlohmann::json& pj = meta.at("predictor");
+      ActorPredictor p;
+      p.model = predict::PredictorModel(predict::predictor_shape_from_json(pj.at("shape"), origin));
+      p.scale = predict::graph_scale_from_json(pj.at("scale"), origin);
+      p.embedding = pj.at("embedding").get<bool>();
+      const std::string& pw = b.at("predictor", origin);
+      if (pw.size() != p.model.shape().parameter_count() * sizeof(float)) {
+        throw UserError(origin + ": predictor weights have " + std::to_string(pw.size() / sizeof(float)) +
+                        " floats, its shape needs " + std::to_string(p.model.shape().parameter_count()));
+      }
+      std::vector<float> flat(pw.size() / sizeof(float));
+      std::memcpy(flat.data(), pw.data(), pw.size());
+      p.model.set_parameters(flat);
+      if (p.embedding_dim() >= s.obs_dim || p.model.shape().graph.uavs < s.n_agents) {
+        throw UserError(origin + ": the predictor's embedding or node count does not fit the actor");
+      }
+      m.predictor = std::move(p);
+    }
     return m;
   } catch (const nlohmann::json::exception& e) {
     throw UserError(origin + ": malformed actor meta: " + e.what());
@@ -342,9 +370,9 @@ ActorPolicy::ActorPolicy(ActorModel model, bool stochastic, uint64_t seed)
 void ActorPolicy::configure(const sim::PolicySpec& spec) {
   sim::Policy::configure(spec);
   const ActorShape& s = model_.shape();
-  if (spec.obs_dim != s.obs_dim) {
+  if (spec.obs_dim != model_.world_obs_dim()) {
     throw UserError("coadm policy: the actor was trained on observations of " +
-                    std::to_string(s.obs_dim) + " floats, this world gives " +
+                    std::to_string(model_.world_obs_dim()) + " floats, this world gives " +
                     std::to_string(spec.obs_dim) + " (other sensor or neighbour settings)");
   }
   if (spec.n_uav > s.n_agents) {
@@ -357,11 +385,36 @@ void ActorPolicy::configure(const sim::PolicySpec& spec) {
   }
 }
 
+void ActorPolicy::reset(int uav, std::span<float> recurrent) {
+  sim::Policy::reset(uav, recurrent);
+  if (uav >= 0 && static_cast<size_t>(uav) < histories_.size()) histories_[static_cast<size_t>(uav)].reset();
+}
+
 void ActorPolicy::act(const sim::Observation& obs, std::span<float> recurrent,
                       std::span<float> action) {
   const int id = obs.view.uav;
-  model_.act(obs.features, std::span<const int>(&id, 1), recurrent, action,
-             stochastic_ ? &rng_ : nullptr);
+  std::span<const float> input = obs.features;
+  if (model_.predictor && model_.predictor->embedding) {
+    // This decision's graph frame joins the UAV's window; the self node's
+    // embedding completes the actor's input.
+    const ActorPredictor& p = *model_.predictor;
+    if (histories_.empty()) {
+      histories_.assign(static_cast<size_t>(model_.shape().n_agents),
+                        predict::GraphHistory(p.model.shape().graph, p.scale));
+      batch_.emplace(p.model.shape());
+    }
+    COADM_CHECK(id >= 0 && static_cast<size_t>(id) < histories_.size(), "coadm policy: UAV id");
+    predict::GraphHistory& h = histories_[static_cast<size_t>(id)];
+    h.push(obs.view);
+    batch_->clear();
+    batch_->add(h);
+    batch_->run(p.model);
+    const auto emb = batch_->embedding(0, id);
+    input_.assign(obs.features.begin(), obs.features.end());
+    input_.insert(input_.end(), emb.begin(), emb.end());
+    input = input_;
+  }
+  model_.act(input, std::span<const int>(&id, 1), recurrent, action, stochastic_ ? &rng_ : nullptr);
 }
 
 std::unique_ptr<sim::Policy> load_actor_policy(const std::string& path, sim::AirframeType airframe) {

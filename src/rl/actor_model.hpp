@@ -31,13 +31,23 @@
 //
 // File (actor.pt): a Bundle of kind "actor" with sections "meta" (JSON:
 // format, obs_dim, n_agents, hidden, action_dim, airframe, obs layout size,
-// normalizer, training info) and "weights" (float32 parameters).
+// normalizer, training info, and "predictor" when it carries one) and
+// "weights" (float32 parameters); an actor trained with the prediction
+// network also has "predictor" (its float32 parameters, rl/predict).
+//
+// With a predictor whose embedding feeds the actor, the actor's input is the
+// world's observation followed by the UAV's own node embedding (L floats)
+// from its window of graph frames (rl/predict): obs_dim = world obs + L.
+// ActorPolicy keeps each UAV's graph history and computes that embedding
+// itself (Eigen), so the harness and the onboard module use such a file
+// unchanged.
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -45,9 +55,20 @@
 #include "core/rng.hpp"
 #include "rl/bundle.hpp"
 #include "rl/normalizer.hpp"
+#include "rl/predict/graph.hpp"
+#include "rl/predict/predictor_model.hpp"
 #include "sim/policy.hpp"
 
 namespace coadm::rl {
+
+// The prediction network an actor was trained with (and, when embedding is
+// set, reads its input from).
+struct ActorPredictor {
+  predict::PredictorModel model;
+  predict::GraphScale scale;
+  bool embedding = true;  // the actor's input ends with the self node's embedding
+  int embedding_dim() const { return embedding ? model.shape().lstm_hidden : 0; }
+};
 
 struct ActorShape {
   int obs_dim = 0;
@@ -97,6 +118,11 @@ class ActorModel {
   std::string airframe;        // "multirotor" | "fixedwing"
   uint64_t version = 0;        // policy version (learner updates)
   nlohmann::json info;         // training facts (run, steps, ...)
+  std::optional<ActorPredictor> predictor;
+  // Floats of the world's observation the actor reads (obs_dim less the embedding).
+  int world_obs_dim() const {
+    return shape_.obs_dim - (predictor ? predictor->embedding_dim() : 0);
+  }
 
   Bundle to_bundle() const;
   static ActorModel from_bundle(const Bundle& b, const std::string& origin);
@@ -130,6 +156,7 @@ class ActorPolicy : public sim::Policy {
   std::string name() const override { return "coadm"; }
   void configure(const sim::PolicySpec& spec) override;
   int recurrent_size() const override { return model_.shape().hidden; }
+  void reset(int uav, std::span<float> recurrent) override;
   void act(const sim::Observation& obs, std::span<float> recurrent,
            std::span<float> action) override;
 
@@ -137,6 +164,10 @@ class ActorPolicy : public sim::Policy {
   ActorModel model_;
   bool stochastic_;
   Rng rng_;
+  // With an embedding predictor: each UAV's graph history, one window batch.
+  std::vector<predict::GraphHistory> histories_;
+  std::optional<predict::WindowBatch> batch_;
+  std::vector<float> input_;
 };
 
 // Loads an actor file for the given airframe; throws UserError when the file

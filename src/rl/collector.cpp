@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "rl/predict/record.hpp"
 
 namespace coadm::rl {
 
@@ -13,7 +14,8 @@ Collector::Collector(const sim::WorldConfig& world, const CollectorConfig& cfg,
       rng_(cfg.seed ^ 0x9e3779b97f4a7c15ull) {
   const sim::ObsLayout& ol = env_.world(0).layout();
   layout_.n = env_.n_uav();
-  layout_.obs_dim = env_.obs_dim();
+  const int L = cfg.predictor.on ? cfg.predictor.embedding_dim : 0;
+  layout_.obs_dim = env_.obs_dim() + L;
   layout_.state_dim = env_.state_dim();
   layout_.hidden = cfg.hidden;
   layout_.burn_in = cfg.burn_in;
@@ -30,6 +32,21 @@ Collector::Collector(const sim::WorldConfig& world, const CollectorConfig& cfg,
   alive_.assign(rows, 1.0f);
   final_alive_.assign(static_cast<size_t>(layout_.n), 0.0f);
   env_.reset();
+  if (cfg.predictor.on) {
+    COADM_CHECK(cfg.predictor.embedding_dim >= 0 && cfg.predictor.horizon >= 1, "collector predictor settings");
+    histories_.assign(rows, predict::GraphHistory(predict::graph_shape(world, cfg.predictor.window),
+                                                  predict::graph_scale(world)));
+    flights_.resize(rows);
+    flight_first_.assign(rows, 0);
+    batch_row_.assign(rows, -1);
+    embedding_.assign(rows * static_cast<size_t>(L), 0.0f);
+    obs_aug_.assign(rows * static_cast<size_t>(layout_.obs_dim), 0.0f);
+    final_obs_aug_.assign(rows * static_cast<size_t>(layout_.obs_dim), 0.0f);
+    goal_dist_.assign(rows, 0.0);
+    for (int m = 0; m < cfg.num_envs; ++m) {
+      for (int i = 0; i < layout_.n; ++i) push_frame(static_cast<size_t>(m * layout_.n + i), env_.world(m).observation(i).view);
+    }
+  }
   if (layout_.expert) {
     experts_.resize(static_cast<size_t>(cfg.num_envs));
     for (int m = 0; m < cfg.num_envs; ++m) {
@@ -104,12 +121,96 @@ bool Collector::refresh_policy(bool wait) {
     throw UserError("policy snapshot does not fit this edge's worlds (obs " +
                     std::to_string(m.shape().obs_dim) + " vs " + std::to_string(layout_.obs_dim) + ")");
   }
+  if (cfg_.predictor.on) {
+    const predict::GraphShape want = histories_.front().shape();
+    if (!m.predictor || m.predictor->model.shape().graph != want ||
+        m.predictor->model.shape().horizon != cfg_.predictor.horizon ||
+        m.predictor->embedding_dim() != cfg_.predictor.embedding_dim) {
+      throw UserError("policy snapshot does not carry the prediction network this edge was "
+                      "configured for (window, horizon, embedding)");
+    }
+    if (!batch_ || !(m.predictor->model.shape() == model_->predictor->model.shape())) {
+      batch_.emplace(m.predictor->model.shape());
+    }
+  }
   m.version = snap->version;
   model_ = std::make_unique<ActorModel>(std::move(m));
   return true;
 }
 
+void Collector::push_frame(size_t row, const sim::LocalView& view) {
+  predict::GraphHistory& h = histories_[row];
+  h.push(view);
+  flights_[row].push_back(h.latest());
+}
+
+void Collector::send_frames(size_t row, bool flight_over) {
+  std::vector<predict::GraphFrame>& f = flights_[row];
+  int& first = flight_first_[row];
+  const int H = cfg_.predictor.horizon, T = cfg_.predictor.window;
+  const int size = static_cast<int>(f.size());
+  if (size - H > first) {  // windows with a known target
+    if (flight_over) {
+      chunk_.graph_segments.push_back({std::move(f), first});
+    } else {
+      chunk_.graph_segments.push_back({f, first});
+    }
+  }
+  if (flight_over) {
+    f.clear();
+    first = 0;
+    return;
+  }
+  // Keep what the next windows need: their history and their targets' frames.
+  const int next = std::max(first, size - H);
+  const int keep_from = std::max(0, next - (T - 1));
+  f.erase(f.begin(), f.begin() + keep_from);
+  first = next - keep_from;
+}
+
+void Collector::end_flight(size_t row) {
+  send_frames(row, true);
+  histories_[row].reset();
+}
+
+void Collector::predict_all() {
+  const size_t rows = alive_.size();
+  const size_t L = static_cast<size_t>(cfg_.predictor.embedding_dim);
+  batch_->clear();
+  for (size_t r = 0; r < rows; ++r) {
+    batch_row_[r] = alive_[r] != 0.0f && histories_[r].frames() > 0 ? batch_->add(histories_[r]) : -1;
+  }
+  batch_->run(model_->predictor->model);
+  if (L > 0) {
+    const int n = layout_.n;
+    for (size_t r = 0; r < rows; ++r) {
+      float* e = embedding_.data() + r * L;
+      if (batch_row_[r] < 0) {
+        std::fill_n(e, L, 0.0f);
+        continue;
+      }
+      const auto emb = batch_->embedding(batch_row_[r], static_cast<int>(r % static_cast<size_t>(n)));
+      std::copy(emb.begin(), emb.end(), e);
+    }
+  }
+  predicted_ = true;
+}
+
+void Collector::augment_obs() {
+  const size_t rows = alive_.size(), od = static_cast<size_t>(env_.obs_dim()),
+               L = static_cast<size_t>(cfg_.predictor.embedding_dim), wide = od + L;
+  const auto obs = env_.obs();
+  for (size_t r = 0; r < rows; ++r) {
+    std::copy_n(obs.begin() + static_cast<std::ptrdiff_t>(r * od), od, obs_aug_.begin() + static_cast<std::ptrdiff_t>(r * wide));
+    std::copy_n(embedding_.begin() + static_cast<std::ptrdiff_t>(r * L), L,
+                obs_aug_.begin() + static_cast<std::ptrdiff_t>(r * wide + od));
+  }
+}
+
 bool Collector::flush() {
+  for (size_t r = 0; r < flights_.size(); ++r) {
+    if (!flights_[r].empty()) send_frames(r, false);
+  }
   chunk_.policy_version = policy_version();
   chunk_.env_steps = steps_in_chunk_ * env_.num_envs();  // world decisions
   const bool ok = sink_.push(std::move(chunk_));
@@ -127,12 +228,19 @@ bool Collector::step() {
   const int M = env_.num_envs(), n = layout_.n;
   const size_t od = static_cast<size_t>(layout_.obs_dim), sd = static_cast<size_t>(layout_.state_dim),
                H = static_cast<size_t>(layout_.hidden), A = sim::kActionDim;
+  const bool predictor = cfg_.predictor.on;
+  const bool wide = predictor && cfg_.predictor.embedding_dim > 0;
+  const bool reward_from_prediction = predictor && cfg_.predictor.reward != predict::RewardMode::kActual &&
+                                      cfg_.predictor.blend != 0.0;
+  if (predictor && !predicted_) predict_all();
+  if (wide) augment_obs();
+  const std::span<const float> obs = wide ? std::span<const float>(obs_aug_) : env_.obs();
   // Keep the GRU state before acting (stored with the item), then act.
   hidden_before_.assign(hidden_.begin(), hidden_.end());
   const int64_t k = cfg_.step0 + env_steps_;
   const bool demo = layout_.expert && k < cfg_.demo_steps;
   const bool random = !demo && k < cfg_.random_steps;
-  model_->act(env_.obs(), agents_, hidden_, action_, random || demo || !cfg_.sample ? nullptr : &rng_);
+  model_->act(obs, agents_, hidden_, action_, random || demo || !cfg_.sample ? nullptr : &rng_);
   if (layout_.expert) label_expert();
   if (demo) {
     std::copy(expert_.begin(), expert_.end(), action_.begin());
@@ -158,17 +266,86 @@ bool Collector::step() {
       if (alive_[r] == 0.0f) std::fill_n(action_.begin() + static_cast<std::ptrdiff_t>(r * A), A, 0.0f);
     }
     const auto mo = static_cast<size_t>(m);
-    builders_[mo].add_decision(env_.obs().subspan(mo * n * od, n * od), env_.state().subspan(mo * sd, sd),
+    builders_[mo].add_decision(obs.subspan(mo * n * od, n * od), env_.state().subspan(mo * sd, sd),
                                std::span<const float>(alive_).subspan(mo * n, static_cast<size_t>(n)),
                                std::span<const float>(hidden_before_).subspan(mo * n * H, n * H),
                                std::span<const float>(action_).subspan(mo * n * A, n * A), chunk_.items,
                                layout_.expert ? std::span<const float>(expert_).subspan(mo * n * A, n * A)
                                               : std::span<const float>());
   }
+  if (reward_from_prediction) {
+    for (int m = 0; m < M; ++m) {
+      const sim::World& w = env_.world(m);
+      for (int i = 0; i < n; ++i) {
+        goal_dist_[static_cast<size_t>(m * n + i)] = (w.final_goal(i) - w.state().pos[static_cast<size_t>(i)]).norm();
+      }
+    }
+  }
   env_.step(action_);
   ++env_steps_;
   ++steps_in_chunk_;
   const auto done = env_.done();
+  std::span<const float> reward = env_.reward();
+  std::span<const float> final_obs = env_.final_obs();
+  if (predictor) {
+    // Frames of the new state: a UAV still flying adds one to its flight; a
+    // flight that ended goes to the learner; a world that ended starts its
+    // next episode's histories. Then one batch through the predictor.
+    const size_t owd = static_cast<size_t>(env_.obs_dim()), L = static_cast<size_t>(cfg_.predictor.embedding_dim);
+    for (int m = 0; m < M; ++m) {
+      const auto mo = static_cast<size_t>(m);
+      const bool ended = env_.ended()[mo] != 0;
+      for (int i = 0; i < n; ++i) {
+        const size_t r = mo * n + static_cast<size_t>(i);
+        if (ended && wide) {
+          // A time-out bootstraps from the final observation: it carries the last embedding.
+          std::copy_n(env_.final_obs().begin() + static_cast<std::ptrdiff_t>(r * owd), owd,
+                      final_obs_aug_.begin() + static_cast<std::ptrdiff_t>(r * od));
+          std::copy_n(embedding_.begin() + static_cast<std::ptrdiff_t>(r * L), L,
+                      final_obs_aug_.begin() + static_cast<std::ptrdiff_t>(r * od + owd));
+        }
+        if (ended || done[r]) {
+          if (alive_[r] != 0.0f || !flights_[r].empty()) end_flight(r);
+        } else {
+          push_frame(r, env_.world(m).observation(i).view);
+        }
+      }
+      if (ended) {
+        for (int i = 0; i < n; ++i) push_frame(mo * n + static_cast<size_t>(i), env_.world(m).observation(i).view);
+      }
+    }
+    // Who flies the next decision (alive_ is restored after the outcomes).
+    std::vector<float>& next_alive = next_alive_;
+    next_alive.assign(alive_.size(), 0.0f);
+    for (int m = 0; m < M; ++m) {
+      const bool ended = env_.ended()[static_cast<size_t>(m)] != 0;
+      for (int i = 0; i < n; ++i) {
+        const size_t r = static_cast<size_t>(m * n + i);
+        next_alive[r] = ended || !done[r] ? 1.0f : 0.0f;
+      }
+    }
+    std::swap(alive_, next_alive);
+    predict_all();
+    std::swap(alive_, next_alive);
+    if (reward_from_prediction) {
+      reward_.assign(reward.begin(), reward.end());
+      const predict::GraphScale& scale = model_->predictor->scale;
+      for (int m = 0; m < M; ++m) {
+        if (env_.ended()[static_cast<size_t>(m)] != 0) continue;  // no frame after the last decision
+        const sim::World& w = env_.world(m);
+        for (int i = 0; i < n; ++i) {
+          const size_t r = static_cast<size_t>(m * n + i);
+          if (alive_[r] == 0.0f || done[r] || batch_row_[r] < 0) continue;
+          const double pred = predict::predicted_dense_reward(w, i, histories_[r].latest(),
+                                                              batch_->prediction(batch_row_[r]), scale,
+                                                              goal_dist_[r], cfg_.predictor.horizon);
+          reward_[r] += static_cast<float>(cfg_.predictor.blend * (pred - predict::actual_dense_reward(w, i)));
+        }
+      }
+      reward = reward_;
+    }
+    if (wide) final_obs = final_obs_aug_;
+  }
   for (int m = 0; m < M; ++m) {
     const auto mo = static_cast<size_t>(m);
     chunk_.uav_decisions += static_cast<int64_t>(
@@ -180,9 +357,9 @@ bool Collector::step() {
     // the episode with UAVs still flying: not terminal, it bootstraps.
     const bool terminal = all_stopped;
     for (int i = 0; i < n; ++i) final_alive_[static_cast<size_t>(i)] = done[mo * n + i] ? 0.0f : 1.0f;
-    builders_[mo].add_outcome(env_.reward().subspan(mo * n, static_cast<size_t>(n)),
+    builders_[mo].add_outcome(reward.subspan(mo * n, static_cast<size_t>(n)),
                               env_.danger().subspan(mo * n, static_cast<size_t>(n)), terminal, ended,
-                              ended ? env_.final_obs().subspan(mo * n * od, n * od) : std::span<const float>(),
+                              ended ? final_obs.subspan(mo * n * od, n * od) : std::span<const float>(),
                               ended ? env_.final_state().subspan(mo * sd, sd) : std::span<const float>(),
                               final_alive_, chunk_.items);
     if (ended && layout_.expert) reset_expert(m);

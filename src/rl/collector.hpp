@@ -9,11 +9,13 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "core/rng.hpp"
 #include "rl/actor_model.hpp"
+#include "rl/predict/predicted_reward.hpp"
 #include "rl/sequence.hpp"
 #include "rl/transport.hpp"
 #include "sim/vec_env.hpp"
@@ -34,6 +36,26 @@ namespace coadm::rl {
 // noise_decay_steps is 0; none during the uniform warm-up).
 // With an expert, every frame also records the expert's action on the same
 // local observation (rl/sequence.hpp, the behaviour-cloning target).
+//
+// With the prediction network (predictor.on): every flying UAV keeps its
+// window of graph frames (rl/predict/graph.hpp), one frame per decision from
+// its own view; the published actor file carries the predictor, which runs
+// for all UAVs of all worlds in one batch after every step. Its output
+//   - completes the observation with the UAV's own node embedding
+//     (embedding_dim > 0: the stored observation is world obs + embedding;
+//     a time-out's final observation carries the UAV's last embedding);
+//   - adjusts the reward of the decision just taken (reward mode predicted or
+//     blend, rl/predict/predicted_reward.hpp; a UAV's last decision of a
+//     flight keeps the world's reward: there is no frame after it);
+//   - and every UAV's new frames go to the learner with each chunk
+//     (GraphSegment pieces of its flight, rl/transport.hpp).
+struct CollectorPredictor {
+  bool on = false;
+  int window = 8, horizon = 1;
+  int embedding_dim = 0;  // L when the embedding feeds the actor, else 0
+  predict::RewardMode reward = predict::RewardMode::kPredicted;
+  double blend = 1.0;     // beta of the reward blend (1 for predicted, 0 for actual)
+};
 struct CollectorConfig {
   int num_envs = 8;
   int threads = 2;              // world stepping threads
@@ -52,6 +74,7 @@ struct CollectorConfig {
   std::function<std::unique_ptr<sim::Policy>()> make_expert;
   int hidden = 128;
   int burn_in = 4, length = 8;
+  CollectorPredictor predictor;
 };
 
 class Collector {
@@ -81,6 +104,13 @@ class Collector {
   bool flush();
   void label_expert();   // expert_ <- the expert's actions for every flying UAV
   void reset_expert(int env);
+  // Prediction network: frames of the worlds' current views, one batch
+  // through the predictor, the observations with embeddings.
+  void push_frame(size_t row, const sim::LocalView& view);
+  void send_frames(size_t row, bool flight_over);  // a GraphSegment into the chunk
+  void end_flight(size_t row);
+  void predict_all();
+  void augment_obs();
 
   CollectorConfig cfg_;
   ExperienceSink& sink_;
@@ -96,6 +126,16 @@ class Collector {
   std::vector<float> expert_, expert_rec_;             // (M x n x 4), (M x n x recurrent)
   std::vector<char> expert_episode_;                   // (M) episode drawn for the expert
   int expert_rec_size_ = 0;
+  // Prediction network (M x n rows, one per UAV of every world).
+  std::vector<predict::GraphHistory> histories_;
+  std::vector<std::vector<predict::GraphFrame>> flights_;  // each UAV's frames not yet all sent
+  std::vector<int> flight_first_;                           // first of them not yet a window start
+  std::vector<int> batch_row_;                              // row in batch_, -1 none
+  std::optional<predict::WindowBatch> batch_;
+  std::vector<float> embedding_;       // rows x L, the latest embedding of each UAV
+  std::vector<float> obs_aug_, final_obs_aug_, reward_, next_alive_;
+  std::vector<double> goal_dist_;      // each UAV's distance to its final goal slot before the step
+  bool predicted_ = false;             // batch_ holds the current frames' output
   ExperienceChunk chunk_;
   int64_t env_steps_ = 0,  // VecEnv steps (x num_envs world decisions)
           steps_in_chunk_ = 0, since_poll_ = 0;

@@ -55,6 +55,8 @@ void apply_preset(TrainConfig& c, Preset p) {
       c.demo_steps = std::min<int64_t>(c.demo_steps, 200);
       c.bc_pretrain_updates = std::min<int64_t>(c.bc_pretrain_updates, 5);
       c.net_update_rate = std::max(c.net_update_rate, 0.005);
+      c.predictor_buffer = std::min(c.predictor_buffer, 512);
+      c.predictor_batch = std::min(c.predictor_batch, 16);
       break;
   }
 }
@@ -143,6 +145,22 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
   m.get("dual_pool", c.dual_pool);
   m.get("credit_weight", c.credit_weight, NonNegative{});
   m.get("credit_rho", c.credit_rho, Positive{});
+  m.get("predictor", c.predictor);
+  m.get("predictor_window", c.predictor_window, Range{1, 64});
+  m.get("predictor_horizon", c.predictor_horizon, Range{1, 64});
+  m.get("predictor_gcn_hidden", c.predictor_gcn_hidden, Range{1, 1024});
+  m.get("predictor_lstm_hidden", c.predictor_lstm_hidden, Range{1, 1024});
+  m.get("predictor_learning_rate", c.predictor_learning_rate, Range{1e-7, 1.0});
+  m.get("predictor_buffer", c.predictor_buffer, Range{1, 1e7});
+  m.get("predictor_batch", c.predictor_batch, Range{1, 1e5});
+  m.get("predictor_every", c.predictor_every, Range{1, 1e6});
+  m.get("predictor_reward", c.predictor_reward);
+  if (c.predictor_reward != "predicted" && c.predictor_reward != "actual" && c.predictor_reward != "blend") {
+    throw ConfigError(file, "predictor_reward", c.predictor_reward,
+                      "expected predicted (the paper), actual or blend");
+  }
+  m.get("predictor_reward_blend", c.predictor_reward_blend, Range{0.0, 1.0});
+  m.get("predictor_embedding", c.predictor_embedding);
   m.get("save_replay", c.save_replay);
   m.get("max_minutes", c.max_minutes, NonNegative{});
   m.get("airframe", c.airframe);
@@ -167,7 +185,7 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
 }
 
 const std::vector<std::string>& ablation_parts() {
-  static const std::vector<std::string> parts = {"credit", "dual-pool"};
+  static const std::vector<std::string> parts = {"predictor", "credit", "dual-pool"};
   return parts;
 }
 
@@ -180,6 +198,7 @@ void apply_ablation(TrainConfig& c, const std::vector<std::string>& parts) {
     if (std::find(c.ablated.begin(), c.ablated.end(), p) != c.ablated.end()) {
       throw UserError(fmt::format("--ablate: '{}' named twice", p));
     }
+    if (p == "predictor") c.predictor = false;
     if (p == "credit") c.credit_weight = 0.0;
     if (p == "dual-pool") c.dual_pool = false;
     c.ablated.push_back(p);

@@ -74,6 +74,22 @@ struct TrainConfig {
                                    // TD loss on each utility Q_n with its allocated reward r_n
                                    // (0: off, the ablation)
   double credit_rho = 2.0;         // rho of the allocation: weight of |r_n - R_n| (rl/credit)
+  // Environment-information prediction network (section 5, rl/predict): per
+  // UAV a graph of what it senses and hears, a window of predictor_window
+  // frames, GCN + LSTM, trained online beside the actor-critic.
+  bool predictor = false;
+  int predictor_window = 8;            // T frames
+  int predictor_horizon = 1;           // H: decisions ahead it predicts
+  int predictor_gcn_hidden = 32;       // G
+  int predictor_lstm_hidden = 32;      // L: the node embedding size
+  double predictor_learning_rate = 1e-3;
+  int predictor_buffer = 8192;         // windows kept for its training (FIFO)
+  int predictor_batch = 32;            // windows per step
+  int predictor_every = 1;             // learner updates per predictor step
+  std::string predictor_reward = "predicted";  // predicted (the paper) | actual | blend
+  double predictor_reward_blend = 0.5; // beta of blend (rl/predict/predicted_reward.hpp)
+  bool predictor_embedding = true;     // the self node's embedding extends the actor's and
+                                       // the critics' observation
   bool save_replay = false;        // keep the experience pool in checkpoints (large:
                                    // capacity x sequence floats)
   double max_minutes = 0;          // wall-clock budget (0: none)
@@ -108,9 +124,9 @@ struct TrainConfig {
 TrainConfig load_train_config(const std::string& file, Preset preset = Preset::kPaper);
 void apply_preset(TrainConfig& c, Preset p);
 // The parts of COADM an ablation can turn off (`coadm train --ablate`):
+//   predictor  no prediction network (predictor = false: world rewards, no embedding)
 //   credit     hybrid credit allocation: credit_weight = 0 (global TD loss only)
 //   dual-pool  one prioritized pool instead of the safe and danger pools (dual_pool = false)
-// (the prediction network joins this list when the learner trains it).
 const std::vector<std::string>& ablation_parts();
 // Turns the named parts off (each at most once); throws UserError naming an
 // unknown part and the known ones.

@@ -19,10 +19,21 @@
 #include <string>
 #include <vector>
 
+#include "rl/predict/graph.hpp"
 #include "rl/sequence.hpp"
 #include "sim/vec_env.hpp"
 
 namespace coadm::rl {
+
+// A piece of one UAV's flight for the prediction network: consecutive graph
+// frames (one per decision, oldest first); windows start at frames[first]
+// (the frames before it are their history, already sent as window starts of
+// the previous piece). A flight's pieces together give every frame that has
+// a frame `horizon` decisions later exactly one window.
+struct GraphSegment {
+  std::vector<predict::GraphFrame> frames;
+  int first = 0;
+};
 
 // What an edge sends: finished items plus the facts needed for logging.
 struct ExperienceChunk {
@@ -34,6 +45,9 @@ struct ExperienceChunk {
   std::vector<sim::EpisodeSummary> episodes;  // episodes finished since the previous chunk
   std::vector<char> by_expert;  // per episode: the expert flew some of its decisions
                                 // (demonstrations or DAgger mixing; empty without an expert)
+  // With the prediction network: its training data (rl/predict/online.hpp),
+  // every UAV's graph frames since the previous chunk (see GraphSegment).
+  std::vector<GraphSegment> graph_segments;
 };
 
 // A published actor: an actor file's bytes (rl/actor_model.hpp) and its version.

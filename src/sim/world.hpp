@@ -149,6 +149,9 @@ class World {
   // UAVs not crashed (removed ones at their goal slot).
   Eigen::Vector3d slot(int uav) const;
   Eigen::Vector3d swarm_centre() const;
+  // UAV i takes part in collisions, communication and the others' rewards
+  // (flying, or done and held at its goal).
+  bool uav_present(int i) const;
 
   // Numerical blow-ups over the world's lifetime (state().numerical_failures
   // counts this episode's). A blow-up is a UAV whose state became non-finite
@@ -187,7 +190,6 @@ class World {
   void sense(int i, bool advance_waypoint);  // advance: at a decision (not at reset)
   void compute_rewards();
   void write_global_state();
-  bool uav_present(int i) const;  // takes part in collisions and communication
   bool diverged(int i) const;     // non-finite or runaway state
   void numerical_failure(int i, const Eigen::Vector3d& last_pos);
   int sanitize_outputs();  // non-finite output values replaced by 0

@@ -17,6 +17,7 @@
 
 #include "core/error.hpp"
 #include "core/files.hpp"
+#include "rl/predict/record.hpp"
 #include "sim/config.hpp"
 #include "sim/rollout.hpp"
 #include "sim/world.hpp"
@@ -166,6 +167,52 @@ TEST(ActorModel, FileRoundTripGivesIdenticalActions) {
   ASSERT_EQ(actions[0].size(), actions[1].size());
   ASSERT_GT(actions[0].size(), 0u);
   EXPECT_EQ(actions[0], actions[1]);
+}
+
+// An actor trained with the prediction network carries it in its file; the
+// policy computes the embedding itself, and the reloaded file decides the
+// same, bit for bit. A predictor section of the wrong size is refused.
+TEST(ActorModel, ThePredictorTravelsInTheActorFile) {
+  const sim::WorldConfig w = sim::resolve_world_config("multirotor", "forest", 10);
+  sim::World world(w, 3);
+  predict::PredictorShape ps = predict::predictor_shape(w, 4);
+  ps.gcn_hidden = ps.lstm_hidden = 8;
+  ActorModel m = random_model(ActorShape{world.layout().size + 8, 7, 16, 4}, 4);
+  m.predictor = ActorPredictor{predict::PredictorModel(ps), predict::graph_scale(w), true};
+  Rng rng(6);
+  std::vector<float> p(ps.parameter_count());
+  for (float& x : p) x = static_cast<float>(rng.normal() * 0.3);
+  m.predictor->model.set_parameters(p);
+  m.save(tmp("pred.pt"));
+  const ActorModel back = ActorModel::load(tmp("pred.pt"));
+  ASSERT_TRUE(back.predictor.has_value());
+  EXPECT_EQ(back.predictor->model.shape(), ps);
+  EXPECT_EQ(back.predictor->model.parameters(), p);
+  EXPECT_DOUBLE_EQ(back.predictor->scale.position_m, m.predictor->scale.position_m);
+  EXPECT_EQ(back.world_obs_dim(), world.layout().size);
+  std::vector<std::vector<float>> actions[3];
+  ActorModel blind = m;  // the same actor with a zeroed embedding input would decide otherwise
+  blind.predictor->model.set_parameters(std::vector<float>(p.size(), 0.0f));
+  int k = 0;
+  for (const ActorModel* model : std::initializer_list<const ActorModel*>{&m, &back, &blind}) {
+    world.reset(11);
+    ActorPolicy pol(*model);
+    pol.configure(world.policy_spec());
+    sim::rollout(world, pol, 20, [&](const sim::World& wn) { actions[k].push_back(wn.state().action); });
+    ++k;
+  }
+  ASSERT_GT(actions[0].size(), 5u);
+  EXPECT_EQ(actions[0], actions[1]);
+  EXPECT_NE(actions[0], actions[2]);
+  // A file whose predictor weights do not fit its meta.
+  Bundle b = m.to_bundle();
+  b.sections["predictor"].resize(b.sections["predictor"].size() - 4);
+  try {
+    ActorModel::from_bundle(b, "short.pt");
+    FAIL() << "a short predictor loaded";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("predictor weights"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ActorModel, BadFilesAreRejectedWithTheirName) {

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <memory>
 
+#include "rl/predict/record.hpp"
 #include "sim/config.hpp"
 #include "sim/scripted.hpp"
 
@@ -179,6 +180,181 @@ TEST(Collector, TheExpertShareDecaysLinearly) {
   EXPECT_DOUBLE_EQ(collector.expert_share_at(50), 0.3);
   EXPECT_DOUBLE_EQ(collector.expert_share_at(100), 0.0);
   EXPECT_DOUBLE_EQ(collector.expert_share_at(1000), 0.0);
+}
+
+}  // namespace coadm::rl
+
+// ---- The prediction network at the edge ------------------------------------
+
+namespace coadm::rl {
+
+namespace {
+
+constexpr int kEmbedding = 8;
+
+// A random actor carrying a random predictor whose embedding extends the input.
+ActorModel actor_with_predictor(const sim::WorldConfig& world, bool embedding) {
+  predict::PredictorShape ps = predict::predictor_shape(world, 4);
+  ps.gcn_hidden = 8;
+  ps.lstm_hidden = kEmbedding;
+  ActorPredictor p{predict::PredictorModel(ps), predict::graph_scale(world), embedding};
+  Rng rng(9);
+  std::vector<float> w(ps.parameter_count());
+  for (float& x : w) x = static_cast<float>(rng.normal() * 0.4);
+  p.model.set_parameters(w);
+  const int obs = sim::World(world, 1).layout().size + (embedding ? kEmbedding : 0);
+  ActorModel m = random_actor(obs);
+  m.predictor = std::move(p);
+  return m;
+}
+
+CollectorConfig predictor_config(predict::RewardMode reward, bool embedding) {
+  CollectorConfig cc = small_config(4);
+  cc.num_envs = 1;
+  cc.sample = false;  // deterministic behaviour: the actor's own decisions
+  cc.predictor.on = true;
+  cc.predictor.window = 4;
+  cc.predictor.embedding_dim = embedding ? kEmbedding : 0;
+  cc.predictor.reward = reward;
+  cc.predictor.blend = reward == predict::RewardMode::kActual ? 0.0 : 1.0;
+  return cc;
+}
+
+struct Flight {
+  std::vector<std::vector<float>> actions, obs, rewards;  // per decision, world 0
+  std::vector<ExperienceChunk> chunks;
+};
+
+// Flies `steps` decisions; the loss frames of the items, in decision order.
+Flight fly(const CollectorConfig& cc, const ActorModel& actor, int steps) {
+  const sim::WorldConfig world = short_world();
+  InProcessTransport transport(1 << 20);
+  Collector collector(world, cc, transport, transport);
+  EXPECT_EQ(collector.layout().obs_dim, actor.shape().obs_dim);
+  transport.publish({1, actor.to_bundle().serialize()});
+  for (int s = 0; s < steps; ++s) EXPECT_TRUE(collector.step());
+  transport.close();
+  Flight f;
+  const SequenceLayout& L = collector.layout();
+  const size_t n = static_cast<size_t>(L.n), od = static_cast<size_t>(L.obs_dim), A = 4;
+  while (auto chunk = transport.pop(std::chrono::milliseconds(0))) {
+    const SequenceItems& it = chunk->items;
+    for (size_t k = 0; k < it.count; ++k) {
+      const float* item = it.payload.data() + k * L.size();
+      for (int fr_i = L.burn_in; fr_i < L.burn_in + L.length; ++fr_i) {
+        const float* fr = item + L.frame_begin(fr_i);
+        if (fr[L.step_ok_off()] == 0.0f) continue;
+        f.actions.emplace_back(fr + L.action_off(), fr + L.action_off() + n * A);
+        f.obs.emplace_back(fr + L.obs_off(), fr + L.obs_off() + n * od);
+        f.rewards.emplace_back(fr + L.reward_off(), fr + L.reward_off() + n);
+      }
+    }
+    f.chunks.push_back(std::move(*chunk));
+  }
+  return f;
+}
+
+}  // namespace
+
+// The edge's batched predictor and actor decide exactly what the deployed
+// actor file decides, UAV by UAV, through ActorPolicy (the path of the
+// evaluation harness and the onboard module): the same actions on the same
+// world, and the stored observation ends with a non-zero embedding.
+TEST(Collector, WithThePredictorTheEdgeDecidesAsTheDeployedActor) {
+  const sim::WorldConfig world = short_world();
+  const ActorModel actor = actor_with_predictor(world, true);
+  // 12 steps: the first episode (10 decisions) has ended and its items are out.
+  const Flight f = fly(predictor_config(predict::RewardMode::kActual, true), actor, 12);
+  ASSERT_GE(f.actions.size(), 8u);
+
+  sim::World w(world, 4);  // the collector's world 0 (VecEnv seeds seed + m)
+  w.reset();
+  ActorModel loaded = ActorModel::from_bundle(Bundle::parse(actor.to_bundle().serialize(), "test"), "test");
+  ASSERT_TRUE(loaded.predictor.has_value());
+  ActorPolicy policy(std::move(loaded));
+  policy.configure(w.policy_spec());
+  const int n = w.n_uav();
+  std::vector<float> rec(static_cast<size_t>(n * policy.recurrent_size())), act(static_cast<size_t>(n * 4));
+  for (int i = 0; i < n; ++i) {
+    policy.reset(i, std::span<float>(rec).subspan(static_cast<size_t>(i * policy.recurrent_size()),
+                                                  static_cast<size_t>(policy.recurrent_size())));
+  }
+  const size_t od = static_cast<size_t>(actor.shape().obs_dim), wod = od - kEmbedding;
+  double embedding_norm = 0;
+  for (int t = 0; t < 8; ++t) {
+    for (int i = 0; i < n; ++i) {
+      if (w.state().status[static_cast<size_t>(i)] != sim::UavStatus::kFlying) continue;
+      const sim::Observation o = w.observation(i);
+      std::span<float> a(act.data() + i * 4, 4);
+      policy.act(o, std::span<float>(rec).subspan(static_cast<size_t>(i * policy.recurrent_size()),
+                                                  static_cast<size_t>(policy.recurrent_size())), a);
+      for (size_t d = 0; d < 4; ++d) {
+        ASSERT_NEAR(a[d], f.actions[static_cast<size_t>(t)][static_cast<size_t>(i) * 4 + d], 1e-4)
+            << "decision " << t << " UAV " << i;
+      }
+      for (size_t d = 0; d < wod; ++d) {
+        ASSERT_EQ(o.features[d], f.obs[static_cast<size_t>(t)][static_cast<size_t>(i) * od + d]);
+      }
+      for (size_t d = wod; d < od; ++d) {
+        embedding_norm += std::abs(f.obs[static_cast<size_t>(t)][static_cast<size_t>(i) * od + d]);
+      }
+    }
+    w.step(act);
+  }
+  EXPECT_GT(embedding_norm, 1e-3);
+}
+
+// Every UAV's frames reach the learner in pieces of consecutive frames of
+// its own graph; across the pieces of a flight each frame with a later frame
+// starts exactly one window (no gap, no repeat at the seams). The predicted
+// reward changes the rewards of the same decisions and nothing else.
+TEST(Collector, PredictorFlightsAndPredictedRewards) {
+  const sim::WorldConfig world = short_world();
+  const ActorModel actor = actor_with_predictor(world, false);
+  const CollectorConfig cc = predictor_config(predict::RewardMode::kActual, false);
+  const Flight actual = fly(cc, actor, 40);
+  const Flight predicted = fly(predictor_config(predict::RewardMode::kPredicted, false), actor, 40);
+  const double dt = world.episode.decision_dt_s;
+  std::vector<double> last_start(7, -1.0);  // per UAV: time of its last window start
+  int windows = 0, flights = 0;
+  for (const ExperienceChunk& c : actual.chunks) {
+    for (const GraphSegment& g : c.graph_segments) {
+      const auto& fr = g.frames;
+      ASSERT_LT(g.first + cc.predictor.horizon, static_cast<int>(fr.size()));
+      ASSERT_LE(g.first, cc.predictor.window - 1);  // only the history the windows need
+      int self = -1;
+      for (int q = 0; q < 7; ++q) {
+        if (fr[0].x[static_cast<size_t>(q * predict::NodeFeature::kSize + predict::NodeFeature::kType)] == 1.0f) self = q;
+      }
+      ASSERT_GE(self, 0);
+      for (size_t k = 1; k < fr.size(); ++k) {
+        ASSERT_NEAR(fr[k].time_s - fr[k - 1].time_s, dt, 1e-9);
+        ASSERT_EQ(fr[k].mask[static_cast<size_t>(self)], 1.0f);  // the UAV itself is always there
+        ASSERT_EQ(fr[k].ids[static_cast<size_t>(self)], self);
+      }
+      const double start = fr[static_cast<size_t>(g.first)].time_s;
+      const bool new_flight = g.first == 0 && fr[0].time_s < 1e-9;
+      if (new_flight) ++flights;
+      else EXPECT_NEAR(start, last_start[static_cast<size_t>(self)] + dt, 1e-9) << "seam of UAV " << self;
+      const int here = static_cast<int>(fr.size()) - cc.predictor.horizon - g.first;
+      windows += here;
+      last_start[static_cast<size_t>(self)] = start + (here - 1) * dt;
+    }
+  }
+  EXPECT_GE(flights, 7 * 3);  // 40 decisions of 10-decision episodes
+  EXPECT_GT(windows, 7 * 30);
+  ASSERT_EQ(actual.actions, predicted.actions);  // rewards do not change behaviour
+  ASSERT_EQ(actual.rewards.size(), predicted.rewards.size());
+  int changed = 0, total = 0;
+  for (size_t t = 0; t < actual.rewards.size(); ++t) {
+    for (size_t i = 0; i < actual.rewards[t].size(); ++i) {
+      ASSERT_TRUE(std::isfinite(predicted.rewards[t][i]));
+      if (actual.rewards[t][i] == 0.0f) continue;  // not flying
+      ++total;
+      changed += std::abs(actual.rewards[t][i] - predicted.rewards[t][i]) > 1e-6f;
+    }
+  }
+  EXPECT_GT(changed, total / 2) << changed << " of " << total;
 }
 
 }  // namespace coadm::rl

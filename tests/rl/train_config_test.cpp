@@ -75,6 +75,9 @@ TEST(TrainConfig, ErrorsNameKeyAndValue) {
   EXPECT_NE(error("expert: pico\nexpert_share: 1.5\n").find("key 'expert_share' = '1.5'"),
             std::string::npos);
   EXPECT_NE(error("expert_share: 0.2\n").find("need an expert planner"), std::string::npos);
+  EXPECT_NE(error("predictor_reward: later\n").find("key 'predictor_reward' = 'later'"), std::string::npos);
+  EXPECT_NE(error("predictor_window: 0\n").find("key 'predictor_window' = '0'"), std::string::npos);
+  EXPECT_NE(error("predictor_reward_blend: 2\n").find("key 'predictor_reward_blend' = '2'"), std::string::npos);
   TrainConfig t;
   t.agent_num = 5;
   t.source = "t.yaml";
@@ -99,7 +102,15 @@ TEST(TrainConfig, AblationTurnsThePartsOffAndNamesUnknownOnes) {
   EXPECT_TRUE(c.dual_pool);
   apply_ablation(c, {"dual-pool"});
   EXPECT_FALSE(c.dual_pool);
-  EXPECT_EQ(c.ablated, (std::vector<std::string>{"credit", "dual-pool"}));
+  c.predictor = true;
+  apply_ablation(c, {"predictor"});
+  EXPECT_FALSE(c.predictor);
+  EXPECT_EQ(c.ablated, (std::vector<std::string>{"credit", "dual-pool", "predictor"}));
+  // The full configurations train the prediction network; the ablation removes it.
+  const TrainConfig full = load_train_config(
+      std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-multirotor.yaml", Preset::kDemo);
+  EXPECT_TRUE(full.predictor);
+  EXPECT_EQ(full.predictor_reward, "predicted");
   TrainConfig d;
   try {
     apply_ablation(d, {"bogus"});

@@ -22,6 +22,9 @@
 #include "rl/bundle.hpp"
 #include "rl/collector.hpp"
 #include "rl/learn/learner.hpp"
+#include "rl/predict/online.hpp"
+#include "rl/predict/predicted_reward.hpp"
+#include "rl/predict/record.hpp"
 #include "rl/replay/dual_replay.hpp"
 #include "rl/transport.hpp"
 #include "sim/rollout.hpp"
@@ -45,7 +48,7 @@ const char* kLogHeader =
     "wall_s,env_steps,episodes,updates,skipped,steps_per_s,updates_per_s,success_rate,"
     "return_mean,crash_rate,critic_loss,actor_loss,alpha_loss,alpha,entropy,q_mean,td_mean,"
     "replay_safe,replay_danger,policy_lag,bc_loss,bc_weight,local_loss,credit_spread,blowups,"
-    "dropped_items";
+    "dropped_items,predictor_loss,predictor_cv_loss,predictor_windows";
 const char* kEvalHeader =
     "wall_s,env_steps,episodes,updates,eval_episodes,success_rate,uav_done_rate,crash_rate,"
     "return_mean,completion_time_s,vssim,extra_distance_m,curvature_inv_m";
@@ -54,7 +57,7 @@ SequenceLayout make_layout(const TrainConfig& c, const sim::WorldConfig& world) 
   sim::World w(world, 1);
   SequenceLayout L;
   L.n = w.n_uav();
-  L.obs_dim = w.layout().size;
+  L.obs_dim = w.layout().size + (c.predictor && c.predictor_embedding ? c.predictor_lstm_hidden : 0);
   L.state_dim = w.layout().global_size;
   L.hidden = c.rnn_hidden_dim;
   L.burn_in = c.burn_in;
@@ -159,7 +162,17 @@ class Job {
         learner_(learner_config(), layout_),
         obs_norm_(static_cast<size_t>(layout_.obs_dim)),
         state_norm_(static_cast<size_t>(layout_.state_dim)),
-        sequences_(std::max(1, cfg_.batch_size / cfg_.sequence_length)) {}
+        sequences_(std::max(1, cfg_.batch_size / cfg_.sequence_length)) {
+    if (cfg_.predictor) {
+      predict::PredictorShape shape =
+          predict::predictor_shape(run.world, cfg_.predictor_window, cfg_.predictor_horizon);
+      shape.gcn_hidden = cfg_.predictor_gcn_hidden;
+      shape.lstm_hidden = cfg_.predictor_lstm_hidden;
+      predictor_ = std::make_unique<predict::OnlinePredictor>(
+          shape, predict::graph_scale(run.world), cfg_.predictor_learning_rate,
+          static_cast<size_t>(cfg_.predictor_buffer), cfg_.seed + 29);
+    }
+  }
 
   TrainSummary run();
 
@@ -202,6 +215,11 @@ class Job {
     m.version = learner_.updates();
     m.info = {{"env_steps", c_.env_steps}, {"episodes", c_.episodes}, {"updates", learner_.updates()},
               {"scenario", cfg_.scenario}, {"config", cfg_.source}};
+    if (predictor_) {
+      m.predictor = ActorPredictor{predictor_->model(), predictor_->scale(), cfg_.predictor_embedding};
+      m.info["predictor_steps"] = predictor_->steps();
+      m.info["predictor_reward"] = cfg_.predictor_reward;
+    }
     return m;
   }
   void publish() {
@@ -258,6 +276,12 @@ class Job {
   int64_t blowups_ = 0, dropped_items_ = 0;  // numerical blow-ups in worlds; non-finite items
   double bc_acc_ = 0, local_acc_ = 0, spread_acc_ = 0;
   double loss_acc_[7] = {0, 0, 0, 0, 0, 0, 0};
+  // The prediction network (null when off) and its loss since the last log row.
+  std::unique_ptr<predict::OnlinePredictor> predictor_;
+  Rng predictor_rng_{cfg_.seed + 31};
+  predict::PredictorStep last_predictor_{std::nan(""), std::nan("")};
+  double pred_acc_ = 0, pred_cv_acc_ = 0;
+  int pred_n_ = 0;
   int loss_n_ = 0;
   std::vector<float> batch_, td_;
   TrainSummary summary_;
@@ -293,6 +317,9 @@ void Job::ingest(ExperienceChunk&& chunk) {
                    it.danger[k] != 0);
   }
   c_.collected += it.loss_frames;
+  if (predictor_) {
+    for (const GraphSegment& g : chunk.graph_segments) predictor_->add_episode(g.frames, g.first);
+  }
   for (size_t j = 0; j < chunk.episodes.size(); ++j) {
     const sim::EpisodeSummary& e = chunk.episodes[j];
     ++c_.episodes;
@@ -329,6 +356,14 @@ void Job::learn_once() {
     spread_acc_ += last_.credit_spread;
     ++loss_n_;
   }
+  if (predictor_ && learner_.updates() % static_cast<uint64_t>(cfg_.predictor_every) == 0) {
+    last_predictor_ = predictor_->update(cfg_.predictor_batch, predictor_rng_);
+    if (std::isfinite(last_predictor_.loss)) {
+      pred_acc_ += last_predictor_.loss;
+      pred_cv_acc_ += last_predictor_.constant_velocity_loss;
+      ++pred_n_;
+    }
+  }
   if (learner_.updates() % static_cast<uint64_t>(cfg_.publish_every) == 0) publish();
 }
 
@@ -337,15 +372,19 @@ void Job::write_log_row(double wall_s, double steps_rate, double upd_rate) {
   double m[7];
   for (int k = 0; k < 7; ++k) m[k] = loss_n_ ? loss_acc_[k] / loss_n_ : std::nan("");
   std::ofstream f(dir_ / "train_log.csv", std::ios::app);
-  f << fmt::format("{:.2f},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", wall_s,
+  f << fmt::format("{:.2f},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", wall_s,
                    c_.env_steps, c_.episodes, learner_.updates(), learner_.skipped(), num(steps_rate),
                    num(upd_rate), num(recent[0]), num(recent[1]), num(recent[2]), num(m[0]), num(m[1]),
                    num(m[2]), num(m[3]), num(m[4]), num(m[5]), num(m[6]),
                    replay_.pool(PoolId::kSafe).size(), replay_.pool(PoolId::kDanger).size(),
                    learner_.updates() - collected_version_, num(loss_n_ ? bc_acc_ / loss_n_ : std::nan("")),
                    num(last_options_.bc_weight), num(loss_n_ ? local_acc_ / loss_n_ : std::nan("")),
-                   num(loss_n_ ? spread_acc_ / loss_n_ : std::nan("")), blowups_, dropped_items_);
-  bc_acc_ = local_acc_ = spread_acc_ = 0;
+                   num(loss_n_ ? spread_acc_ / loss_n_ : std::nan("")), blowups_, dropped_items_,
+                   num(pred_n_ ? pred_acc_ / pred_n_ : std::nan("")),
+                   num(pred_n_ ? pred_cv_acc_ / pred_n_ : std::nan("")),
+                   predictor_ ? predictor_->samples().count : 0);
+  bc_acc_ = local_acc_ = spread_acc_ = pred_acc_ = pred_cv_acc_ = 0;
+  pred_n_ = 0;
   for (double& a : loss_acc_) a = 0;
   loss_n_ = 0;
 }
@@ -392,6 +431,13 @@ void Job::write_checkpoint() {
   b.kind = "checkpoint";
   b.sections["meta"] = meta.dump();
   b.sections["learner"] = learner_.save();
+  if (predictor_) {
+    std::ostringstream p;
+    predictor_->save(p);
+    b.sections["predictor"] = p.str();
+    meta["predictor"] = predict::to_json(predictor_->shape());
+    b.sections["meta"] = meta.dump();
+  }
   if (cfg_.save_replay) b.sections["replay"] = replay_.save();
   b.write(dir_ / "checkpoint.bin");
 }
@@ -440,6 +486,21 @@ void Job::load_checkpoint() {
   obs_norm_ = RunningNormalizer::from_json(meta.at("obs_normalizer"), static_cast<size_t>(layout_.obs_dim));
   state_norm_ = RunningNormalizer::from_json(meta.at("state_normalizer"), static_cast<size_t>(layout_.state_dim));
   learner_.load(b.at("learner", origin), origin);
+  const nlohmann::json have_predictor = meta.value("predictor", nlohmann::json());
+  const nlohmann::json want_predictor = predictor_ ? predict::to_json(predictor_->shape()) : nlohmann::json();
+  if (have_predictor != want_predictor) {
+    throw UserError(fmt::format("{}: checkpoint has predictor = {}, this run has {} (turn predictor "
+                                "on or off, or change its sizes, in a new run)",
+                                origin, have_predictor.dump(), want_predictor.dump()));
+  }
+  if (predictor_) {
+    std::istringstream p(b.at("predictor", origin));
+    try {
+      predictor_->load(p);
+    } catch (const UserError& e) {
+      throw UserError(origin + ": " + e.what());
+    }
+  }
   if (b.has("replay")) replay_.load(b.at("replay", origin), origin);
 }
 
@@ -485,6 +546,16 @@ TrainSummary Job::run() {
                              {"team_reward", cfg_.team_reward},
                              {"credit_weight", cfg_.credit_weight}, {"credit_rho", cfg_.credit_rho}, {"reward_scale", cfg_.reward_scale},
                              {"learning_starts", cfg_.learning_starts},
+                             {"predictor", cfg_.predictor},
+                             {"predictor_settings",
+                              {{"window", cfg_.predictor_window}, {"horizon", cfg_.predictor_horizon},
+                               {"gcn_hidden", cfg_.predictor_gcn_hidden},
+                               {"lstm_hidden", cfg_.predictor_lstm_hidden},
+                               {"learning_rate", cfg_.predictor_learning_rate},
+                               {"buffer", cfg_.predictor_buffer}, {"batch", cfg_.predictor_batch},
+                               {"every", cfg_.predictor_every}, {"reward", cfg_.predictor_reward},
+                               {"reward_blend", cfg_.predictor_reward_blend},
+                               {"embedding", cfg_.predictor_embedding}}},
                              {"net_update_rate", cfg_.net_update_rate}};
   write_text_atomic(dir_ / "run.json", run_json.dump(2) + "\n");
 
@@ -514,6 +585,16 @@ TrainSummary Job::run() {
   cc.hidden = cfg_.rnn_hidden_dim;
   cc.burn_in = cfg_.burn_in;
   cc.length = cfg_.sequence_length;
+  if (cfg_.predictor) {
+    cc.predictor.on = true;
+    cc.predictor.window = cfg_.predictor_window;
+    cc.predictor.horizon = cfg_.predictor_horizon;
+    cc.predictor.embedding_dim = cfg_.predictor_embedding ? cfg_.predictor_lstm_hidden : 0;
+    cc.predictor.reward = predict::reward_mode_from_string(cfg_.predictor_reward);
+    cc.predictor.blend = cc.predictor.reward == predict::RewardMode::kPredicted ? 1.0
+                         : cc.predictor.reward == predict::RewardMode::kBlend ? cfg_.predictor_reward_blend
+                                                                              : 0.0;
+  }
   // The collector thread's failure, handed to this thread under a lock.
   struct Failure {
     std::mutex mu;
@@ -600,7 +681,7 @@ TrainSummary Job::run() {
         progress.update(by_time ? static_cast<uint64_t>(w - wall0)
                                 : static_cast<uint64_t>(std::max<int64_t>(0, c_.env_steps - start_steps)),
                         fmt::format("{}upd {} ({:.1f}/s)  ep {}  succ {}  ret {}  "
-                                    "Lq {:.3g}  Lpi {:.3g}  alpha {:.3f}{}{}",
+                                    "Lq {:.3g}  Lpi {:.3g}  alpha {:.3f}{}{}{}",
                                     by_time ? fmt::format("steps {} ({:.0f}/s)  ", c_.env_steps,
                                                           static_cast<double>(c_.env_steps - start_steps) /
                                                               std::max(1e-3, session_s))
@@ -615,6 +696,10 @@ TrainSummary Job::run() {
                                     layout_.expert ? fmt::format("  bc {:.3g}{}", last_.bc_loss,
                                                                  last_options_.bc_only ? " (warm start)" : "")
                                                    : "",
+                                    predictor_ && std::isfinite(last_predictor_.loss)
+                                        ? fmt::format("  pred {:.3g} (cv {:.3g})", last_predictor_.loss,
+                                                      last_predictor_.constant_velocity_loss)
+                                        : "",
                                     blowups_ + dropped_items_ > 0
                                         ? fmt::format("  blow-ups {}  dropped {}", blowups_, dropped_items_)
                                         : ""));

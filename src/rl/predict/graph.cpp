@@ -46,6 +46,32 @@ GraphScale graph_scale(const sim::WorldConfig& cfg) {
   return s;
 }
 
+nlohmann::json to_json(const GraphScale& s) {
+  return {{"position_m", s.position_m}, {"speed_mps", s.speed_mps}, {"accel_mps2", s.accel_mps2},
+          {"rate_rps", s.rate_rps},     {"edge_range_m", s.edge_range_m},
+          {"decision_dt_s", s.decision_dt_s}};
+}
+
+GraphScale graph_scale_from_json(const nlohmann::json& j, const std::string& origin) {
+  GraphScale s;
+  const std::pair<const char*, double*> fields[] = {
+      {"position_m", &s.position_m}, {"speed_mps", &s.speed_mps},
+      {"accel_mps2", &s.accel_mps2}, {"rate_rps", &s.rate_rps},
+      {"edge_range_m", &s.edge_range_m}, {"decision_dt_s", &s.decision_dt_s}};
+  for (const auto& [key, value] : fields) {
+    if (!j.contains(key) || !j[key].is_number() || !(j[key].get<double>() > 0)) {
+      throw UserError(origin + ": predictor scale needs a positive '" + key + "' (has " +
+                      (j.contains(key) ? j[key].dump() : "nothing") + ")");
+    }
+    *value = j[key].get<double>();
+  }
+  return s;
+}
+
+Vector3d formation_to_world(const Vector3d& v, double heading) {
+  return to_formation(v, -heading);
+}
+
 double association_weight(double distance_m, double edge_range_m) {
   if (!(distance_m < edge_range_m)) return 0.0;
   const double sigma = 0.5 * edge_range_m;
@@ -251,11 +277,12 @@ void constant_velocity_prediction(const GraphFrame& now, const GraphShape& shape
   }
 }
 
-void PredictionSamples::add_episode(std::span<const GraphFrame> episode, const GraphScale& scale) {
-  COADM_CHECK(horizon > 0, "horizon");
+void PredictionSamples::add_episode(std::span<const GraphFrame> episode, const GraphScale& scale,
+                                    int first) {
+  COADM_CHECK(horizon > 0 && first >= 0, "horizon, first window");
   const int len = static_cast<int>(episode.size());
   std::vector<const GraphFrame*> ptrs;
-  for (int t = 0; t + horizon < len; ++t) {
+  for (int t = first; t + horizon < len; ++t) {
     ptrs.clear();
     for (int k = std::max(0, t - shape.window + 1); k <= t; ++k) {
       ptrs.push_back(&episode[static_cast<size_t>(k)]);

@@ -43,7 +43,9 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <deque>
+#include <nlohmann/json.hpp>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "sim/config.hpp"
@@ -80,6 +82,13 @@ struct GraphScale {
   double decision_dt_s = 0.1;
 };
 GraphScale graph_scale(const sim::WorldConfig& cfg);
+nlohmann::json to_json(const GraphScale& s);
+// Throws UserError naming origin on a missing or non-positive field.
+GraphScale graph_scale_from_json(const nlohmann::json& j, const std::string& origin);
+
+// Formation frame -> world (rotation about z by +heading); the inverse of the
+// frame the features are written in.
+Eigen::Vector3d formation_to_world(const Eigen::Vector3d& v, double heading);
 
 // One frame: features, presence, identity and normalized adjacency.
 struct GraphFrame {
@@ -170,9 +179,10 @@ struct PredictionSamples {
   }
   size_t mask_size() const { return static_cast<size_t>(shape.window * shape.nodes()); }
   size_t target_size() const { return static_cast<size_t>(shape.nodes() * kTargetSize); }
-  // Every sample of one UAV's episode: frame t's window against frame
-  // t + horizon, for each t with a later frame.
-  void add_episode(std::span<const GraphFrame> episode, const GraphScale& scale);
+  // Every sample of one UAV's flight (or a piece of it): frame t's window
+  // against frame t + horizon, for each t >= first with a later frame (frames
+  // before `first` are only the history of the first windows).
+  void add_episode(std::span<const GraphFrame> episode, const GraphScale& scale, int first = 0);
 };
 
 }  // namespace coadm::rl::predict

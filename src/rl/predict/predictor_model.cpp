@@ -155,4 +155,44 @@ void PredictorModel::forward(std::span<const float> x, std::span<const float> ad
   if (!embedding.empty()) MapOut(embedding.data(), B * N, L) = h_;
 }
 
+WindowBatch::WindowBatch(const PredictorShape& shape) : shape_(shape) {}
+
+int WindowBatch::add(const GraphHistory& h) {
+  COADM_CHECK(h.shape() == shape_.graph, "WindowBatch: history of another graph shape");
+  const size_t T = static_cast<size_t>(shape_.graph.window), N = static_cast<size_t>(shape_.graph.nodes());
+  const size_t fx = T * shape_.graph.frame_floats(), fa = T * N * N, fm = T * N;
+  const size_t r = static_cast<size_t>(rows_++);
+  if (x_.size() < (r + 1) * fx) {
+    x_.resize((r + 1) * fx);
+    adj_.resize((r + 1) * fa);
+    mask_.resize((r + 1) * fm);
+  }
+  h.window(std::span<float>(x_).subspan(r * fx, fx), std::span<float>(adj_).subspan(r * fa, fa),
+           std::span<float>(mask_).subspan(r * fm, fm));
+  return static_cast<int>(r);
+}
+
+void WindowBatch::run(const PredictorModel& model) {
+  COADM_CHECK(model.shape() == shape_, "WindowBatch: model of another shape");
+  if (rows_ == 0) return;
+  const size_t B = static_cast<size_t>(rows_), T = static_cast<size_t>(shape_.graph.window),
+               N = static_cast<size_t>(shape_.graph.nodes()), L = static_cast<size_t>(shape_.lstm_hidden);
+  out_.resize(B * N * kTargetSize);
+  emb_.resize(B * N * L);
+  model.forward(std::span<const float>(x_).first(B * T * shape_.graph.frame_floats()),
+                std::span<const float>(adj_).first(B * T * N * N),
+                std::span<const float>(mask_).first(B * T * N), out_, emb_);
+}
+
+std::span<const float> WindowBatch::prediction(int row) const {
+  const size_t n = static_cast<size_t>(shape_.graph.nodes()) * kTargetSize;
+  return std::span<const float>(out_).subspan(static_cast<size_t>(row) * n, n);
+}
+
+std::span<const float> WindowBatch::embedding(int row, int node) const {
+  const size_t L = static_cast<size_t>(shape_.lstm_hidden);
+  return std::span<const float>(emb_).subspan(
+      (static_cast<size_t>(row) * static_cast<size_t>(shape_.graph.nodes()) + static_cast<size_t>(node)) * L, L);
+}
+
 }  // namespace coadm::rl::predict

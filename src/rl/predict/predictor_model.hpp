@@ -68,4 +68,26 @@ class PredictorModel {
   mutable RowMatrix z_, h1_, h2_, gates_, h_, c_, zt_;
 };
 
+// The windows of several UAVs' histories run through the model in one batch
+// (the edges batch every UAV of every world; the onboard policy one at a
+// time): add() the histories, run(), then read each row's prediction and
+// node embeddings. Reuses its buffers: no allocation once grown.
+class WindowBatch {
+ public:
+  explicit WindowBatch(const PredictorShape& shape);
+  void clear() { rows_ = 0; }
+  // Appends h's current window; returns its row.
+  int add(const GraphHistory& h);
+  int size() const { return rows_; }
+  void run(const PredictorModel& model);
+  // Row r's output (after run): N x kTargetSize prediction, L floats per node.
+  std::span<const float> prediction(int row) const;
+  std::span<const float> embedding(int row, int node) const;
+
+ private:
+  PredictorShape shape_;
+  int rows_ = 0;
+  std::vector<float> x_, adj_, mask_, out_, emb_;
+};
+
 }  // namespace coadm::rl::predict

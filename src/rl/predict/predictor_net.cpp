@@ -17,6 +17,11 @@ PredictorNetImpl::PredictorNetImpl(const PredictorShape& shape) : shape_(shape) 
   lstm_ = register_module(
       "lstm", torch::nn::LSTM(torch::nn::LSTMOptions(shape.gcn_hidden, shape.lstm_hidden).batch_first(true)));
   dec_ = register_module("dec", torch::nn::Linear(shape.lstm_hidden, kTargetSize));
+  // The residual starts at zero: an untrained predictor is the constant-velocity
+  // one (its output feeds rewards from the first decision on).
+  torch::NoGradGuard g;
+  dec_->weight.zero_();
+  dec_->bias.zero_();
 }
 
 PredictorOutput PredictorNetImpl::forward(const torch::Tensor& x, const torch::Tensor& adj,
@@ -97,7 +102,7 @@ PredictorTrainer::PredictorTrainer(const PredictorShape& shape, double learning_
       }()),
       opt_(net_->parameters(), torch::optim::AdamOptions(learning_rate)) {}
 
-double PredictorTrainer::update(const PredictionSamples& samples, int batch, Rng& rng) {
+double PredictorTrainer::update(const PredictionSamples& samples, int batch, Rng& rng, double* cv_loss) {
   COADM_CHECK(samples.count > 0 && batch > 0, "predictor update needs samples");
   std::vector<size_t> index(static_cast<size_t>(batch));
   for (size_t& i : index) i = rng.below(samples.count);
@@ -108,6 +113,7 @@ double PredictorTrainer::update(const PredictionSamples& samples, int batch, Rng
   opt_.zero_grad();
   loss.backward();
   opt_.step();
+  if (cv_loss) *cv_loss = masked_mse(b.constant_velocity, b.target, b.target_mask).item<double>();
   return loss.item<double>();
 }
 
@@ -145,27 +151,49 @@ double PredictorTrainer::constant_velocity_loss(const PredictionSamples& s) {
   return n > 0 ? se / n : 0.0;
 }
 
+struct OnlinePredictor::Impl {
+  Impl(const PredictorShape& shape, const GraphScale& scale, double lr, uint64_t seed)
+      : scale(scale), trainer(shape, lr, seed) {}
+  GraphScale scale;
+  PredictionSamples samples;
+  PredictorTrainer trainer;
+  uint64_t steps = 0;
+};
+
 OnlinePredictor::OnlinePredictor(const PredictorShape& shape, const GraphScale& scale,
                                  double learning_rate, size_t capacity, uint64_t seed)
-    : scale_(scale), trainer_(shape, learning_rate, seed) {
+    : impl_(std::make_unique<Impl>(shape, scale, learning_rate, seed)) {
   COADM_CHECK(capacity > 0, "predictor buffer capacity");
-  samples_.shape = shape.graph;
-  samples_.horizon = shape.horizon;
-  samples_.capacity = capacity;
+  impl_->samples.shape = shape.graph;
+  impl_->samples.horizon = shape.horizon;
+  impl_->samples.capacity = capacity;
 }
 
-void OnlinePredictor::add_episode(std::span<const GraphFrame> frames) {
-  samples_.add_episode(frames, scale_);
+OnlinePredictor::~OnlinePredictor() = default;
+
+const PredictorShape& OnlinePredictor::shape() const { return impl_->trainer.net()->shape(); }
+const GraphScale& OnlinePredictor::scale() const { return impl_->scale; }
+const PredictionSamples& OnlinePredictor::samples() const { return impl_->samples; }
+uint64_t OnlinePredictor::steps() const { return impl_->steps; }
+
+void OnlinePredictor::add_episode(std::span<const GraphFrame> frames, int first) {
+  impl_->samples.add_episode(frames, impl_->scale, first);
 }
 
-double OnlinePredictor::update(int batch, Rng& rng) {
-  if (samples_.count < static_cast<size_t>(batch)) return std::numeric_limits<double>::quiet_NaN();
-  return trainer_.update(samples_, batch, rng);
+PredictorStep OnlinePredictor::update(int batch, Rng& rng) {
+  PredictorStep s;
+  if (impl_->samples.count < static_cast<size_t>(batch)) {
+    s.loss = s.constant_velocity_loss = std::numeric_limits<double>::quiet_NaN();
+    return s;
+  }
+  s.loss = impl_->trainer.update(impl_->samples, batch, rng, &s.constant_velocity_loss);
+  ++impl_->steps;
+  return s;
 }
 
-PredictorModel OnlinePredictor::model() {
-  PredictorModel m(trainer_.net()->shape());
-  export_predictor_weights(*trainer_.net(), m);
+PredictorModel OnlinePredictor::model() const {
+  PredictorModel m(impl_->trainer.net()->shape());
+  export_predictor_weights(*impl_->trainer.net(), m);
   return m;
 }
 
@@ -187,10 +215,10 @@ std::string get_blob(std::istream& in) {
 }
 }  // namespace
 
-void OnlinePredictor::save(std::ostream& out) {
+void OnlinePredictor::save(std::ostream& out) const {
   torch::serialize::OutputArchive net, opt;
-  trainer_.net()->save(net);
-  trainer_.optimizer().save(opt);
+  impl_->trainer.net()->save(net);
+  impl_->trainer.optimizer().save(opt);
   std::ostringstream a, b;
   net.save_to(a);
   opt.save_to(b);
@@ -203,9 +231,9 @@ void OnlinePredictor::load(std::istream& in) {
   try {
     torch::serialize::InputArchive net, opt;
     net.load_from(a);
-    trainer_.net()->load(net);
+    impl_->trainer.net()->load(net);
     opt.load_from(b);
-    trainer_.optimizer().load(opt);
+    impl_->trainer.optimizer().load(opt);
   } catch (const c10::Error& e) {
     throw UserError(std::string("predictor checkpoint: ") + e.what_without_backtrace());
   }

@@ -1,7 +1,8 @@
 // The prediction network in libtorch (training; rl/predict/predictor_model.hpp
 // has the formulas and the torch-free inference twin): graph convolutions over
 // A_hat per frame, an LSTM over the window per node, a residual decoder over
-// the constant-velocity prediction. Trained with the masked MSE
+// the constant-velocity prediction (the residual layer starts at zero, so an
+// untrained network predicts constant velocity). Trained with the masked MSE
 //   loss = sum_{b,q} m_bq |y_bq - target_bq|^2 / (6 sum_{b,q} m_bq)
 // on recorded windows (rl/predict/graph.hpp's PredictionSamples).
 #pragma once
@@ -16,6 +17,7 @@
 
 #include "core/rng.hpp"
 #include "rl/predict/graph.hpp"
+#include "rl/predict/online.hpp"
 #include "rl/predict/predictor_model.hpp"
 
 namespace coadm::rl::predict {
@@ -59,8 +61,9 @@ class PredictorTrainer {
   PredictorTrainer(const PredictorShape& shape, double learning_rate, uint64_t seed);
   PredictorNet& net() { return net_; }
   torch::optim::Adam& optimizer() { return opt_; }
-  // One step on `batch` samples drawn uniformly from `samples`; the loss before the step.
-  double update(const PredictionSamples& samples, int batch, Rng& rng);
+  // One step on `batch` samples drawn uniformly from `samples`; the loss
+  // before the step (and, when asked, the constant-velocity loss of the batch).
+  double update(const PredictionSamples& samples, int batch, Rng& rng, double* cv_loss = nullptr);
   // Loss on every sample (no gradient), and that of the constant-velocity prediction.
   double loss(const PredictionSamples& samples);
   static double constant_velocity_loss(const PredictionSamples& samples);
@@ -68,29 +71,6 @@ class PredictorTrainer {
  private:
   PredictorNet net_;
   torch::optim::Adam opt_;
-};
-
-// The learner's predictor (trained online): a FIFO of the most recent windows,
-// filled with whole UAV episodes of frames, and one Adam step per update().
-// save/load carry the network and its optimizer (checkpoint entries).
-class OnlinePredictor {
- public:
-  OnlinePredictor(const PredictorShape& shape, const GraphScale& scale, double learning_rate,
-                  size_t capacity, uint64_t seed);
-  void add_episode(std::span<const GraphFrame> frames);
-  const PredictionSamples& samples() const { return samples_; }
-  // One step on `batch` windows drawn uniformly from the buffer; the loss
-  // before the step, or NaN (no step) while the buffer holds fewer than `batch`.
-  double update(int batch, Rng& rng);
-  // The network as the torch-free model (collectors, actor file).
-  PredictorModel model();
-  void save(std::ostream& out);
-  void load(std::istream& in);  // throws UserError on a foreign or damaged stream
-
- private:
-  GraphScale scale_;
-  PredictionSamples samples_;
-  PredictorTrainer trainer_;
 };
 
 }  // namespace coadm::rl::predict

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -12,6 +13,7 @@
 #include "core/files.hpp"
 #include "rl/bundle.hpp"
 #include "sim/scripted.hpp"
+#include "sim/world.hpp"
 
 namespace coadm::rl {
 
@@ -70,6 +72,32 @@ TEST(Train, SmokeRunWritesEverythingAndResumes) {
   EXPECT_EQ(actor.airframe, "multirotor");
   EXPECT_EQ(actor.version, static_cast<uint64_t>(s.updates));
   EXPECT_GT(actor.normalizer().count(), 0);
+  // The configuration trains the prediction network: the actor file carries
+  // it, and its input is the world's observation plus the 32-float embedding.
+  ASSERT_TRUE(run.cfg.predictor);
+  ASSERT_TRUE(actor.predictor.has_value());
+  EXPECT_TRUE(actor.predictor->embedding);
+  EXPECT_EQ(actor.shape().obs_dim, sim::World(run.world, 1).layout().size + run.cfg.predictor_lstm_hidden);
+  EXPECT_EQ(actor.world_obs_dim(), sim::World(run.world, 1).layout().size);
+  EXPECT_TRUE(Bundle::read(out / "checkpoint.bin", "checkpoint").has("predictor"));
+  {
+    const auto rows = lines(out / "train_log.csv");
+    const auto header = rows.front(), last = rows.back();
+    std::istringstream hs(header), rs(last);
+    std::string h, c;
+    int seen = 0;
+    while (std::getline(hs, h, ',') && std::getline(rs, c, ',')) {
+      if (h == "predictor_windows") {
+        EXPECT_GT(std::stod(c), 0.0);
+        ++seen;
+      }
+      if (h == "predictor_loss" || h == "predictor_cv_loss") {
+        EXPECT_TRUE(std::isfinite(std::stod(c)) && std::stod(c) > 0.0) << h << " = " << c;
+        ++seen;
+      }
+    }
+    EXPECT_EQ(seen, 3);
+  }
   ASSERT_EQ(s.evals.size(), 1u);  // smoke: evaluation at the end only
   // The best validation actor so far: here the only one evaluated, the last.
   const ActorModel best = ActorModel::load(out / "actor_best.pt");
@@ -115,6 +143,23 @@ TEST(Train, SmokeRunWritesEverythingAndResumes) {
     FAIL() << "fixed-wing run resumed a multi-rotor checkpoint";
   } catch (const UserError& e) {
     EXPECT_NE(std::string(e.what()).find("airframe"), std::string::npos) << e.what();
+  }
+  TrainRun no_predictor = more;
+  apply_ablation(no_predictor.cfg, {"predictor"});
+  no_predictor.cfg.expert = run.cfg.expert;
+  try {
+    train(no_predictor);
+    FAIL() << "a run without the predictor resumed a checkpoint with one";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("obs_dim"), std::string::npos) << e.what();  // no embedding
+  }
+  TrainRun other_embedding = more;
+  other_embedding.cfg.predictor_embedding = false;
+  try {
+    train(other_embedding);
+    FAIL() << "a run with another predictor input resumed the checkpoint";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("obs_dim"), std::string::npos) << e.what();
   }
   TrainRun rays = more;
   rays.world.sensor.ring_rays = 8;
@@ -163,6 +208,40 @@ TEST(Train, ExpertLabelsDemonstrationsAndBehaviourCloningRun) {
   }
   EXPECT_FALSE(std::getline(rs, c, ',')) << "row longer than the header";
   EXPECT_GT(columns, 20);
+}
+
+// --ablate predictor: no prediction network anywhere, the actor reads the
+// world's observation alone; with the predictor but no embedding the file
+// still carries the predictor (its rewards shaped training) at the world's width.
+TEST(Train, ThePredictorAblationAndTheEmbeddingSwitch) {
+  for (const bool ablate : {true, false}) {
+    const fs::path out = fresh_dir(ablate ? "no_predictor" : "no_embedding");
+    TrainRun run = smoke_run(out);
+    if (ablate) apply_ablation(run.cfg, {"predictor"});
+    else run.cfg.predictor_embedding = false;
+    const TrainSummary s = train(run);
+    EXPECT_GT(s.updates, 0);
+    const ActorModel actor = ActorModel::load(out / "actor.pt");
+    EXPECT_EQ(actor.shape().obs_dim, sim::World(run.world, 1).layout().size);
+    EXPECT_EQ(actor.predictor.has_value(), !ablate);
+    if (!ablate) {
+      EXPECT_FALSE(actor.predictor->embedding);
+    }
+    EXPECT_EQ(Bundle::read(out / "checkpoint.bin", "checkpoint").has("predictor"), !ablate);
+    const std::string json = read_file(out / "run.json");
+    EXPECT_NE(json.find(ablate ? "\"predictor\": false" : "\"predictor\": true"), std::string::npos) << json;
+    if (ablate) continue;
+    // Same input width, predictor dropped: the checkpoint names the difference.
+    TrainRun resume = run;
+    resume.resume = true;
+    apply_ablation(resume.cfg, {"predictor"});
+    try {
+      train(resume);
+      FAIL() << "a run without the predictor resumed a checkpoint with one";
+    } catch (const UserError& e) {
+      EXPECT_NE(std::string(e.what()).find("predictor"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(Train, ACollectorFailureReachesTheTrainer) {

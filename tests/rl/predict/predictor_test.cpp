@@ -61,6 +61,14 @@ torch::Tensor tensor(std::vector<float>& v, std::vector<int64_t> shape) {
   return torch::from_blob(v.data(), shape, torch::kFloat32).clone();
 }
 
+// The residual layer starts at zero; a random one makes the decoder count.
+void randomize_decoder(PredictorNet& net) {
+  torch::NoGradGuard g;
+  for (auto& p : net->named_parameters()) {
+    if (p.key().rfind("dec.", 0) == 0) p.value().uniform_(-0.5, 0.5);
+  }
+}
+
 PredictorModel exported(PredictorNet& net) {
   PredictorModel m(net->shape());
   export_predictor_weights(*net, m);
@@ -73,6 +81,7 @@ TEST(Predictor, EigenInferenceEqualsLibtorch) {
   const PredictorShape s = small_shape();
   torch::manual_seed(3);
   PredictorNet net(s);
+  randomize_decoder(net);
   const PredictorModel model = exported(net);
   Rng rng(5);
   const int B = 5, T = s.graph.window, n = s.graph.nodes();
@@ -104,6 +113,7 @@ TEST(Predictor, EquivariantInNodeOrderAndBlindToAbsentNodes) {
   const PredictorShape s = small_shape();
   torch::manual_seed(4);
   PredictorNet net(s);
+  randomize_decoder(net);
   const PredictorModel model = exported(net);
   Rng rng(6);
   const int B = 3, T = s.graph.window, n = s.graph.nodes();
@@ -174,8 +184,9 @@ PredictionSamples record(const sim::WorldConfig& c, const GraphShape& shape, uin
 }
 }  // namespace
 
-// Trained on recorded trajectories, the loss falls, and on held-out episodes
-// the network beats the constant-velocity predictor.
+// Trained on recorded trajectories, the loss falls from the constant-velocity
+// starting point, and on held-out episodes the network beats the
+// constant-velocity predictor.
 TEST(Predictor, LearnsRecordedTrajectoriesAndBeatsConstantVelocity) {
   sim::WorldConfig c =
       sim::default_world_config(sim::AirframeType::kMultirotor, sim::ScenarioType::kForest);
@@ -188,14 +199,16 @@ TEST(Predictor, LearnsRecordedTrajectoriesAndBeatsConstantVelocity) {
   PredictorTrainer trainer(s, 3e-3, 7);
   Rng rng(8);
   const double before = trainer.loss(train);
+  // An untrained network is the constant-velocity predictor (zero residual).
+  EXPECT_NEAR(before, PredictorTrainer::constant_velocity_loss(train), 1e-6);
   for (int k = 0; k < 300; ++k) trainer.update(train, 64, rng);
   const double after = trainer.loss(train);
   const double held = trainer.loss(held_out);
   const double cv = PredictorTrainer::constant_velocity_loss(held_out);
   std::printf("predictor MSE: train %.3g -> %.3g; held-out %.3g, constant velocity %.3g (%zu/%zu samples)\n",
               before, after, held, cv, train.count, held_out.count);
-  EXPECT_LT(after, 0.8 * before);
-  EXPECT_LT(held, cv);
+  EXPECT_LT(after, 0.92 * before);  // it learns what constant velocity misses
+  EXPECT_LT(held, 0.95 * cv);
 }
 
 }  // namespace coadm::rl::predict
@@ -218,7 +231,7 @@ TEST(Predictor, OnlineBufferIsAFifoAndItsCheckpointRestoresTraining) {
   const auto frames = record_frames(w, apfcp, s.graph, sc);
   OnlinePredictor p(s, sc, 1e-3, 300, 5);
   Rng rng(1);
-  EXPECT_TRUE(std::isnan(p.update(64, rng)));  // empty buffer: no step
+  EXPECT_TRUE(std::isnan(p.update(64, rng).loss));  // empty buffer: no step
   for (const auto& f : frames) p.add_episode(f);
   ASSERT_EQ(p.samples().count, 300u);  // far more windows were added
   // The ring's newest window is the last one of the last UAV's episode.
@@ -230,7 +243,11 @@ TEST(Predictor, OnlineBufferIsAFifoAndItsCheckpointRestoresTraining) {
     ASSERT_EQ(p.samples().target[newest * last.target_size() + k],
               last.target[(last.count - 1) * last.target_size() + k]);
   }
-  for (int k = 0; k < 20; ++k) EXPECT_TRUE(std::isfinite(p.update(32, rng)));
+  for (int k = 0; k < 20; ++k) {
+    const PredictorStep st = p.update(32, rng);
+    EXPECT_TRUE(std::isfinite(st.loss) && std::isfinite(st.constant_velocity_loss));
+  }
+  EXPECT_EQ(p.steps(), 20u);
 
   std::stringstream ckpt;
   p.save(ckpt);
@@ -239,7 +256,7 @@ TEST(Predictor, OnlineBufferIsAFifoAndItsCheckpointRestoresTraining) {
   q.load(ckpt);
   EXPECT_EQ(q.model().parameters(), p.model().parameters());
   Rng r1(7), r2(7);
-  EXPECT_DOUBLE_EQ(p.update(32, r1), q.update(32, r2));
+  EXPECT_DOUBLE_EQ(p.update(32, r1).loss, q.update(32, r2).loss);
   EXPECT_EQ(q.model().parameters(), p.model().parameters());  // same Adam state, same step
   std::stringstream junk("not a checkpoint");
   EXPECT_THROW(q.load(junk), UserError);
