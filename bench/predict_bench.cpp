@@ -19,8 +19,11 @@ using namespace coadm::rl::predict;
 
 namespace {
 
+// The configured predictor (configs/train/coadm-*.yaml): window 8, G = L = 16.
 PredictorShape bench_shape() {
-  return predictor_shape(sim::resolve_world_config("multirotor", "forest", 20), 8);
+  PredictorShape s = predictor_shape(sim::resolve_world_config("multirotor", "forest", 20), 8);
+  s.gcn_hidden = s.lstm_hidden = 16;
+  return s;
 }
 
 // B windows recorded from one forest episode flown by APFCP.

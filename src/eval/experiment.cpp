@@ -280,8 +280,8 @@ RunOutcome read_run_outcome(const std::string& eval_csv, double threshold) {
   const Csv c = read_csv(eval_csv);
   const int cw = c.col("wall_s"), cs = c.col("env_steps"), csr = c.col("success_rate"),
             cr = c.col("return_mean"), cv = c.col("vssim"), ct = c.col("completion_time_s"),
-            ce = c.col("eval_episodes");
-  if (cw < 0 || cs < 0 || csr < 0 || cr < 0 || cv < 0 || ct < 0 || ce < 0) {
+            ce = c.col("eval_episodes"), cu = c.col("updates");
+  if (cu < 0 || cw < 0 || cs < 0 || csr < 0 || cr < 0 || cv < 0 || ct < 0 || ce < 0) {
     throw UserError(eval_csv + ": not a training eval.csv (columns missing)");
   }
   RunOutcome o;
@@ -302,16 +302,17 @@ RunOutcome read_run_outcome(const std::string& eval_csv, double threshold) {
   o.final_ct_s = o.final_successes > 0 ? num(last[static_cast<size_t>(ct)]) : kNaN;
   o.wall_s = num(last[static_cast<size_t>(cw)]);
   o.env_steps = static_cast<int64_t>(num(last[static_cast<size_t>(cs)]));
+  o.updates = static_cast<int64_t>(num(last[static_cast<size_t>(cu)]));
   return o;
 }
 
 void write_ablation_results(const AblationPlan& plan) {
   const std::vector<AblationRun> runs = plan_runs(plan);
   std::ostringstream rows;
-  rows << "arm,ablated,seed,evaluations,wall_s,env_steps,final_success,final_return,final_vssim,"
+  rows << "arm,ablated,seed,evaluations,wall_s,env_steps,updates,final_success,final_return,final_vssim,"
           "final_successes,final_ct_s,time_to_threshold_s,decisions_to_threshold\n";
   struct Arm {
-    std::vector<double> success, ret, vssim, ct, t_thr, d_thr;
+    std::vector<double> success, ret, vssim, ct, t_thr, d_thr, steps, updates;
     int runs = 0, reached = 0;
   };
   std::vector<std::string> order;
@@ -320,8 +321,8 @@ void write_ablation_results(const AblationPlan& plan) {
     if (std::find(order.begin(), order.end(), r.arm) == order.end()) order.push_back(r.arm);
     if (!fs::exists(fs::path(r.dir) / "done")) continue;
     const RunOutcome o = read_run_outcome((fs::path(r.dir) / "eval.csv").string(), plan.threshold);
-    rows << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", r.arm, r.ablated, r.seed,
-                        o.evaluations, csv_num(o.wall_s), o.env_steps, csv_num(o.final_success),
+    rows << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", r.arm, r.ablated, r.seed,
+                        o.evaluations, csv_num(o.wall_s), o.env_steps, o.updates, csv_num(o.final_success),
                         csv_num(o.final_return), csv_num(o.final_vssim), o.final_successes,
                         csv_num(o.final_ct_s),
                         o.time_to_threshold_s >= 0 ? csv_num(o.time_to_threshold_s) : "",
@@ -332,6 +333,8 @@ void write_ablation_results(const AblationPlan& plan) {
     a.ret.push_back(o.final_return);
     a.vssim.push_back(o.final_vssim);
     a.ct.push_back(o.final_ct_s);
+    a.steps.push_back(static_cast<double>(o.env_steps));
+    a.updates.push_back(static_cast<double>(o.updates));
     if (o.time_to_threshold_s >= 0) {
       ++a.reached;
       a.t_thr.push_back(o.time_to_threshold_s);
@@ -367,6 +370,8 @@ void write_ablation_results(const AblationPlan& plan) {
     s["final_ct_s"] = metrics::mean_ci(a.ct);
     s["time_to_threshold_s"] = metrics::mean_ci(a.t_thr);
     s["decisions_to_threshold"] = metrics::mean_ci(a.d_thr);
+    s["env_steps"] = metrics::mean_ci(a.steps);
+    s["updates"] = metrics::mean_ci(a.updates);
     for (const auto& [metric, m] : s) {
       sum << fmt::format("{},{},{},{},{},{},{}\n", name, a.runs, a.reached, metric,
                          m.n > 0 ? csv_num(m.mean) : "", m.n > 0 ? csv_num(m.ci95) : "", m.n);
@@ -380,6 +385,24 @@ void write_ablation_results(const AblationPlan& plan) {
                       val(s["decisions_to_threshold"], "{:.0f}"));
   }
   write_text_atomic(fs::path(plan.out) / "summary.csv", sum.str());
+
+  // What each part costs in throughput: the same budget buys how many
+  // world decisions and learner updates.
+  if (stats.count("full")) {
+    const double fs_ = stats["full"]["env_steps"].mean, fu = stats["full"]["updates"].mean;
+    md << "\n## Throughput within the budget\n\n"
+          "| arm | world decisions | learner updates | decisions vs full | updates vs full |\n"
+          "|---|---|---|---|---|\n";
+    for (const std::string& name : order) {
+      auto& s = stats[name];
+      auto rel = [](double v, double ref) {
+        return ref > 0 && std::isfinite(v) ? fmt::format("{:+.1f}%", 100.0 * (v - ref) / ref) : std::string("-");
+      };
+      md << fmt::format("| {} | {} | {} | {} | {} |\n", name, val(s["env_steps"], "{:.0f}"),
+                        val(s["updates"], "{:.0f}"), rel(s["env_steps"].mean, fs_),
+                        rel(s["updates"].mean, fu));
+    }
+  }
 
   // The dual pool as the paper states its effect (Fig. 6).
   std::ostringstream fig6;

@@ -75,7 +75,8 @@ struct RunOutcome {
   double time_to_threshold_s = -1;         // -1: never reached
   int64_t decisions_to_threshold = -1;
   double wall_s = 0;
-  int64_t env_steps = 0;
+  int64_t env_steps = 0;  // world decisions at the last evaluation
+  int64_t updates = 0;    // learner updates at the last evaluation
 };
 RunOutcome read_run_outcome(const std::string& eval_csv, double threshold);
 

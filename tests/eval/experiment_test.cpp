@@ -19,13 +19,14 @@ const char* kHeader =
     "wall_s,env_steps,episodes,updates,eval_episodes,success_rate,uav_done_rate,crash_rate,return_mean,"
     "completion_time_s,vssim,extra_distance_m,curvature_inv_m\n";
 
-// A finished run directory with evaluations (wall_s, env_steps, success, return, vssim).
+// A finished run directory with evaluations (wall_s, env_steps, success, return, vssim);
+// updates are a tenth of the decisions.
 void make_run(const fs::path& dir, const std::vector<std::array<double, 5>>& evals) {
   fs::create_directories(dir);
   std::ofstream f(dir / "eval.csv");
   f << kHeader;
   for (const auto& e : evals) {
-    f << e[0] << "," << e[1] << ",10,100,10," << e[2] << ",0.9,0.1," << e[3] << ",25.0," << e[4]
+    f << e[0] << "," << e[1] << ",10," << e[1] / 10 << ",10," << e[2] << ",0.9,0.1," << e[3] << ",25.0," << e[4]
       << ",10,0.1\n";
   }
   std::ofstream(dir / "done") << "ok\n";
@@ -79,7 +80,7 @@ TEST(Experiment, ResultsAverageTheSeedsAndCompareTheDualPoolWithThePaper) {
   make_run(out / "no-credit" / "seed-2", {{{100, 2000, 0.7, 20, 0.2}}});
   write_ablation_results(p);
   const std::string runs = slurp(out / "runs.csv");
-  EXPECT_NE(runs.find("full,,2,2,120,2000,1,50,0.1,10,25,120,2000"), std::string::npos) << runs;
+  EXPECT_NE(runs.find("full,,2,2,120,2000,200,1,50,0.1,10,25,120,2000"), std::string::npos) << runs;
   const std::string sum = slurp(out / "summary.csv");
   EXPECT_NE(sum.find("full,2,2,final_return,40,"), std::string::npos) << sum;
   EXPECT_NE(sum.find("full,2,2,time_to_threshold_s,90,"), std::string::npos) << sum;
@@ -92,6 +93,11 @@ TEST(Experiment, ResultsAverageTheSeedsAndCompareTheDualPoolWithThePaper) {
   EXPECT_NE(md.find("| no-credit | 2 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| 0/2 | - | - |"), std::string::npos) << md;
   EXPECT_NE(md.find("25.0% (1.5 against 2.0 min)"), std::string::npos) << md;
+  // Throughput: decisions 1500 (full), 2500 (no-dual-pool), 2000 (no-credit).
+  EXPECT_NE(md.find("## Throughput within the budget"), std::string::npos) << md;
+  EXPECT_NE(md.find("| +66.7% | +66.7% |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| +33.3% | +33.3% |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| +0.0% | +0.0% |"), std::string::npos) << md;
 }
 
 TEST(Experiment, PlanErrorsNameWhatIsWrong) {
