@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Learning curves of a coadm train run: RUN_DIR/learning_curves.png from
 train_log.csv and eval.csv (success rate against world decisions and wall
-time, return, losses, temperature)."""
+time, return, losses, temperature and, when the run trains it, the prediction
+network's MSE beside the constant-velocity predictor's)."""
 import csv
 import math
 import sys
@@ -36,7 +37,9 @@ def main():
     if not log and not ev:
         print(f"{run}: no rows to plot", file=sys.stderr)
         return 1
-    fig, ax = plt.subplots(2, 3, figsize=(15, 8))
+    pred = [r for r in log if math.isfinite(r.get("predictor_loss", math.nan))
+            and math.isfinite(r.get("predictor_cv_loss", math.nan))]
+    fig, ax = plt.subplots(2, 4 if pred else 3, figsize=(20 if pred else 15, 8))
     a = ax[0][0]
     if log:
         a.plot(col(log, "env_steps"), col(log, "success_rate"), color="C0", label="training episodes (last 100)")
@@ -93,6 +96,22 @@ def main():
     a.set_xlabel("world decisions")
     a.legend(fontsize=8)
     a.set_title("temperature (Eq. 13)")
+    if pred:
+        a = ax[0][3]
+        xs = col(pred, "env_steps")
+        a.plot(xs, col(pred, "predictor_loss"), label="prediction network")
+        a.plot(xs, col(pred, "predictor_cv_loss"), "--", label="constant velocity (same batches)")
+        a.set_yscale("log")
+        a.set_xlabel("world decisions")
+        a.set_ylabel("masked MSE (normalized)")
+        a.legend(fontsize=8)
+        a.set_title("prediction network")
+        a = ax[1][3]
+        a.plot(xs, [r["predictor_loss"] / r["predictor_cv_loss"] for r in pred if r["predictor_cv_loss"] > 0])
+        a.axhline(1.0, color="gray", lw=0.8)
+        a.set_xlabel("world decisions")
+        a.set_ylabel("MSE / constant-velocity MSE")
+        a.set_title("prediction against constant velocity")
     fig.suptitle(str(run))
     fig.tight_layout()
     out = run / "learning_curves.png"
