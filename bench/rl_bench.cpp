@@ -146,7 +146,7 @@ void BM_Collection(benchmark::State& state) {
   if (predictor) {
     cc.predictor.on = true;
     cc.predictor.embedding_dim = kEmbedding;
-    cc.predictor.reward = rl::predict::RewardMode::kPredicted;
+    cc.predictor.reward_blend = 1.0;  // rewards at the predicted state
   }
   rl::Collector col(w, cc, sink, src);
   int64_t decisions = 0;

@@ -43,6 +43,7 @@ Collector::Collector(const sim::WorldConfig& world, const CollectorConfig& cfg,
     obs_aug_.assign(rows * static_cast<size_t>(layout_.obs_dim), 0.0f);
     final_obs_aug_.assign(rows * static_cast<size_t>(layout_.obs_dim), 0.0f);
     goal_dist_.assign(rows, 0.0);
+    next_alive_.assign(rows, 0.0f);
     for (int m = 0; m < cfg.num_envs; ++m) {
       for (int i = 0; i < layout_.n; ++i) push_frame(static_cast<size_t>(m * layout_.n + i), env_.world(m).observation(i).view);
     }
@@ -129,7 +130,7 @@ bool Collector::refresh_policy(bool wait) {
       throw UserError("policy snapshot does not carry the prediction network this edge was "
                       "configured for (window, horizon, embedding)");
     }
-    if (!batch_ || !(m.predictor->model.shape() == model_->predictor->model.shape())) {
+    if (!batch_ || m.predictor->model.shape() != model_->predictor->model.shape()) {
       batch_.emplace(m.predictor->model.shape());
     }
   }
@@ -173,12 +174,12 @@ void Collector::end_flight(size_t row) {
   histories_[row].reset();
 }
 
-void Collector::predict_all() {
-  const size_t rows = alive_.size();
+void Collector::predict_all(std::span<const float> flying) {
+  const size_t rows = flying.size();
   const size_t L = static_cast<size_t>(cfg_.predictor.embedding_dim);
   batch_->clear();
   for (size_t r = 0; r < rows; ++r) {
-    batch_row_[r] = alive_[r] != 0.0f && histories_[r].frames() > 0 ? batch_->add(histories_[r]) : -1;
+    batch_row_[r] = flying[r] != 0.0f && histories_[r].frames() > 0 ? batch_->add(histories_[r]) : -1;
   }
   batch_->run(model_->predictor->model);
   if (L > 0) {
@@ -230,9 +231,8 @@ bool Collector::step() {
                H = static_cast<size_t>(layout_.hidden), A = sim::kActionDim;
   const bool predictor = cfg_.predictor.on;
   const bool wide = predictor && cfg_.predictor.embedding_dim > 0;
-  const bool reward_from_prediction = predictor && cfg_.predictor.reward != predict::RewardMode::kActual &&
-                                      cfg_.predictor.blend != 0.0;
-  if (predictor && !predicted_) predict_all();
+  const bool reward_from_prediction = predictor && cfg_.predictor.reward_blend != 0.0;
+  if (predictor && !predicted_) predict_all(alive_);
   if (wide) augment_obs();
   const std::span<const float> obs = wide ? std::span<const float>(obs_aug_) : env_.obs();
   // Keep the GRU state before acting (stored with the item), then act.
@@ -314,19 +314,16 @@ bool Collector::step() {
         for (int i = 0; i < n; ++i) push_frame(mo * n + static_cast<size_t>(i), env_.world(m).observation(i).view);
       }
     }
-    // Who flies the next decision (alive_ is restored after the outcomes).
-    std::vector<float>& next_alive = next_alive_;
-    next_alive.assign(alive_.size(), 0.0f);
+    // Predictions for those who fly the next decision (alive_ still says who
+    // flew this one: the outcomes below need it).
     for (int m = 0; m < M; ++m) {
       const bool ended = env_.ended()[static_cast<size_t>(m)] != 0;
       for (int i = 0; i < n; ++i) {
         const size_t r = static_cast<size_t>(m * n + i);
-        next_alive[r] = ended || !done[r] ? 1.0f : 0.0f;
+        next_alive_[r] = ended || !done[r] ? 1.0f : 0.0f;
       }
     }
-    std::swap(alive_, next_alive);
-    predict_all();
-    std::swap(alive_, next_alive);
+    predict_all(next_alive_);
     if (reward_from_prediction) {
       reward_.assign(reward.begin(), reward.end());
       const predict::GraphScale& scale = model_->predictor->scale;
@@ -339,7 +336,7 @@ bool Collector::step() {
           const double pred = predict::predicted_dense_reward(w, i, histories_[r].latest(),
                                                               batch_->prediction(batch_row_[r]), scale,
                                                               goal_dist_[r], cfg_.predictor.horizon);
-          reward_[r] += static_cast<float>(cfg_.predictor.blend * (pred - predict::actual_dense_reward(w, i)));
+          reward_[r] += static_cast<float>(cfg_.predictor.reward_blend * (pred - predict::actual_dense_reward(w, i)));
         }
       }
       reward = reward_;

@@ -53,8 +53,9 @@ struct CollectorPredictor {
   bool on = false;
   int window = 8, horizon = 1;
   int embedding_dim = 0;  // L when the embedding feeds the actor, else 0
-  predict::RewardMode reward = predict::RewardMode::kPredicted;
-  double blend = 1.0;     // beta of the reward blend (1 for predicted, 0 for actual)
+  double reward_blend = 1.0;  // beta of rl/predict/predicted_reward.hpp: 0 the world's reward,
+                              // 1 the dense terms at the predicted state
+                              // (predict::reward_blend_weight of the configured mode)
 };
 struct CollectorConfig {
   int num_envs = 8;
@@ -109,7 +110,7 @@ class Collector {
   void push_frame(size_t row, const sim::LocalView& view);
   void send_frames(size_t row, bool flight_over);  // a GraphSegment into the chunk
   void end_flight(size_t row);
-  void predict_all();
+  void predict_all(std::span<const float> flying);  // rows flying (1) get a prediction
   void augment_obs();
 
   CollectorConfig cfg_;

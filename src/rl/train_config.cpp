@@ -7,6 +7,7 @@
 
 #include "core/error.hpp"
 #include "core/yaml.hpp"
+#include "rl/predict/predicted_reward.hpp"
 
 namespace coadm::rl {
 
@@ -155,9 +156,10 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
   m.get("predictor_batch", c.predictor_batch, Range{1, 1e5});
   m.get("predictor_every", c.predictor_every, Range{1, 1e6});
   m.get("predictor_reward", c.predictor_reward);
-  if (c.predictor_reward != "predicted" && c.predictor_reward != "actual" && c.predictor_reward != "blend") {
-    throw ConfigError(file, "predictor_reward", c.predictor_reward,
-                      "expected predicted (the paper), actual or blend");
+  try {
+    predict::reward_mode_from_string(c.predictor_reward);
+  } catch (const UserError& e) {
+    throw ConfigError(file, "predictor_reward", c.predictor_reward, e.what());
   }
   m.get("predictor_reward_blend", c.predictor_reward_blend, Range{0.0, 1.0});
   m.get("predictor_embedding", c.predictor_embedding);

@@ -208,15 +208,15 @@ ActorModel actor_with_predictor(const sim::WorldConfig& world, bool embedding) {
   return m;
 }
 
-CollectorConfig predictor_config(predict::RewardMode reward, bool embedding) {
+// beta 0: the world's rewards (mode actual), 1: at the predicted state.
+CollectorConfig predictor_config(double reward_blend, bool embedding) {
   CollectorConfig cc = small_config(4);
   cc.num_envs = 1;
   cc.sample = false;  // deterministic behaviour: the actor's own decisions
   cc.predictor.on = true;
   cc.predictor.window = 4;
   cc.predictor.embedding_dim = embedding ? kEmbedding : 0;
-  cc.predictor.reward = reward;
-  cc.predictor.blend = reward == predict::RewardMode::kActual ? 0.0 : 1.0;
+  cc.predictor.reward_blend = reward_blend;
   return cc;
 }
 
@@ -264,7 +264,7 @@ TEST(Collector, WithThePredictorTheEdgeDecidesAsTheDeployedActor) {
   const sim::WorldConfig world = short_world();
   const ActorModel actor = actor_with_predictor(world, true);
   // 12 steps: the first episode (10 decisions) has ended and its items are out.
-  const Flight f = fly(predictor_config(predict::RewardMode::kActual, true), actor, 12);
+  const Flight f = fly(predictor_config(0.0, true), actor, 12);
   ASSERT_GE(f.actions.size(), 8u);
 
   sim::World w(world, 4);  // the collector's world 0 (VecEnv seeds seed + m)
@@ -311,9 +311,9 @@ TEST(Collector, WithThePredictorTheEdgeDecidesAsTheDeployedActor) {
 TEST(Collector, PredictorFlightsAndPredictedRewards) {
   const sim::WorldConfig world = short_world();
   const ActorModel actor = actor_with_predictor(world, false);
-  const CollectorConfig cc = predictor_config(predict::RewardMode::kActual, false);
+  const CollectorConfig cc = predictor_config(0.0, false);
   const Flight actual = fly(cc, actor, 40);
-  const Flight predicted = fly(predictor_config(predict::RewardMode::kPredicted, false), actor, 40);
+  const Flight predicted = fly(predictor_config(1.0, false), actor, 40);
   const double dt = world.episode.decision_dt_s;
   std::vector<double> last_start(7, -1.0);  // per UAV: time of its last window start
   int windows = 0, flights = 0;

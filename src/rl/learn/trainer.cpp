@@ -590,10 +590,8 @@ TrainSummary Job::run() {
     cc.predictor.window = cfg_.predictor_window;
     cc.predictor.horizon = cfg_.predictor_horizon;
     cc.predictor.embedding_dim = cfg_.predictor_embedding ? cfg_.predictor_lstm_hidden : 0;
-    cc.predictor.reward = predict::reward_mode_from_string(cfg_.predictor_reward);
-    cc.predictor.blend = cc.predictor.reward == predict::RewardMode::kPredicted ? 1.0
-                         : cc.predictor.reward == predict::RewardMode::kBlend ? cfg_.predictor_reward_blend
-                                                                              : 0.0;
+    cc.predictor.reward_blend = predict::reward_blend_weight(
+        predict::reward_mode_from_string(cfg_.predictor_reward), cfg_.predictor_reward_blend);
   }
   // The collector thread's failure, handed to this thread under a lock.
   struct Failure {

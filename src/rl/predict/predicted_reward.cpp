@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <vector>
 
 #include "core/error.hpp"
 #include "sim/reward.hpp"
@@ -28,6 +29,15 @@ const char* to_string(RewardMode m) {
     case RewardMode::kBlend: return "blend";
   }
   return "?";
+}
+
+double reward_blend_weight(RewardMode m, double blend) {
+  switch (m) {
+    case RewardMode::kActual: return 0.0;
+    case RewardMode::kPredicted: return 1.0;
+    case RewardMode::kBlend: return blend;
+  }
+  return 0.0;
 }
 
 double actual_dense_reward(const sim::World& w, int uav) {
@@ -64,8 +74,8 @@ double predicted_dense_reward(const sim::World& w, int uav, const GraphFrame& fr
   in.goal = view.goal;
   Vector3d mean_disp = Vector3d::Zero();
   int moved = 0;
-  std::vector<Vector3d> others;
-  others.reserve(static_cast<size_t>(n));
+  thread_local std::vector<Vector3d> others;  // scratch: no allocation once grown
+  others.clear();
   for (int j = 0; j < n; ++j) {
     const bool heard = frame.mask[static_cast<size_t>(j)] > 0.0f;
     if (heard) mean_disp += displacement(j), ++moved;

@@ -37,6 +37,8 @@ namespace coadm::rl::predict {
 enum class RewardMode { kActual, kPredicted, kBlend };
 RewardMode reward_mode_from_string(const std::string& s);  // throws UserError
 const char* to_string(RewardMode m);
+// beta of a mode: 0 for actual, 1 for predicted, `blend` for blend.
+double reward_blend_weight(RewardMode m, double blend);
 
 // Sum of the dense terms (speed, angular, obstacle, formation, progress) of
 // UAV uav's reward for the decision just taken in w, at the predicted state.

@@ -17,11 +17,15 @@ namespace coadm::rl::predict {
 
 namespace {
 
+// A forest world flown by the scripted potential field, and a graph builder.
 struct Case {
   sim::WorldConfig cfg;
   std::unique_ptr<sim::World> w;
   GraphShape shape;
   GraphScale scale;
+  sim::PotentialFieldPolicy policy;
+  std::unique_ptr<GraphBuilder> builder;
+  GraphFrame frame;
 };
 
 Case forest() {
@@ -32,6 +36,8 @@ Case forest() {
   c.w->reset(21);
   c.shape = graph_shape(c.cfg, 4);
   c.scale = graph_scale(c.cfg);
+  c.policy.configure(c.w->policy_spec());
+  c.builder = std::make_unique<GraphBuilder>(c.shape, c.scale);
   return c;
 }
 
@@ -54,14 +60,12 @@ std::vector<double> step(sim::World& w, sim::Policy& p) {
 
 TEST(PredictedReward, NoPredictedMotionGivesTheWorldsDenseTerms) {
   Case c = forest();
-  sim::PotentialFieldPolicy p;
-  p.configure(c.w->policy_spec());
-  GraphBuilder b(c.shape, c.scale);
-  GraphFrame f;
+  GraphBuilder& b = *c.builder;
+  GraphFrame& f = c.frame;
   const std::vector<float> still(static_cast<size_t>(c.shape.nodes() * kTargetSize), 0.0f);
   int checked = 0;
   for (int t = 0; t < 30 && !c.w->episode_over(); ++t) {
-    const std::vector<double> before = step(*c.w, p);
+    const std::vector<double> before = step(*c.w, c.policy);
     for (int i = 0; i < c.w->n_uav(); ++i) {
       if (c.w->state().status[static_cast<size_t>(i)] != sim::UavStatus::kFlying) continue;
       b.reset();
@@ -82,13 +86,11 @@ TEST(PredictedReward, NoPredictedMotionGivesTheWorldsDenseTerms) {
 
 TEST(PredictedReward, APredictedApproachToAnObstacleCostsObstacleReward) {
   Case c = forest();
-  sim::PotentialFieldPolicy p;
-  p.configure(c.w->policy_spec());
-  GraphBuilder b(c.shape, c.scale);
-  GraphFrame f;
+  GraphBuilder& b = *c.builder;
+  GraphFrame& f = c.frame;
   int checked = 0;
   for (int t = 0; t < 200 && !c.w->episode_over() && checked < 20; ++t) {
-    const std::vector<double> before = step(*c.w, p);
+    const std::vector<double> before = step(*c.w, c.policy);
     for (int i = 0; i < c.w->n_uav(); ++i) {
       if (c.w->state().status[static_cast<size_t>(i)] != sim::UavStatus::kFlying) continue;
       const sim::LocalView& v = c.w->observation(i).view;
