@@ -51,7 +51,7 @@ void BM_LearnerUpdate(benchmark::State& state) {
   const rl::SequenceLayout L = full_layout(n);
   rl::LearnerConfig cfg;
   cfg.threads = static_cast<int>(state.range(1));
-  rl::Learner learner(cfg, L);
+  rl::CoadmLearner learner(cfg, L);
   const int S = 256 / L.length;
   const std::vector<float> items = coadm::testing::well_formed_items(L, S, 3, 0.5, /*terminals=*/false);
   const std::vector<float> w(static_cast<size_t>(S), 1.0f);

@@ -39,11 +39,14 @@ void add_eval_command(CLI::App& app, const std::string& command_line) {
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
   cmd->add_option("--params", *params, "planner parameters METHOD=FILE.yaml (repeatable)");
-  cmd->add_option("--policy", s->policy_file, "learned policy file, for learned methods");
+  auto policies = std::make_shared<std::vector<std::string>>();
+  cmd->add_option("--policy", *policies,
+                  "actor file of the learned methods: FILE (all of them) or METHOD[@AIRFRAME]=FILE "
+                  "(repeatable), e.g. --policy qmix@fixedwing=runs/q/actor.pt");
   cmd->add_flag("--save-trajectories", s->save_trajectories, "keep every episode's .ctraj");
   cmd->add_flag("--no-plots", *no_plots, "skip the PNG plots");
   cmd->add_flag("--list-methods", *list, "list the available methods and exit");
-  cmd->callback([s, params, list, no_plots] {
+  cmd->callback([s, params, policies, list, no_plots] {
     if (*list) {
       for (const auto& n : eval::methods().names()) {
         fmt::print("{:<10} {}\n", n, eval::methods().find(n).description);
@@ -57,6 +60,17 @@ void add_eval_command(CLI::App& app, const std::string& command_line) {
         throw UserError("--params expects METHOD=FILE, got '" + p + "'");
       }
       s->params[p.substr(0, eq)] = p.substr(eq + 1);
+    }
+    for (const auto& p : *policies) {
+      const auto eq = p.find('=');
+      if (eq == std::string::npos) {
+        if (!s->policy_file.empty()) throw UserError("--policy: two files for every learned method");
+        s->policy_file = p;
+      } else if (eq == 0 || eq + 1 == p.size()) {
+        throw UserError("--policy expects FILE or METHOD[@AIRFRAME]=FILE, got '" + p + "'");
+      } else {
+        s->policies[p.substr(0, eq)] = p.substr(eq + 1);
+      }
     }
     spdlog::info("eval: {} x {} x obstacles {} x {} episode(s) in {} -> {}",
                  fmt::join(s->methods, ","), fmt::join(s->airframes, ","),

@@ -1,5 +1,7 @@
 // coadm experiment ablation: full COADM and each ablation on the same seeds
 // and budget (eval/experiment.hpp), resumable, one progress line.
+// coadm experiment paper: COADM and the learned baselines trained for both
+// airframes, all nine methods evaluated, Table 5 and Fig. 7-10 (eval/paper.hpp).
 #include <fmt/format.h>
 #include <unistd.h>
 
@@ -8,6 +10,7 @@
 #include "cli/commands.hpp"
 #include "core/error.hpp"
 #include "eval/experiment.hpp"
+#include "eval/paper.hpp"
 #include "rl/train_config.hpp"
 
 namespace coadm::cli {
@@ -20,6 +23,54 @@ std::string self_path() {
   if (ec) throw UserError("cannot find the coadm binary (/proc/self/exe): " + ec.message());
   return p.string();
 }
+}  // namespace
+
+namespace {
+
+void add_paper_command(CLI::App& exp) {
+  auto p = std::make_shared<eval::PaperPlan>();
+  auto quiet = std::make_shared<bool>(false);
+  CLI::App* cmd = exp.add_subcommand(
+      "paper", "train COADM and the learned baselines (QMIX, MA2D3QN, MATD3, MADDPG) for both airframes, "
+               "evaluate all nine methods at 10-50 obstacles; Table 5, gains and Fig. 7-10 beside the paper's");
+  auto* minutes = cmd->add_option("--minutes-per-run", p->minutes_per_run,
+                                  "wall-clock budget of every training run (10 runs)")
+                      ->check(CLI::Range(0.001, 1e6))
+                      ->capture_default_str();
+  auto* episodes = cmd->add_option("--episodes", p->episodes,
+                                   "evaluation episodes per method, airframe and obstacle count")
+                       ->check(CLI::Range(1, 100000))
+                       ->capture_default_str();
+  cmd->add_option("--obstacles", p->obstacles, "obstacle counts of the evaluation (comma separated)")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--train-obstacles", p->train_obstacles, "obstacle count of the training worlds")
+      ->check(CLI::Range(0, 10000))
+      ->capture_default_str();
+  cmd->add_option("--seed", p->seed, "training seed of every run")->capture_default_str();
+  cmd->add_option("--eval-seed", p->eval_seed, "scenario seed of evaluation episode 0")->capture_default_str();
+  cmd->add_option("--parallel", p->parallel, "training runs at a time")->check(CLI::Range(1, 64))->capture_default_str();
+  cmd->add_option("--threads", p->threads, "evaluation episodes at a time")->check(CLI::Range(1, 256))->capture_default_str();
+  cmd->add_option("--scenario", p->scenario, "scenario YAML of training and evaluation (default forest)")
+      ->check(CLI::ExistingFile);
+  cmd->add_flag("--quick", p->quick,
+                "the whole pipeline in minutes: configs/scenarios/tiny.yaml, 0.2 min per run, 1 episode "
+                "(unless given)");
+  cmd->add_option("--out", p->out, "experiment directory (an existing one is resumed)")->capture_default_str();
+  cmd->add_flag("--no-plots", [p](int64_t) { p->plots = false; }, "skip every plot");
+  cmd->add_flag("--quiet", *quiet, "no progress line");
+  cmd->callback([p, quiet, minutes, episodes] {
+    if (p->quick) {
+      if (minutes->count() == 0) p->minutes_per_run = 0.2;
+      if (episodes->count() == 0) p->episodes = 1;
+      eval::apply_quick(*p);
+    }
+    eval::run_paper_experiment(*p, self_path(), !*quiet);
+    fmt::print("paper: {}/paper.md (table5.csv, gains.csv, training.csv, eval/){}\n", p->out,
+               p->plots ? "; plots table5.png, gains.png, eval/*.png" : "");
+  });
+}
+
 }  // namespace
 
 void add_experiment_command(CLI::App& app) {
@@ -64,6 +115,7 @@ void add_experiment_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--no-plots", [p](int64_t) { p->plots = false; }, "skip curves.png and fig6.png");
   cmd->add_flag("--quiet", *quiet, "no progress line");
+  add_paper_command(*exp);
   cmd->callback([p, quiet] {
     eval::run_ablation_experiment(*p, self_path(), !*quiet);
     fmt::print("ablation: {}/ablation.md (runs.csv, summary.csv, fig6.csv{})\n", p->out,

@@ -25,7 +25,7 @@ extern "C" void on_sigint(int) {
 }
 
 struct TrainOptions {
-  std::string config, preset = "paper", out, device;
+  std::string config, algo, uav, scenario, preset = "paper", out, device;
   bool resume = false, no_plots = false, quiet = false;
   int obstacles = -1, envs = 0;
   int64_t eval_every = -1;
@@ -41,10 +41,20 @@ struct TrainOptions {
 void add_train_command(CLI::App& app) {
   auto o = std::make_shared<TrainOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "train", "train COADM (multi-agent SAC, QMIX critic, dual replay); logs, checkpoints, actor.pt");
-  cmd->add_option("--config", o->config, "training YAML (configs/train/coadm-*.yaml)")
-      ->required()
+      "train",
+      "train COADM (multi-agent SAC, QMIX critic, dual replay) or a learned baseline (--algo); logs, "
+      "checkpoints, actor.pt");
+  cmd->add_option("--config", o->config,
+                  "training YAML (default: configs/train/coadm-<uav>.yaml for coadm, "
+                  "configs/train/<algo>.yaml for a baseline)")
       ->check(CLI::ExistingFile);
+  cmd->add_option("--algo", o->algo,
+                  fmt::format("algorithm: {} (default: the config's algo key)", fmt::join(rl::algorithms(), ", ")))
+      ->check(CLI::IsMember(rl::algorithms()));
+  cmd->add_option("--uav", o->uav, "airframe, overriding the config's: multirotor or fixedwing")
+      ->check(CLI::IsMember({"multirotor", "fixedwing"}));
+  cmd->add_option("--scenario", o->scenario,
+                  "scenario name or YAML, overriding the config's (agent_num follows its swarm size)");
   cmd->add_option("--preset", o->preset, "budget: paper (Table 4), demo (minutes), smoke (seconds)")
       ->check(CLI::IsMember({"paper", "demo", "smoke"}))
       ->capture_default_str();
@@ -73,8 +83,17 @@ void add_train_command(CLI::App& app) {
   cmd->add_flag("--quiet", o->quiet, "no progress line");
   cmd->callback([o] {
     const rl::Preset preset = rl::preset_from_string(o->preset);
+    const std::string config = o->config.empty() ? rl::default_train_config(o->algo.empty() ? "coadm" : o->algo,
+                                                                            o->uav.empty() ? "multirotor" : o->uav)
+                                                 : o->config;
     rl::TrainRun run;
-    run.cfg = rl::load_train_config(o->config, preset);
+    run.cfg = rl::load_train_config(config, preset);
+    if (!o->algo.empty() && o->algo != run.cfg.algo) {
+      throw UserError(fmt::format("--algo {}: {} trains {} (its algo key); pass a config of {} or leave out --algo",
+                                  o->algo, config, run.cfg.algo, o->algo));
+    }
+    if (!o->uav.empty()) run.cfg.airframe = o->uav;
+    if (!o->scenario.empty()) run.cfg.scenario = o->scenario;
     if (!o->device.empty()) run.cfg.device = o->device;
     if (o->minutes >= 0) run.cfg.max_minutes = o->minutes;
     if (o->steps > 0) run.cfg.stepsize = o->steps;
@@ -83,13 +102,17 @@ void add_train_command(CLI::App& app) {
     if (o->seed_set) run.cfg.seed = o->seed;
     rl::apply_ablation(run.cfg, o->ablate);
     run.world = sim::resolve_world_config(run.cfg.airframe, run.cfg.scenario, o->obstacles);
+    if (!o->scenario.empty()) run.cfg.agent_num = run.world.episode.n_uav;
     run.out_dir = o->out.empty()
-                      ? "runs/" + std::filesystem::path(o->config).stem().string() + "-" + o->preset
+                      ? "runs/" + std::filesystem::path(config).stem().string() + (o->uav.empty() ? "" : "-" + o->uav) +
+                            "-" + o->preset
                       : o->out;
     run.resume = o->resume;
     run.plots = !o->no_plots;
     run.progress = !o->quiet;
-    run.description = fmt::format("coadm train --config {} --preset {}", o->config, o->preset);
+    run.description = fmt::format("coadm train --config {} --preset {}", config, o->preset);
+    if (!o->uav.empty()) run.description += " --uav " + o->uav;
+    if (!o->scenario.empty()) run.description += " --scenario " + o->scenario;
     if (!o->ablate.empty()) run.description += fmt::format(" --ablate {}", fmt::join(o->ablate, ","));
     if (run.cfg.expert != "none") {
       // The expert planner comes from the evaluation registry (built-in

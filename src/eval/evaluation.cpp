@@ -51,9 +51,8 @@ std::string episodes_csv_header() {
       "method,airframe,obstacles,episode,scenario_seed,end,success,uavs_done,uavs_crashed,"
       "uavs_timed_out";
   for (const char* c : kCauses) h += std::string(",crash_") + c;
-  h += ",duration_s,completion_time_s,extra_distance_m,extra_distance_per_uav_m,path_length_m,"
-       "curvature_mean_inv_m,curvature_normalized_mean,vssim,ssim,min_separation_m,"
-       "formation_rmse_m,decision_us_per_uav,wall_s";
+  for (const metrics::MetricField& f : metrics::metric_fields()) h += std::string(",") + f.key;
+  h += ",decision_us_per_uav,wall_s";
   return h;
 }
 
@@ -66,11 +65,8 @@ std::string to_csv(const EpisodeRow& r) {
     const auto it = m.crashes.find(c);
     s += fmt::format(",{}", it == m.crashes.end() ? 0 : it->second);
   }
-  for (double v : {m.duration_s, m.completion_time_s, m.extra_distance_m, m.extra_distance_per_uav_m,
-                   m.path_length_m, m.curvature_mean_inv_m, m.curvature_normalized_mean, m.vssim,
-                   m.ssim, m.min_separation_m, m.formation_rmse_m, r.decision_us_per_uav, r.wall_s}) {
-    s += "," + num(v);
-  }
+  for (const metrics::MetricField& f : metrics::metric_fields()) s += "," + num(m.*f.value);
+  s += "," + num(r.decision_us_per_uav) + "," + num(r.wall_s);
   return s;
 }
 
@@ -94,9 +90,9 @@ std::vector<EpisodeRow> read_episodes_csv(const std::string& path) {
       continue;
     }
     const auto c = split_fields(line);
-    if (c.size() != 10 + std::size(kCauses) + 13) {
-      throw UserError(fmt::format("{}:{}: expected {} columns, found {}", path, line_no,
-                                  10 + std::size(kCauses) + 13, c.size()));
+    const size_t columns = 10 + std::size(kCauses) + metrics::metric_fields().size() + 2;
+    if (c.size() != columns) {
+      throw UserError(fmt::format("{}:{}: expected {} columns, found {}", path, line_no, columns, c.size()));
     }
     try {
       EpisodeRow r;
@@ -114,18 +110,21 @@ std::vector<EpisodeRow> read_episodes_csv(const std::string& path) {
       m.uavs_timed_out = std::stoi(c[k++]);
       for (const char* cause : kCauses) m.crashes[cause] = std::stoi(c[k++]);
       m.n_uav = m.uavs_done + m.uavs_crashed + m.uavs_timed_out;
-      for (double* v : {&m.duration_s, &m.completion_time_s, &m.extra_distance_m,
-                        &m.extra_distance_per_uav_m, &m.path_length_m, &m.curvature_mean_inv_m,
-                        &m.curvature_normalized_mean, &m.vssim, &m.ssim, &m.min_separation_m,
-                        &m.formation_rmse_m, &r.decision_us_per_uav, &r.wall_s}) {
-        *v = parse_num(c[k++]);
-      }
+      for (const metrics::MetricField& f : metrics::metric_fields()) m.*f.value = parse_num(c[k++]);
+      r.decision_us_per_uav = parse_num(c[k++]);
+      r.wall_s = parse_num(c[k++]);
       rows.push_back(r);
     } catch (const std::logic_error&) {
       throw UserError(fmt::format("{}:{}: malformed row", path, line_no));
     }
   }
   return rows;
+}
+
+std::string policy_for(const EvalSpec& s, const std::string& method, const std::string& airframe) {
+  if (auto p = s.policies.find(method + "@" + airframe); p != s.policies.end()) return p->second;
+  if (auto p = s.policies.find(method); p != s.policies.end()) return p->second;
+  return s.policy_file;
 }
 
 void validate_spec(const EvalSpec& s) {
@@ -141,6 +140,16 @@ void validate_spec(const EvalSpec& s) {
   for (const auto& [m, f] : s.params) {
     if (!seen.count(m)) throw UserError("--params given for '" + m + "', which is not evaluated");
   }
+  for (const auto& [key, f] : s.policies) {
+    const std::string m = key.substr(0, key.find('@'));
+    if (!seen.count(m)) throw UserError("--policy given for '" + key + "', which is not evaluated");
+    if (key.find('@') != std::string::npos) {
+      const std::string a = key.substr(key.find('@') + 1);
+      if (std::find(s.airframes.begin(), s.airframes.end(), a) == s.airframes.end()) {
+        throw UserError("--policy given for '" + key + "': airframe " + a + " is not evaluated");
+      }
+    }
+  }
   for (const auto& a : s.airframes) {
     for (int n : s.obstacles) {
       if (n < 0) throw UserError(fmt::format("--obstacles: negative count {}", n));
@@ -153,7 +162,7 @@ void validate_spec(const EvalSpec& s) {
       for (const auto& m : s.methods) {
         MethodArgs args;
         args.airframe = c.airframe.type;
-        args.policy_file = s.policy_file;
+        args.policy_file = policy_for(s, m, a);
         if (auto p = s.params.find(m); p != s.params.end()) args.params_file = p->second;
         methods().make(m, args)->configure(w.policy_spec());
       }
@@ -173,6 +182,7 @@ std::string run_identity(const EvalSpec& s) {
   };
   std::string id = fmt::format("scenario: {}\nseed: {}\npolicy: {}\n", s.scenario, s.seed,
                                content(s.policy_file));
+  for (const auto& [key, file] : s.policies) id += fmt::format("policy {}: {}\n", key, content(file));
   for (const auto& [method, file] : s.params) id += fmt::format("params {}: {}\n", method, content(file));
   return id;
 }
@@ -188,7 +198,7 @@ EpisodeRow run_episode(const EvalSpec& s, const std::string& method, const std::
   w.reset(scenario_seed);
   MethodArgs a;
   a.airframe = c.airframe.type;
-  a.policy_file = s.policy_file;
+  a.policy_file = policy_for(s, method, airframe);
   if (auto p = s.params.find(method); p != s.params.end()) a.params_file = p->second;
   auto policy = methods().make(method, a);
   policy->configure(w.policy_spec());
@@ -270,7 +280,7 @@ EvalSummary run_evaluation(const EvalSpec& s) {
   std::FILE* out = std::fopen(csv.c_str(), "ab");
   if (!out) throw UserError("cannot append to " + csv.string());
   std::mutex mu;
-  Progress progress("eval", static_cast<uint64_t>(jobs.size()), "episodes");
+  Progress progress(s.progress_label, static_cast<uint64_t>(jobs.size()), "episodes");
   int finished = 0, successes = 0;
   ThreadPool pool(std::max(1, s.threads));
   try {

@@ -39,10 +39,12 @@ struct EvalSpec {
   int threads = 2;
   std::string out = "out/eval";
   std::map<std::string, std::string> params;  // method -> parameter YAML
-  std::string policy_file;                    // for learned methods
+  std::string policy_file;                    // for learned methods without an entry below
+  std::map<std::string, std::string> policies;  // "METHOD@AIRFRAME" or "METHOD" -> actor file
   bool save_trajectories = false;
   bool plots = true;
   std::string command_line;  // for the report
+  std::string progress_label = "eval";
 };
 
 // One finished episode: its key and metrics (a row of episodes.csv).
@@ -59,6 +61,10 @@ struct EvalSummary {
   int total = 0, ran = 0, resumed = 0;
   std::string report;  // path of report.md
 };
+
+// The policy file a learned method flies on an airframe: policies'
+// "method@airframe", then "method", then policy_file.
+std::string policy_for(const EvalSpec& spec, const std::string& method, const std::string& airframe);
 
 // Validates the spec (methods, airframes, obstacle list, world configs,
 // files) before running anything; throws UserError naming what is wrong.

@@ -1,13 +1,8 @@
 #include "eval/experiment.hpp"
 
-#include <fcntl.h>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <signal.h>
-#include <spawn.h>
 #include <spdlog/spdlog.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -25,10 +20,9 @@
 #include "core/files.hpp"
 #include "core/hash.hpp"
 #include "core/progress.hpp"
+#include "eval/jobs.hpp"
 #include "metrics/metrics.hpp"
 #include "rl/train_config.hpp"
-
-extern char** environ;
 
 #ifndef COADM_SCRIPTS_DIR
 #define COADM_SCRIPTS_DIR "scripts"
@@ -89,50 +83,7 @@ double num(const std::string& s) {
   }
 }
 
-// The last row of a run's train_log.csv: (wall_s, env_steps), zeros if none
-// yet. Reads only the file's tail (the log grows for the whole run).
-std::pair<double, double> last_log_row(const fs::path& log) {
-  std::ifstream in(log, std::ios::binary | std::ios::ate);
-  if (!in) return {0.0, 0.0};
-  const std::streamoff size = in.tellg(), back = std::min<std::streamoff>(size, 4096);
-  in.seekg(size - back);
-  std::string tail(static_cast<size_t>(back), '\0');
-  in.read(tail.data(), back);
-  while (!tail.empty() && tail.back() == '\n') tail.pop_back();
-  const auto cells = split_fields(tail.substr(tail.find_last_of('\n') + 1));
-  if (cells.size() < 2) return {0.0, 0.0};
-  const double w = num(cells[0]), st = num(cells[1]);
-  return {std::isfinite(w) ? w : 0.0, std::isfinite(st) ? st : 0.0};
-}
-
 std::string arm_name(const std::string& part) { return part.empty() ? "full" : "no-" + part; }
-
-pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  std::vector<char*> argv;
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) throw UserError(fmt::format("cannot start {}: {}", args[0], std::strerror(rc)));
-  return pid;
-}
-
-std::string tail_of(const fs::path& log, int lines) {
-  std::ifstream in(log);
-  std::vector<std::string> all;
-  std::string line;
-  while (std::getline(in, line)) all.push_back(line);
-  std::string out;
-  for (size_t i = all.size() > static_cast<size_t>(lines) ? all.size() - lines : 0; i < all.size(); ++i) {
-    out += "  " + all[i] + "\n";
-  }
-  return out;
-}
 
 // "mean ± ci (n=k)"; a single run has no interval: "mean (n=1)".
 std::string val(const metrics::MeanCi& m, const char* spec = "{:.3f}", double scale = 1.0,
@@ -199,80 +150,22 @@ void run_ablation_experiment(const AblationPlan& plan, const std::string& exe, b
   const bool by_time = cfg.max_minutes > 0;
   const double budget = by_time ? cfg.max_minutes * 60.0 : static_cast<double>(cfg.stepsize);
 
-  const std::vector<AblationRun> runs = plan_runs(plan);
-  std::vector<const AblationRun*> pending;
-  int finished = 0;
-  for (const AblationRun& r : runs) {
-    if (fs::exists(fs::path(r.dir) / "done")) {
-      ++finished;
-    } else {
-      pending.push_back(&r);
-    }
+  std::vector<TrainJob> jobs;
+  for (const AblationRun& r : plan_runs(plan)) {
+    TrainJob j;
+    j.label = fmt::format("run {} seed {}", r.arm, r.seed);
+    j.dir = r.dir;
+    j.args = {exe, "train", "--config", plan.config, "--preset", plan.preset, "--seed", std::to_string(r.seed),
+              "--out", r.dir, "--quiet"};
+    if (plan.minutes >= 0) j.args.insert(j.args.end(), {"--minutes", fmt::format("{}", plan.minutes)});
+    if (plan.steps > 0) j.args.insert(j.args.end(), {"--steps", std::to_string(plan.steps)});
+    if (plan.obstacles >= 0) j.args.insert(j.args.end(), {"--obstacles", std::to_string(plan.obstacles)});
+    if (plan.envs > 0) j.args.insert(j.args.end(), {"--envs", std::to_string(plan.envs)});
+    if (plan.eval_every >= 0) j.args.insert(j.args.end(), {"--eval-every", std::to_string(plan.eval_every)});
+    if (!r.ablated.empty()) j.args.insert(j.args.end(), {"--ablate", r.ablated});
+    jobs.push_back(std::move(j));
   }
-  if (finished > 0) spdlog::info("experiment: {} of {} runs finished already", finished, runs.size());
-  std::unique_ptr<Progress> bar;
-  if (progress) {
-    bar = std::make_unique<Progress>("ablation", static_cast<uint64_t>(budget * runs.size()),
-                                     by_time ? "run-s" : "decisions");
-  }
-  std::map<pid_t, const AblationRun*> running;
-  std::string failure;
-  size_t next = 0;
-  auto next_draw = std::chrono::steady_clock::now();
-  while (next < pending.size() || !running.empty()) {
-    // Start runs up to `parallel` (none after a failure).
-    while (failure.empty() && next < pending.size() && static_cast<int>(running.size()) < plan.parallel) {
-      const AblationRun& r = *pending[next++];
-      const fs::path dir(r.dir);
-      ensure_directory(dir.parent_path());
-      const bool resume = fs::exists(dir / "checkpoint.bin");
-      if (!resume) fs::remove_all(dir);  // a start that never checkpointed
-      std::vector<std::string> args = {exe, "train", "--config", plan.config, "--preset", plan.preset,
-                                       "--seed", std::to_string(r.seed), "--out", r.dir, "--quiet"};
-      if (plan.minutes >= 0) args.insert(args.end(), {"--minutes", fmt::format("{}", plan.minutes)});
-      if (plan.steps > 0) args.insert(args.end(), {"--steps", std::to_string(plan.steps)});
-      if (plan.obstacles >= 0) args.insert(args.end(), {"--obstacles", std::to_string(plan.obstacles)});
-      if (plan.envs > 0) args.insert(args.end(), {"--envs", std::to_string(plan.envs)});
-      if (plan.eval_every >= 0) args.insert(args.end(), {"--eval-every", std::to_string(plan.eval_every)});
-      if (!r.ablated.empty()) args.insert(args.end(), {"--ablate", r.ablated});
-      if (resume) args.push_back("--resume");
-      const fs::path log = dir.string() + ".log";
-      {
-        std::ofstream(log, std::ios::app) << "$ " << fmt::format("{}", fmt::join(args, " ")) << "\n";
-      }
-      running[spawn(args, log)] = &r;
-    }
-    // Collect finished children.
-    int status = 0;
-    const pid_t pid = waitpid(-1, &status, WNOHANG);
-    if (pid > 0 && running.count(pid)) {
-      const AblationRun& r = *running[pid];
-      running.erase(pid);
-      if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
-        write_text_atomic(fs::path(r.dir) / "done", "ok\n");
-        ++finished;
-      } else if (failure.empty()) {
-        failure = fmt::format("run {} seed {} failed ({}); its log {}.log ends:\n{}", r.arm, r.seed,
-                              WIFEXITED(status) ? fmt::format("exit {}", WEXITSTATUS(status))
-                                                : fmt::format("signal {}", WTERMSIG(status)),
-                              r.dir, tail_of(r.dir + ".log", 8));
-      }
-      continue;
-    }
-    if (bar && std::chrono::steady_clock::now() >= next_draw) {
-      next_draw = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-      double done = budget * finished;
-      for (const auto& [p, r] : running) {
-        const auto [wall, steps] = last_log_row(fs::path(r->dir) / "train_log.csv");
-        done += std::min(budget, by_time ? wall : steps);
-      }
-      bar->update(static_cast<uint64_t>(done), fmt::format("{}/{} runs done, {} running", finished,
-                                                           runs.size(), running.size()));
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  }
-  if (bar) bar->finish(fmt::format("{} runs", runs.size()));
-  if (!failure.empty()) throw UserError(failure);
+  run_train_jobs(jobs, plan.parallel, budget, by_time, "ablation", progress);
   write_ablation_results(plan);
 }
 
@@ -287,6 +180,7 @@ RunOutcome read_run_outcome(const std::string& eval_csv, double threshold) {
   RunOutcome o;
   o.evaluations = static_cast<int>(c.rows.size());
   if (c.rows.empty()) return o;
+  for (const auto& row : c.rows) o.best_success = std::max(o.best_success, num(row[static_cast<size_t>(csr)]));
   for (const auto& row : c.rows) {
     if (num(row[static_cast<size_t>(csr)]) >= threshold - 1e-9) {
       o.time_to_threshold_s = num(row[static_cast<size_t>(cw)]);

@@ -70,6 +70,7 @@ void run_ablation_experiment(const AblationPlan& plan, const std::string& exe, b
 struct RunOutcome {
   int evaluations = 0;
   double final_success = 0, final_return = 0;
+  double best_success = 0;                 // the best validation success of the run
   double final_vssim = 0, final_ct_s = 0;  // NaN without a successful episode
   int final_successes = 0;                 // n of those
   double time_to_threshold_s = -1;         // -1: never reached

@@ -67,7 +67,19 @@ MethodRegistry& methods() {
     m.add({"orca", "ORCA-3D reciprocal velocity obstacles, one LP per UAV", false,
            [](const MethodArgs& a) { return planners::make_orca(a.params_file); }});
     m.add({"coadm", "the learned COADM actor: --policy runs/NAME/actor.pt from coadm train", true,
-           [](const MethodArgs& a) { return rl::load_actor_policy(a.policy_file, a.airframe); }});
+           [](const MethodArgs& a) { return rl::load_actor_policy(a.policy_file, a.airframe, "coadm"); }});
+    // The learned baselines (rl/learn/baselines.hpp): actor files of coadm train --algo NAME.
+    const std::pair<const char*, const char*> learned[] = {
+        {"qmix", "QMIX: recurrent per-agent Q over the discrete actions, monotonic mixer"},
+        {"ma2d3qn", "MA2D3QN: multi-agent dueling double DQN over the discrete actions"},
+        {"matd3", "MATD3: deterministic actors, twin centralized critics per agent"},
+        {"maddpg", "MADDPG: deterministic actors, one centralized critic per agent"}};
+    for (const auto& [name, what] : learned) {
+      m.add({name, std::string(what) + ": --policy runs/NAME/actor.pt from coadm train --algo " + name, true,
+             [algo = std::string(name)](const MethodArgs& a) {
+               return rl::load_actor_policy(a.policy_file, a.airframe, algo);
+             }});
+    }
     m.add({"reference", "the scripted potential-field controller of coadm sim", false,
            [](const MethodArgs&) { return std::make_unique<sim::PotentialFieldPolicy>(); }});
     return m;

@@ -39,48 +39,19 @@ std::string rate_cell(double rate, int episodes) {
 }
 std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "nan"; }
 
-// The metrics of the report and plots: name, column stem, unit, precision.
-struct MetricDef {
-  const char* title;
-  const char* stem;
-  const char* unit;
-  int prec;
-  metrics::MeanCi metrics::AggregateMetrics::*field;
-  bool successful_only;  // averaged over the successful episodes (aggregate_report)
-};
-const MetricDef kMetrics[] = {
-    {"Task completion time CT (Eq. 14)", "completion_time_s", "s", 1,
-     &metrics::AggregateMetrics::completion_time_s, true},
-    {"Extra flight distance, swarm sum (Eq. 15)", "extra_distance_m", "m", 1,
-     &metrics::AggregateMetrics::extra_distance_m, true},
-    {"Extra flight distance per UAV (Eq. 15)", "extra_distance_per_uav_m", "m", 2,
-     &metrics::AggregateMetrics::extra_distance_per_uav_m, true},
-    {"Mean trajectory curvature (Eq. 16)", "curvature_mean_inv_m", "1/m", 4,
-     &metrics::AggregateMetrics::curvature_mean_inv_m, true},
-    {"Normalized curvature (Eq. 17)", "curvature_normalized_mean", "", 3,
-     &metrics::AggregateMetrics::curvature_normalized_mean, true},
-    {"Formation dissimilarity VSSIM = 1 - SSIM (Eq. 18)", "vssim", "", 4,
-     &metrics::AggregateMetrics::vssim, true},
-    {"Formation SSIM", "ssim", "", 4, &metrics::AggregateMetrics::ssim, true},
-    {"Minimum separation", "min_separation_m", "m", 2, &metrics::AggregateMetrics::min_separation_m,
-     false},
-    {"Formation RMSE to the slots", "formation_rmse_m", "m", 2,
-     &metrics::AggregateMetrics::formation_rmse_m, true},
-};
+// The aggregated metrics of the report and plots (metrics::metric_fields()).
+std::vector<metrics::MetricField> report_metrics() {
+  std::vector<metrics::MetricField> r;
+  for (const metrics::MetricField& f : metrics::metric_fields()) {
+    if (f.mean && f.title) r.push_back(f);
+  }
+  return r;
+}
 
 }  // namespace
 
 metrics::AggregateMetrics aggregate_report(const std::vector<metrics::EpisodeMetrics>& eps) {
-  metrics::AggregateMetrics a = metrics::aggregate(eps);  // rates and all-episode means
-  std::vector<metrics::EpisodeMetrics> ok;
-  for (const auto& e : eps) {
-    if (e.success) ok.push_back(e);
-  }
-  const metrics::AggregateMetrics s = metrics::aggregate(ok);
-  for (const MetricDef& d : kMetrics) {
-    if (d.successful_only) a.*(d.field) = s.*(d.field);
-  }
-  return a;
+  return metrics::aggregate_successful(eps);
 }
 
 void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
@@ -107,7 +78,7 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
   for (const char* c : {"obstacle", "uav", "ground", "altitude", "numerical", "timeout"}) {
     csv += std::string(",crash_rate_") + c;
   }
-  for (const MetricDef& d : kMetrics) csv += fmt::format(",{0}_mean,{0}_ci95,{0}_n", d.stem);
+  for (const metrics::MetricField& d : report_metrics()) csv += fmt::format(",{0}_mean,{0}_ci95,{0}_n", d.key);
   csv += ",decision_us_mean,decision_us_ci95,decision_us_n\n";
   for (const auto& a : s.airframes) {
     for (const auto& m : s.methods) {
@@ -121,8 +92,8 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
           const auto r = ag.crash_rate.find(c);
           csv += "," + num(r == ag.crash_rate.end() ? 0.0 : r->second);
         }
-        for (const MetricDef& d : kMetrics) {
-          const metrics::MeanCi& v = ag.*(d.field);
+        for (const metrics::MetricField& d : report_metrics()) {
+          const metrics::MeanCi& v = ag.*(d.mean);
           csv += fmt::format(",{},{},{}", num(v.mean), num(v.ci95), v.n);
         }
         const metrics::MeanCi us = metrics::mean_ci(it->second.decision_us);
@@ -199,10 +170,10 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
     }
     return out.empty() ? std::string("none") : out;
   });
-  for (const MetricDef& d : kMetrics) {
+  for (const metrics::MetricField& d : report_metrics()) {
     per_obstacle_table(std::string(d.title) + (d.unit[0] ? fmt::format(" [{}]", d.unit) : "") +
                            (d.successful_only ? ", successful episodes" : ", all episodes"),
-                       [&](const Group& g) { return cell(aggregate_report(g.eps).*(d.field), d.prec); });
+                       [&](const Group& g) { return cell(aggregate_report(g.eps).*(d.mean), d.precision); });
   }
 
   // Plots (Fig. 7-10 layout), drawn by scripts/plot_eval.py.

@@ -216,10 +216,34 @@ MeanCi mean_ci(const std::vector<double>& values) {
   return r;
 }
 
+const std::vector<MetricField>& metric_fields() {
+  using E = EpisodeMetrics;
+  using A = AggregateMetrics;
+  static const std::vector<MetricField> f = {
+      {"duration_s", &E::duration_s, nullptr, false, false, nullptr, "s", 1},
+      {"completion_time_s", &E::completion_time_s, &A::completion_time_s, true, true,
+       "Task completion time CT (Eq. 14)", "s", 1},
+      {"extra_distance_m", &E::extra_distance_m, &A::extra_distance_m, true, true,
+       "Extra flight distance, swarm sum (Eq. 15)", "m", 1},
+      {"extra_distance_per_uav_m", &E::extra_distance_per_uav_m, &A::extra_distance_per_uav_m, true, true,
+       "Extra flight distance per UAV (Eq. 15)", "m", 2},
+      {"path_length_m", &E::path_length_m, nullptr, false, false, nullptr, "m", 1},
+      {"curvature_mean_inv_m", &E::curvature_mean_inv_m, &A::curvature_mean_inv_m, false, true,
+       "Mean trajectory curvature (Eq. 16)", "1/m", 4},
+      {"curvature_normalized_mean", &E::curvature_normalized_mean, &A::curvature_normalized_mean, false, true,
+       "Normalized curvature (Eq. 17)", "", 3},
+      {"vssim", &E::vssim, &A::vssim, false, true, "Formation dissimilarity VSSIM = 1 - SSIM (Eq. 18)", "", 4},
+      {"ssim", &E::ssim, &A::ssim, false, true, "Formation SSIM", "", 4},
+      {"min_separation_m", &E::min_separation_m, &A::min_separation_m, false, false, "Minimum separation", "m", 2},
+      {"formation_rmse_m", &E::formation_rmse_m, &A::formation_rmse_m, false, true, "Formation RMSE to the slots",
+       "m", 2},
+  };
+  return f;
+}
+
 AggregateMetrics aggregate(const std::vector<EpisodeMetrics>& eps) {
   AggregateMetrics a;
   a.episodes = static_cast<int>(eps.size());
-  std::vector<double> ct, ext, extu, curv, curvn, vs, ss, rmse, sep;
   int crash_eps = 0, uavs = 0;
   std::map<std::string, int> crashed;
   for (const auto& e : eps) {
@@ -228,32 +252,34 @@ AggregateMetrics aggregate(const std::vector<EpisodeMetrics>& eps) {
     uavs += e.n_uav;
     for (const auto& [cause, c] : e.crashes) crashed[cause] += c;
     crashed["timeout"] += e.uavs_timed_out;
-    if (e.success) {
-      ct.push_back(e.completion_time_s);
-      ext.push_back(e.extra_distance_m);
-      extu.push_back(e.extra_distance_per_uav_m);
-    }
-    curv.push_back(e.curvature_mean_inv_m);
-    curvn.push_back(e.curvature_normalized_mean);
-    vs.push_back(e.vssim);
-    ss.push_back(e.ssim);
-    rmse.push_back(e.formation_rmse_m);
-    sep.push_back(e.min_separation_m);
   }
   if (a.episodes > 0) {
     a.success_rate = static_cast<double>(a.successes) / a.episodes;
     a.crash_episode_rate = static_cast<double>(crash_eps) / a.episodes;
     for (const auto& [cause, c] : crashed) a.crash_rate[cause] = static_cast<double>(c) / uavs;
   }
-  a.completion_time_s = mean_ci(ct);
-  a.extra_distance_m = mean_ci(ext);
-  a.extra_distance_per_uav_m = mean_ci(extu);
-  a.curvature_mean_inv_m = mean_ci(curv);
-  a.curvature_normalized_mean = mean_ci(curvn);
-  a.vssim = mean_ci(vs);
-  a.ssim = mean_ci(ss);
-  a.formation_rmse_m = mean_ci(rmse);
-  a.min_separation_m = mean_ci(sep);
+  std::vector<double> v;
+  for (const MetricField& f : metric_fields()) {
+    if (!f.mean) continue;
+    v.clear();
+    for (const auto& e : eps) {
+      if (!f.needs_success || e.success) v.push_back(e.*f.value);
+    }
+    a.*f.mean = mean_ci(v);
+  }
+  return a;
+}
+
+AggregateMetrics aggregate_successful(const std::vector<EpisodeMetrics>& eps) {
+  AggregateMetrics a = aggregate(eps);  // rates and all-episode means
+  std::vector<EpisodeMetrics> ok;
+  for (const auto& e : eps) {
+    if (e.success) ok.push_back(e);
+  }
+  const AggregateMetrics s = aggregate(ok);
+  for (const MetricField& f : metric_fields()) {
+    if (f.mean && f.successful_only) a.*f.mean = s.*f.mean;
+  }
   return a;
 }
 
@@ -271,18 +297,8 @@ nlohmann::json to_json(const EpisodeMetrics& m, bool with_series) {
                       {"uavs_crashed", m.uavs_crashed},
                       {"uavs_timed_out", m.uavs_timed_out},
                       {"crashes", m.crashes},
-                      {"duration_s", m.duration_s},
-                      {"completion_time_s", num(m.completion_time_s)},
-                      {"extra_distance_m", num(m.extra_distance_m)},
-                      {"extra_distance_per_uav_m", num(m.extra_distance_per_uav_m)},
-                      {"path_length_m", num(m.path_length_m)},
-                      {"curvature_mean_inv_m", num(m.curvature_mean_inv_m)},
-                      {"curvature_normalized_mean", num(m.curvature_normalized_mean)},
-                      {"vssim", num(m.vssim)},
-                      {"ssim", num(m.ssim)},
-                      {"formation_frames", m.formation_frames},
-                      {"min_separation_m", num(m.min_separation_m)},
-                      {"formation_rmse_m", num(m.formation_rmse_m)}};
+                      {"formation_frames", m.formation_frames}};
+  for (const MetricField& f : metric_fields()) j[f.key] = num(m.*f.value);
   if (with_series) {
     nlohmann::json k = nlohmann::json::array(), kn = nlohmann::json::array();
     for (double v : m.swarm_curvature) k.push_back(num(v));
@@ -294,20 +310,15 @@ nlohmann::json to_json(const EpisodeMetrics& m, bool with_series) {
 }
 
 nlohmann::json to_json(const AggregateMetrics& a) {
-  return {{"episodes", a.episodes},
-          {"successes", a.successes},
-          {"success_rate", a.success_rate},
-          {"crash_episode_rate", a.crash_episode_rate},
-          {"crash_rate", a.crash_rate},
-          {"completion_time_s", to_json(a.completion_time_s)},
-          {"extra_distance_m", to_json(a.extra_distance_m)},
-          {"extra_distance_per_uav_m", to_json(a.extra_distance_per_uav_m)},
-          {"curvature_mean_inv_m", to_json(a.curvature_mean_inv_m)},
-          {"curvature_normalized_mean", to_json(a.curvature_normalized_mean)},
-          {"vssim", to_json(a.vssim)},
-          {"ssim", to_json(a.ssim)},
-          {"formation_rmse_m", to_json(a.formation_rmse_m)},
-          {"min_separation_m", to_json(a.min_separation_m)}};
+  nlohmann::json j = {{"episodes", a.episodes},
+                      {"successes", a.successes},
+                      {"success_rate", a.success_rate},
+                      {"crash_episode_rate", a.crash_episode_rate},
+                      {"crash_rate", a.crash_rate}};
+  for (const MetricField& f : metric_fields()) {
+    if (f.mean) j[f.key] = to_json(a.*f.mean);
+  }
+  return j;
 }
 
 }  // namespace coadm::metrics

@@ -84,6 +84,29 @@ struct AggregateMetrics {
   MeanCi min_separation_m;
 };
 AggregateMetrics aggregate(const std::vector<EpisodeMetrics>& episodes);
+// The aggregate the evaluation harness and the trainer report: rates,
+// crashes and minimum separation over all episodes, every metric of flying
+// the task well (fields with successful_only) over the successful episodes
+// only: a swarm that crashes early would otherwise look the most similar
+// and smoothest.
+AggregateMetrics aggregate_successful(const std::vector<EpisodeMetrics>& episodes);
+
+// The scalar metrics, one row each. Everything that lists metrics iterates
+// this table: aggregate(), the JSON of episodes and aggregates, the
+// harness's episodes.csv (write and read), aggregate.csv, report tables and
+// plots, the trainer's eval.csv. A new metric is its field in EpisodeMetrics
+// (and, when aggregated, AggregateMetrics) plus one row here.
+struct MetricField {
+  const char* key;                          // CSV column and JSON key
+  double EpisodeMetrics::*value;
+  MeanCi AggregateMetrics::*mean;           // nullptr: not aggregated
+  bool needs_success;                       // defined for successful episodes only (aggregate())
+  bool successful_only;                     // aggregate_successful averages successful episodes only
+  const char* title;                        // report tables (nullptr: none)
+  const char* unit;
+  int precision;
+};
+const std::vector<MetricField>& metric_fields();
 
 nlohmann::json to_json(const EpisodeMetrics& m, bool with_series = false);
 nlohmann::json to_json(const MeanCi& m);

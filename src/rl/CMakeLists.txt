@@ -7,7 +7,9 @@
 # (predictor_net) and rl/learn.
 coadm_add_library(rl
   SOURCES train_config.cpp normalizer.cpp replay/sum_tree.cpp replay/dual_replay.cpp
-          bundle.cpp actor_model.cpp sequence.cpp transport.cpp collector.cpp
+          bundle.cpp discrete_actions.cpp actor_model.cpp sequence.cpp transport.cpp collector.cpp
           credit/credit.cpp predict/graph.cpp predict/predictor_model.cpp
           predict/record.cpp predict/predicted_reward.cpp
   DEPS coadm_sim Threads::Threads nlohmann_json::nlohmann_json fmt::fmt)
+# default_train_config looks for configs/train in the source tree too.
+target_compile_definitions(coadm_rl PRIVATE COADM_SOURCE_ROOT="${PROJECT_SOURCE_DIR}")

@@ -7,6 +7,7 @@
 #include <iterator>
 
 #include "core/error.hpp"
+#include "rl/discrete_actions.hpp"
 
 namespace coadm::rl {
 
@@ -163,33 +164,34 @@ std::vector<std::string> ActorModel::kernels() {
 
 size_t ActorShape::parameter_count() const {
   const size_t in = static_cast<size_t>(obs_dim + n_agents), h = static_cast<size_t>(hidden),
-               a = static_cast<size_t>(action_dim);
-  return h * in + h + 2 * (3 * h * h) + 2 * (3 * h) + 2 * a * h + 2 * a;
+               o = static_cast<size_t>(out_dim());
+  return h * in + h + 2 * (3 * h * h) + 2 * (3 * h) + o * h + o;
 }
 
 ActorModel::Layout ActorModel::layout_of(const ActorShape& s) {
   const size_t in = static_cast<size_t>(s.obs_dim + s.n_agents), h = static_cast<size_t>(s.hidden),
-               a = static_cast<size_t>(s.action_dim);
+               o = static_cast<size_t>(s.out_dim());
   Layout L;
   // params_: torch order (weights are read only by pack()).
   L.b_in = h * in;
   L.b_ih = L.b_in + h + 2 * (3 * h * h);
   L.b_hh = L.b_ih + 3 * h;
-  L.b_out = L.b_hh + 3 * h + 2 * a * h;
-  L.params = L.b_out + 2 * a;
+  L.b_out = L.b_hh + 3 * h + o * h;
+  L.params = L.b_out + o;
   // packed_: the transposed weights.
   L.wt_in = 0;
   L.wt_ih = in * h;
   L.wt_hh = L.wt_ih + h * 3 * h;
   L.wt_out = L.wt_hh + h * 3 * h;
-  L.packed = L.wt_out + h * 2 * a;
+  L.packed = L.wt_out + h * o;
   return L;
 }
 
 ActorModel::ActorModel(const ActorShape& shape)
     : shape_(shape), layout_(layout_of(shape)), params_(shape.parameter_count(), 0.0f),
       normalizer_(static_cast<size_t>(shape.obs_dim)) {
-  COADM_CHECK(shape.obs_dim > 0 && shape.n_agents > 0 && shape.hidden > 0 && shape.action_dim > 0,
+  COADM_CHECK(shape.obs_dim > 0 && shape.n_agents > 0 && shape.hidden > 0 && shape.action_dim > 0 &&
+                  shape.q_actions >= 0,
               "ActorModel: bad shape");
   COADM_CHECK(layout_.params == params_.size(), "ActorModel layout");
   pack();
@@ -197,14 +199,14 @@ ActorModel::ActorModel(const ActorShape& shape)
 
 void ActorModel::pack() {
   const size_t in = static_cast<size_t>(shape_.obs_dim + shape_.n_agents),
-               h = static_cast<size_t>(shape_.hidden), a = static_cast<size_t>(shape_.action_dim);
+               h = static_cast<size_t>(shape_.hidden), o = static_cast<size_t>(shape_.out_dim());
   packed_.resize(layout_.packed);
   const float* p = params_.data();
   transpose_into(p, h, in, packed_.data() + layout_.wt_in);                     // encoder.weight
   transpose_into(p + layout_.b_in + h, 3 * h, h, packed_.data() + layout_.wt_ih);  // gru.weight_ih
   transpose_into(p + layout_.b_in + h + 3 * h * h, 3 * h, h,
                  packed_.data() + layout_.wt_hh);                                 // gru.weight_hh
-  transpose_into(p + layout_.b_hh + 3 * h, 2 * a, h, packed_.data() + layout_.wt_out);  // out.weight
+  transpose_into(p + layout_.b_hh + 3 * h, o, h, packed_.data() + layout_.wt_out);  // out.weight
 }
 
 void ActorModel::set_parameters(std::span<const float> flat) {
@@ -216,15 +218,12 @@ void ActorModel::set_parameters(std::span<const float> flat) {
   pack();
 }
 
-void ActorModel::forward(std::span<const float> obs, std::span<const int> agents,
-                         std::span<float> hidden, std::span<float> mean,
-                         std::span<float> log_std) const {
+void ActorModel::trunk(std::span<const float> obs, std::span<const int> agents,
+                       std::span<float> hidden) const {
   const size_t B = agents.size(), od = static_cast<size_t>(shape_.obs_dim),
                n = static_cast<size_t>(shape_.n_agents), H = static_cast<size_t>(shape_.hidden),
-               A = static_cast<size_t>(shape_.action_dim), in = od + n;
-  COADM_CHECK(obs.size() == B * od && hidden.size() == B * H && mean.size() == B * A &&
-                  log_std.size() == mean.size(),
-              "ActorModel::forward: buffer sizes");
+               O = static_cast<size_t>(shape_.out_dim()), in = od + n;
+  COADM_CHECK(obs.size() == B * od && hidden.size() == B * H, "ActorModel::forward: buffer sizes");
   COADM_CHECK(params_.size() == layout_.params && packed_.size() == layout_.packed && params_.size() > 0,
               "ActorModel::forward: model without parameters (moved from?)");
   // Scratch: resize never reallocates once grown to this batch size.
@@ -232,7 +231,7 @@ void ActorModel::forward(std::span<const float> obs, std::span<const int> agents
   x_.resize(B * H);
   gi_.resize(B * 3 * H);
   gh_.resize(B * 3 * H);
-  y_.resize(B * 2 * A);
+  y_.resize(B * O);
   // Normalized observation and one-hot id.
   std::fill(z_.begin(), z_.end(), 0.0f);
   for (size_t b = 0; b < B; ++b) {
@@ -258,7 +257,16 @@ void ActorModel::forward(std::span<const float> obs, std::span<const int> agents
       h[k] = (1.0f - u) * c + u * h[k];
     }
   }
-  linear(hidden.data(), B, H, wt + layout_.wt_out, p + layout_.b_out, 2 * A, y_.data());
+  linear(hidden.data(), B, H, wt + layout_.wt_out, p + layout_.b_out, O, y_.data());
+}
+
+void ActorModel::forward(std::span<const float> obs, std::span<const int> agents,
+                         std::span<float> hidden, std::span<float> mean,
+                         std::span<float> log_std) const {
+  const size_t B = agents.size(), A = static_cast<size_t>(shape_.action_dim);
+  COADM_CHECK(shape_.q_actions == 0, "ActorModel::forward: a Q-value model has no Gaussian head");
+  COADM_CHECK(mean.size() == B * A && log_std.size() == mean.size(), "ActorModel::forward: buffer sizes");
+  trunk(obs, agents, hidden);
   for (size_t b = 0; b < B; ++b) {
     for (size_t k = 0; k < A; ++k) {
       mean[b * A + k] = y_[b * 2 * A + k];
@@ -267,8 +275,35 @@ void ActorModel::forward(std::span<const float> obs, std::span<const int> agents
   }
 }
 
+void ActorModel::q_values(std::span<const float> obs, std::span<const int> agents,
+                          std::span<float> hidden, std::span<float> q) const {
+  COADM_CHECK(shape_.q_actions > 0, "ActorModel::q_values: not a Q-value model");
+  COADM_CHECK(q.size() == agents.size() * static_cast<size_t>(shape_.q_actions),
+              "ActorModel::q_values: buffer sizes");
+  trunk(obs, agents, hidden);
+  std::copy(y_.begin(), y_.begin() + static_cast<std::ptrdiff_t>(q.size()), q.begin());
+}
+
 void ActorModel::act(std::span<const float> obs, std::span<const int> agents,
-                     std::span<float> hidden, std::span<float> action, Rng* rng) const {
+                     std::span<float> hidden, std::span<float> action, Rng* rng,
+                     double epsilon) const {
+  if (shape_.q_actions > 0) {
+    // Greedy row of the discrete table, or (exploring) a uniform one with probability epsilon.
+    const size_t B = agents.size(), K = static_cast<size_t>(shape_.q_actions), A = sim::kActionDim;
+    COADM_CHECK(action.size() == B * A && K == static_cast<size_t>(kDiscreteActions),
+                "ActorModel::act: buffer sizes");
+    trunk(obs, agents, hidden);
+    const auto table = discrete_actions();
+    for (size_t b = 0; b < B; ++b) {
+      const float* q = y_.data() + b * K;
+      size_t k = static_cast<size_t>(std::max_element(q, q + K) - q);
+      if (rng && epsilon > 0 && rng->uniform(0.0, 1.0) < epsilon) {
+        k = std::min(K - 1, static_cast<size_t>(rng->uniform(0.0, static_cast<double>(K))));
+      }
+      std::copy_n(table[k].begin(), A, action.begin() + static_cast<std::ptrdiff_t>(b * A));
+    }
+    return;
+  }
   log_std_.resize(action.size());  // no allocation once sized
   forward(obs, agents, hidden, action, log_std_);
   for (size_t k = 0; k < action.size(); ++k) {
@@ -284,6 +319,9 @@ Bundle ActorModel::to_bundle() const {
                          {"n_agents", shape_.n_agents},
                          {"hidden", shape_.hidden},
                          {"action_dim", shape_.action_dim},
+                         {"head", shape_.q_actions > 0 ? "q" : "gaussian"},
+                         {"q_actions", shape_.q_actions},
+                         {"algo", algo},
                          {"airframe", airframe},
                          {"version", version},
                          {"normalizer", normalizer_.to_json()},
@@ -320,10 +358,18 @@ ActorModel ActorModel::from_bundle(const Bundle& b, const std::string& origin) {
     s.n_agents = meta.at("n_agents").get<int>();
     s.hidden = meta.at("hidden").get<int>();
     s.action_dim = meta.at("action_dim").get<int>();
-    if (s.obs_dim <= 0 || s.n_agents <= 0 || s.hidden <= 0 || s.action_dim != sim::kActionDim) {
+    const std::string head = meta.value("head", std::string("gaussian"));
+    if (head == "q") {
+      s.q_actions = meta.at("q_actions").get<int>();
+    } else if (head != "gaussian") {
+      throw UserError(origin + ": actor head '" + head + "', expected gaussian or q");
+    }
+    if (s.obs_dim <= 0 || s.n_agents <= 0 || s.hidden <= 0 || s.action_dim != sim::kActionDim ||
+        (head == "q" && s.q_actions != kDiscreteActions)) {
       throw UserError(origin + ": actor meta has an impossible shape");
     }
     ActorModel m(s);
+    m.algo = meta.value("algo", std::string("coadm"));
     m.airframe = meta.at("airframe").get<std::string>();
     m.version = meta.value("version", uint64_t{0});
     m.info = meta.value("info", nlohmann::json::object());
@@ -371,16 +417,16 @@ void ActorPolicy::configure(const sim::PolicySpec& spec) {
   sim::Policy::configure(spec);
   const ActorShape& s = model_.shape();
   if (spec.obs_dim != model_.world_obs_dim()) {
-    throw UserError("coadm policy: the actor was trained on observations of " +
+    throw UserError(model_.algo + " policy: the actor was trained on observations of " +
                     std::to_string(model_.world_obs_dim()) + " floats, this world gives " +
                     std::to_string(spec.obs_dim) + " (other sensor or neighbour settings)");
   }
   if (spec.n_uav > s.n_agents) {
-    throw UserError("coadm policy: the actor knows " + std::to_string(s.n_agents) +
+    throw UserError(model_.algo + " policy: the actor knows " + std::to_string(s.n_agents) +
                     " agent ids, this world flies " + std::to_string(spec.n_uav) + " UAVs");
   }
   if (model_.airframe != sim::to_string(spec.airframe)) {
-    throw UserError("coadm policy: the actor was trained for the " + model_.airframe +
+    throw UserError(model_.algo + " policy: the actor was trained for the " + model_.airframe +
                     ", this world flies the " + sim::to_string(spec.airframe));
   }
 }
@@ -417,8 +463,13 @@ void ActorPolicy::act(const sim::Observation& obs, std::span<float> recurrent,
   model_.act(input, std::span<const int>(&id, 1), recurrent, action, stochastic_ ? &rng_ : nullptr);
 }
 
-std::unique_ptr<sim::Policy> load_actor_policy(const std::string& path, sim::AirframeType airframe) {
+std::unique_ptr<sim::Policy> load_actor_policy(const std::string& path, sim::AirframeType airframe,
+                                               const std::string& method) {
   ActorModel m = ActorModel::load(path);
+  if (m.algo != method) {
+    throw UserError(path + ": actor trained by " + m.algo + ", requested as --method " + method +
+                    " (use --method " + m.algo + ")");
+  }
   if (m.airframe != sim::to_string(airframe)) {
     throw UserError(path + ": actor trained for the " + m.airframe + ", requested for the " +
                     sim::to_string(airframe));

@@ -75,6 +75,11 @@ struct ActorShape {
   int n_agents = 0;
   int hidden = 128;
   int action_dim = sim::kActionDim;
+  // 0: the Gaussian head (mean and log_std, COADM; MATD3 and MADDPG read its
+  // mean as their deterministic action). > 0: a Q-value head of that many
+  // outputs over the discrete table of rl/discrete_actions.hpp (QMIX, MA2D3QN).
+  int q_actions = 0;
+  int out_dim() const { return q_actions > 0 ? q_actions : 2 * action_dim; }
   size_t parameter_count() const;
   bool operator==(const ActorShape&) const = default;
 };
@@ -110,11 +115,18 @@ class ActorModel {
   static bool use_kernel(const std::string& name);
   static std::vector<std::string> kernels();  // those this CPU runs
 
-  // forward + action: deterministic tanh(mean), or sampled with rng.
+  // Q-value head: q is B x q_actions (hidden updated in place).
+  void q_values(std::span<const float> obs, std::span<const int> agents, std::span<float> hidden,
+                std::span<float> q) const;
+
+  // forward + action. Gaussian head: deterministic tanh(mean), or sampled
+  // with rng. Q head: the greedy row of the discrete table, or with rng a
+  // uniformly drawn row with probability epsilon (epsilon-greedy).
   void act(std::span<const float> obs, std::span<const int> agents, std::span<float> hidden,
-           std::span<float> action, Rng* rng) const;
+           std::span<float> action, Rng* rng, double epsilon = 0.0) const;
 
   // Meta fields kept with the file.
+  std::string algo = "coadm";  // the algorithm that trained it (coadm train --algo)
   std::string airframe;        // "multirotor" | "fixedwing"
   uint64_t version = 0;        // policy version (learner updates)
   nlohmann::json info;         // training facts (run, steps, ...)
@@ -138,6 +150,8 @@ class ActorModel {
   };
   static Layout layout_of(const ActorShape& s);
   void pack();  // packed_ from params_ (after every change of params_)
+  // Normalization, encoder and GRU (hidden updated), then the output layer into y_.
+  void trunk(std::span<const float> obs, std::span<const int> agents, std::span<float> hidden) const;
 
   ActorShape shape_;
   Layout layout_;
@@ -153,7 +167,7 @@ class ActorModel {
 class ActorPolicy : public sim::Policy {
  public:
   explicit ActorPolicy(ActorModel model, bool stochastic = false, uint64_t seed = 1);
-  std::string name() const override { return "coadm"; }
+  std::string name() const override { return model_.algo; }
   void configure(const sim::PolicySpec& spec) override;
   int recurrent_size() const override { return model_.shape().hidden; }
   void reset(int uav, std::span<float> recurrent) override;
@@ -170,8 +184,10 @@ class ActorPolicy : public sim::Policy {
   std::vector<float> input_;
 };
 
-// Loads an actor file for the given airframe; throws UserError when the file
-// is unreadable or was trained for another airframe.
-std::unique_ptr<sim::Policy> load_actor_policy(const std::string& path, sim::AirframeType airframe);
+// Loads an actor file for the given airframe and method (its algo); throws
+// UserError when the file is unreadable, was trained for another airframe or
+// by another algorithm.
+std::unique_ptr<sim::Policy> load_actor_policy(const std::string& path, sim::AirframeType airframe,
+                                               const std::string& method = "coadm");
 
 }  // namespace coadm::rl

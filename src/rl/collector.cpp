@@ -73,6 +73,12 @@ double Collector::noise_at(int64_t k) const {
   return cfg_.noise * std::max(0.0, 1.0 - static_cast<double>(k) / static_cast<double>(cfg_.noise_decay_steps));
 }
 
+double epsilon_at(const CollectorConfig& c, int64_t k) {
+  if (c.epsilon_decay_steps <= 0) return c.epsilon_final;
+  const double f = std::min(1.0, static_cast<double>(k) / static_cast<double>(c.epsilon_decay_steps));
+  return c.epsilon_start + (c.epsilon_final - c.epsilon_start) * f;
+}
+
 double Collector::expert_share_at(int64_t k) const {
   if (cfg_.expert_share <= 0) return 0.0;
   if (cfg_.expert_share_decay_steps <= 0) return cfg_.expert_share;
@@ -240,12 +246,18 @@ bool Collector::step() {
   const int64_t k = cfg_.step0 + env_steps_;
   const bool demo = layout_.expert && k < cfg_.demo_steps;
   const bool random = !demo && k < cfg_.random_steps;
-  model_->act(obs, agents_, hidden_, action_, random || demo || !cfg_.sample ? nullptr : &rng_);
+  const bool q_head = model_->shape().q_actions > 0;
+  if (q_head) {
+    // Epsilon-greedy over the discrete table; the warm-up draws rows uniformly.
+    model_->act(obs, agents_, hidden_, action_, demo ? nullptr : &rng_, random ? 1.0 : epsilon_at(cfg_, k));
+  } else {
+    model_->act(obs, agents_, hidden_, action_, random || demo || !cfg_.sample ? nullptr : &rng_);
+  }
   if (layout_.expert) label_expert();
   if (demo) {
     std::copy(expert_.begin(), expert_.end(), action_.begin());
     std::fill(expert_episode_.begin(), expert_episode_.end(), 1);
-  } else if (random) {
+  } else if (random && !q_head) {
     for (float& a : action_) a = static_cast<float>(rng_.uniform(-1.0, 1.0));
   }
   if (layout_.expert && !demo) {
@@ -257,7 +269,7 @@ bool Collector::step() {
                 action_.begin() + static_cast<std::ptrdiff_t>(static_cast<size_t>(m) * row));
     }
   }
-  if (const double sigma = random ? 0.0 : noise_at(k); sigma > 0) {
+  if (const double sigma = random || q_head ? 0.0 : noise_at(k); sigma > 0) {
     for (float& a : action_) a = std::clamp(a + static_cast<float>(rng_.normal(0.0, sigma)), -1.0f, 1.0f);
   }
   for (int m = 0; m < M; ++m) {

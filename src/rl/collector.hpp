@@ -31,6 +31,10 @@ namespace coadm::rl {
 //   k < random_steps:  uniform in [-1, 1] (exploration warm-up)
 //   otherwise:         tanh-Gaussian sample of the newest actor (sample: true)
 //                      or its deterministic action tanh(mean) (sample: false)
+//   an actor with a Q head (QMIX, MA2D3QN): epsilon-greedy over the discrete
+//                      table, epsilon_k = epsilon_start + (epsilon_final -
+//                      epsilon_start) min(1, k / epsilon_decay_steps); the
+//                      uniform warm-up draws table rows (epsilon 1)
 // plus N(0, sigma_k^2) exploration noise on each component, clipped to [-1, 1],
 // sigma_k = noise * max(0, 1 - k / noise_decay_steps) (constant when
 // noise_decay_steps is 0; none during the uniform warm-up).
@@ -71,12 +75,17 @@ struct CollectorConfig {
   double noise = 0.0;           // exploration noise std (Table 4 network_noise)
   bool sample = true;           // behaviour samples the actor's distribution
   int64_t noise_decay_steps = 0;  // VecEnv steps of its linear decay (0: constant)
+  double epsilon_start = 1.0, epsilon_final = 0.05;  // Q-head actors (see above)
+  int64_t epsilon_decay_steps = 0;  // VecEnv steps (0: epsilon_final throughout)
   // Builds one expert planner per world (empty: no expert).
   std::function<std::unique_ptr<sim::Policy>()> make_expert;
   int hidden = 128;
   int burn_in = 4, length = 8;
   CollectorPredictor predictor;
 };
+
+// Epsilon of the epsilon-greedy behaviour at VecEnv step k (Q-head actors, see above).
+double epsilon_at(const CollectorConfig& c, int64_t k);
 
 class Collector {
  public:

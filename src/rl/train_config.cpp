@@ -62,10 +62,43 @@ void apply_preset(TrainConfig& c, Preset p) {
   }
 }
 
+const std::vector<std::string>& algorithms() {
+  static const std::vector<std::string> a = {"coadm", "qmix", "ma2d3qn", "matd3", "maddpg"};
+  return a;
+}
+
+void check_algorithm(const std::string& algo) {
+  const auto& a = algorithms();
+  if (std::find(a.begin(), a.end(), algo) == a.end()) {
+    throw UserError(fmt::format("unknown algorithm '{}' (expected {})", algo, fmt::join(a, ", ")));
+  }
+}
+
+std::string default_train_config(const std::string& algo, const std::string& uav) {
+  check_algorithm(algo);
+  return find_project_file("configs/train/" + (algo == "coadm" ? "coadm-" + uav : algo) + ".yaml");
+}
+
+std::string find_project_file(const std::string& rel) {
+  for (const std::filesystem::path& root : {std::filesystem::path("."), std::filesystem::path(COADM_SOURCE_ROOT)}) {
+    if (std::filesystem::is_regular_file(root / rel)) return (root / rel).lexically_normal().string();
+  }
+  throw UserError(rel + " is not in the working directory or " + COADM_SOURCE_ROOT +
+                  " (run from the repository root or name the file)");
+}
+
+bool is_value_based(const std::string& algo) { return algo == "qmix" || algo == "ma2d3qn"; }
+
 TrainConfig load_train_config(const std::string& file, Preset preset) {
   YamlMap m = YamlMap::load(file);
   TrainConfig c;
   c.source = file;
+  m.get("algo", c.algo);
+  try {
+    check_algorithm(c.algo);
+  } catch (const UserError& e) {
+    throw ConfigError(file, "algo", c.algo, e.what());
+  }
   m.get("actor_learning_rate", c.actor_learning_rate, Range{1e-7, 1.0});
   m.get("critic_learning_rate", c.critic_learning_rate, Range{1e-7, 1.0});
   m.get("alpha_learning_rate", c.alpha_learning_rate, Range{1e-7, 1.0});
@@ -163,6 +196,14 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
   }
   m.get("predictor_reward_blend", c.predictor_reward_blend, Range{0.0, 1.0});
   m.get("predictor_embedding", c.predictor_embedding);
+  m.get("epsilon_start", c.epsilon_start, Range{0.0, 1.0});
+  m.get("epsilon_final", c.epsilon_final, Range{0.0, 1.0});
+  get_count("epsilon_decay_steps", c.epsilon_decay_steps);
+  m.get("policy_noise", c.policy_noise, NonNegative{});
+  m.get("noise_clip", c.noise_clip, NonNegative{});
+  m.get("policy_delay", c.policy_delay, Range{1, 1000});
+  m.get("action_l2", c.action_l2, NonNegative{});
+  m.get("prioritized_replay", c.prioritized_replay);
   m.get("save_replay", c.save_replay);
   m.get("max_minutes", c.max_minutes, NonNegative{});
   m.get("airframe", c.airframe);
@@ -208,6 +249,21 @@ void apply_ablation(TrainConfig& c, const std::vector<std::string>& parts) {
 }
 
 void validate(const TrainConfig& t, const sim::WorldConfig& w) {
+  check_algorithm(t.algo);
+  if (t.algo != "coadm") {
+    // The baselines learn from the world as it is: no expert, no prediction network.
+    if (t.expert != "none") {
+      throw ConfigError(t.source, "expert", t.expert, t.algo + " trains without an expert (none)");
+    }
+    if (t.predictor) {
+      throw ConfigError(t.source, "predictor", "true",
+                        "the prediction network is COADM's (section 5); " + t.algo + " trains without it");
+    }
+  }
+  if (is_value_based(t.algo) && t.network_noise > 0) {
+    throw ConfigError(t.source, "network_noise", fmt::format("{}", t.network_noise),
+                      t.algo + " explores epsilon-greedily over its discrete actions; set network_noise: 0");
+  }
   if (t.agent_num != w.episode.n_uav) {
     throw ConfigError(t.source, "agent_num", std::to_string(t.agent_num),
                       fmt::format("must equal the world's episode.n_uav = {}", w.episode.n_uav));

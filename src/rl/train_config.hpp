@@ -17,7 +17,24 @@ enum class Preset { kPaper, kDemo, kSmoke };
 const char* to_string(Preset p);
 Preset preset_from_string(const std::string& s);  // throws UserError
 
+// The algorithms of `coadm train --algo`: COADM and the four learned
+// baselines of the paper (rl/learn/baselines.hpp).
+const std::vector<std::string>& algorithms();
+// Throws UserError naming the algorithm and listing the known ones.
+void check_algorithm(const std::string& algo);
+// The configuration `coadm train --algo A --uav U` uses without --config:
+// configs/train/coadm-U.yaml for coadm, configs/train/A.yaml for a baseline
+// (its airframe then set to U), looked up from the working directory and
+// then from the source tree; UserError when neither has it.
+std::string default_train_config(const std::string& algo, const std::string& uav);
+// A file of the project (e.g. "configs/scenarios/tiny.yaml") from the working
+// directory, else from the source tree; UserError when neither has it.
+std::string find_project_file(const std::string& rel);
+// QMIX and MA2D3QN act on the discrete table (rl/discrete_actions.hpp).
+bool is_value_based(const std::string& algo);
+
 struct TrainConfig {
+  std::string algo = "coadm";  // coadm | qmix | ma2d3qn | matd3 | maddpg
   // --- Table 4 ---
   double actor_learning_rate = 3e-4;
   double critic_learning_rate = 3e-4;
@@ -90,6 +107,15 @@ struct TrainConfig {
   double predictor_reward_blend = 0.5; // beta of blend (rl/predict/predicted_reward.hpp)
   bool predictor_embedding = true;     // the self node's embedding extends the actor's and
                                        // the critics' observation
+  // --- the baselines (rl/learn/baselines.hpp); COADM ignores these ---
+  double epsilon_start = 1.0;      // qmix, ma2d3qn: epsilon-greedy behaviour, from epsilon_start
+  double epsilon_final = 0.05;     // to epsilon_final, linearly over
+  int64_t epsilon_decay_steps = 100000;  // world decisions (0: epsilon_final throughout)
+  double policy_noise = 0.2;       // matd3: target policy smoothing noise std
+  double noise_clip = 0.5;         // matd3: its clip
+  int policy_delay = 2;            // matd3: critic updates per actor and target update
+  double action_l2 = 1e-3;         // matd3, maddpg: weight of |pre-tanh action|^2 in the actor loss
+  bool prioritized_replay = true;  // false: uniform sampling from the pool (priority exponent 0)
   bool save_replay = false;        // keep the experience pool in checkpoints (large:
                                    // capacity x sequence floats)
   double max_minutes = 0;          // wall-clock budget (0: none)

@@ -7,39 +7,14 @@
 
 #include "core/error.hpp"
 #include "rl/credit/credit.hpp"
+#include "rl/learn/baselines.hpp"
+#include "rl/learn/torch_common.hpp"
 #include "rl/nets/nets.hpp"
 
 namespace coadm::rl {
 
-namespace {
 
-torch::Device pick_device(const std::string& want) {
-  if (want == "cpu") return torch::kCPU;
-  if (want == "cuda") {
-    if (!torch::cuda::is_available()) {
-      throw UserError("device 'cuda' requested but no CUDA device is available to libtorch "
-                      "(Debian's libtorch-dev is CPU-only); use --device cpu or auto");
-    }
-    return torch::kCUDA;
-  }
-  if (want == "auto") return torch::cuda::is_available() ? torch::Device(torch::kCUDA) : torch::Device(torch::kCPU);
-  throw UserError("device '" + want + "': expected cpu, cuda or auto");
-}
-
-void set_requires_grad(torch::nn::Module& m, bool on) {
-  for (auto& p : m.parameters()) p.set_requires_grad(on);
-}
-
-void copy_params(torch::nn::Module& dst, const torch::nn::Module& src) {
-  torch::NoGradGuard g;
-  auto d = dst.parameters();
-  const auto s = src.parameters();
-  for (size_t i = 0; i < d.size(); ++i) d[i].copy_(s[i]);
-}
-
-}  // namespace
-
-struct Learner::Impl {
+struct CoadmLearner::Impl {
   LearnerConfig cfg;
   SequenceLayout L;
   torch::Device dev;
@@ -52,9 +27,10 @@ struct Learner::Impl {
   // Host staging buffers (reused between updates).
   std::unique_ptr<CreditAllocator> credit;
   std::vector<float> credit_c, credit_R, credit_tot, credit_alive, credit_r;
-  std::vector<float> obs, state, act, expert, rew, alive, frame_ok, step_ok, term, h0, isw;
+  BatchStager stager;
 
-  Impl(const LearnerConfig& c, const SequenceLayout& l) : cfg(c), L(l), dev(pick_device(c.device)) {
+  Impl(const LearnerConfig& c, const SequenceLayout& l)
+      : cfg(c), L(l), dev(pick_device(c.device)), stager(l, dev) {
     torch::manual_seed(c.seed);
     if (c.threads > 0) torch::set_num_threads(c.threads);
     const int64_t od = L.obs_dim, n = L.n, sd = L.state_dim;
@@ -96,84 +72,62 @@ struct Learner::Impl {
     return {{q1t.get(), q1.get()}, {q2t.get(), q2.get()}, {m1t.get(), m1.get()}, {m2t.get(), m2.get()}};
   }
 
-  torch::Tensor tensor(std::vector<float>& v, std::vector<int64_t> shape) {
-    return torch::from_blob(v.data(), shape, torch::kFloat32).to(dev);
+  ArchiveParts archive() {
+    ArchiveParts p;
+    p.algo = "coadm";
+    p.shape = torch::tensor({static_cast<int64_t>(L.obs_dim), static_cast<int64_t>(L.state_dim),
+                             static_cast<int64_t>(L.n), static_cast<int64_t>(L.hidden),
+                             static_cast<int64_t>(L.action_dim), static_cast<int64_t>(cfg.critic_width),
+                             static_cast<int64_t>(cfg.qmix_hidden)},
+                            torch::kInt64);
+    p.shape_names = "(obs, state, agents, hidden, action, critic, mixer)";
+    for (const auto& [key, m] : modules()) p.modules.emplace_back(key, m);
+    for (const auto& [key, o] : optimizers()) p.optimizers.emplace_back(key, o);
+    p.tensors.emplace_back("log_alpha", &log_alpha);
+    return p;
   }
 };
 
-Learner::Learner(const LearnerConfig& cfg, const SequenceLayout& layout)
+std::unique_ptr<Learner> make_learner(const LearnerConfig& cfg, const SequenceLayout& layout) {
+  check_algorithm(cfg.algo);
+  if (cfg.algo == "coadm") return std::make_unique<CoadmLearner>(cfg, layout);
+  if (is_value_based(cfg.algo)) return std::make_unique<ValueLearner>(cfg, layout);
+  return std::make_unique<DeterministicLearner>(cfg, layout);
+}
+
+CoadmLearner::CoadmLearner(const LearnerConfig& cfg, const SequenceLayout& layout)
     : impl_(std::make_unique<Impl>(cfg, layout)) {}
 
-Learner::~Learner() = default;
+CoadmLearner::~CoadmLearner() = default;
 
-std::string Learner::device() const { return impl_->dev.str(); }
+std::string CoadmLearner::device() const { return impl_->dev.str(); }
 
-ActorShape Learner::actor_shape() const {
+ActorShape CoadmLearner::actor_shape() const {
   return ActorShape{impl_->L.obs_dim, impl_->L.n, impl_->L.hidden, impl_->L.action_dim};
 }
 
-std::vector<double> Learner::alphas() const {
+std::vector<double> CoadmLearner::alphas() const {
   torch::Tensor a = impl_->log_alpha.detach().exp().to(torch::kCPU).to(torch::kFloat64);
   return std::vector<double>(a.data_ptr<double>(), a.data_ptr<double>() + a.numel());
 }
 
-UpdateStats Learner::update(std::span<const float> items, std::span<const float> weights,
+UpdateStats CoadmLearner::update(std::span<const float> items, std::span<const float> weights,
                             const RunningNormalizer& obs_norm, const RunningNormalizer& state_norm,
                             std::span<float> td, const UpdateOptions& options) {
   Impl& I = *impl_;
   const SequenceLayout& L = I.L;
   const int64_t S = static_cast<int64_t>(weights.size()), n = L.n, T = L.frames(), B = L.burn_in,
-                K = L.length, od = L.obs_dim, sd = L.state_dim, A = L.action_dim, H = L.hidden;
-  COADM_CHECK(items.size() == static_cast<size_t>(S) * L.size() && td.size() == static_cast<size_t>(S),
-              "Learner::update: batch sizes");
+                K = L.length, od = L.obs_dim, sd = L.state_dim, A = L.action_dim;
+  COADM_CHECK(td.size() == static_cast<size_t>(S), "Learner::update: batch sizes");
   const bool bc = L.expert && options.bc_weight > 0;
-  // ---- host: gather (T, S, ...) arrays, normalizing inputs ----
-  const auto uT = static_cast<size_t>(T), uS = static_cast<size_t>(S), un = static_cast<size_t>(n);
-  const size_t uA = static_cast<size_t>(A);
-  I.obs.resize(uT * uS * un * static_cast<size_t>(od));
-  I.state.resize(uT * uS * static_cast<size_t>(sd));
-  I.act.resize(uT * uS * un * uA);
-  I.expert.resize(L.expert ? uT * uS * un * uA : 0);
-  I.rew.resize(uT * uS * un);
-  I.alive.resize(uT * uS * un);
-  I.frame_ok.resize(uT * uS);
-  I.step_ok.resize(uT * uS);
-  I.term.resize(uT * uS);
-  I.h0.resize(uS * un * static_cast<size_t>(H));
-  for (size_t s = 0; s < uS; ++s) {
-    const float* item = items.data() + s * L.size();
-    std::copy_n(item, L.h0_size(), I.h0.data() + s * L.h0_size());
-    for (size_t t = 0; t < uT; ++t) {
-      const float* f = item + L.frame_begin(static_cast<int>(t));
-      const size_t ts = t * uS + s;
-      const size_t on = un * static_cast<size_t>(od);
-      obs_norm.normalize(std::span<const float>(f + L.obs_off(), on), std::span<float>(I.obs.data() + ts * on, on));
-      state_norm.normalize(std::span<const float>(f + L.state_off(), static_cast<size_t>(sd)),
-                           std::span<float>(I.state.data() + ts * static_cast<size_t>(sd), static_cast<size_t>(sd)));
-      std::copy_n(f + L.action_off(), un * uA, I.act.data() + ts * un * uA);
-      if (L.expert) std::copy_n(f + L.expert_off(), un * uA, I.expert.data() + ts * un * uA);
-      std::copy_n(f + L.reward_off(), un, I.rew.data() + ts * un);
-      std::copy_n(f + L.alive_off(), un, I.alive.data() + ts * un);
-      I.frame_ok[ts] = f[L.frame_ok_off()];
-      I.step_ok[ts] = f[L.step_ok_off()];
-      I.term[ts] = f[L.terminal_off()];
-    }
-  }
-  I.isw.assign(weights.begin(), weights.end());
-  torch::Tensor obs = I.tensor(I.obs, {T, S * n, od});
-  torch::Tensor state = I.tensor(I.state, {T, S, sd});
-  torch::Tensor act = I.tensor(I.act, {T, S * n, A});
-  torch::Tensor rew = I.tensor(I.rew, {T, S, n});
-  torch::Tensor alive = I.tensor(I.alive, {T, S, n});
-  torch::Tensor frame_ok = I.tensor(I.frame_ok, {T, S});
-  torch::Tensor step_ok = I.tensor(I.step_ok, {T, S});
-  torch::Tensor term = I.tensor(I.term, {T, S});
-  torch::Tensor h = I.tensor(I.h0, {S * n, H});
-  torch::Tensor isw = I.tensor(I.isw, {1, S});
-  torch::Tensor ids = torch::arange(n, torch::TensorOptions().dtype(torch::kInt64).device(I.dev)).repeat({S});
+  const StagedBatch sb = I.stager.stage(items, weights, obs_norm, state_norm);
+  const torch::Tensor &obs = sb.obs, &state = sb.state, &act = sb.act, &rew = sb.rew, &alive = sb.alive,
+                      &step_ok = sb.step_ok, &term = sb.term, &isw = sb.isw,
+                      &ids = sb.ids;
+  torch::Tensor h = sb.h0;
 
   // ---- actor unroll: burn-in without gradients, then K + 1 frames ----
-  auto keep = [&](int64_t t) { return frame_ok[t].repeat_interleave(n).unsqueeze(1); };  // (S*n, 1)
+  auto keep = [&](int64_t t) { return sb.keep(t); };  // (S*n, 1)
   {
     torch::NoGradGuard g;
     for (int64_t t = 0; t < B; ++t) {
@@ -200,7 +154,7 @@ UpdateStats Learner::update(std::span<const float> items, std::span<const float>
   // L_bc over the loss frames' flying UAVs (needs expert labels).
   auto behaviour_cloning_loss = [&] {
     const torch::Tensor agent_mask = alive.slice(0, B, B + K) * step_ok.slice(0, B, B + K).unsqueeze(2);
-    const torch::Tensor a_exp = I.tensor(I.expert, {T, S * n, A}).slice(0, B, B + K).view({K, S, n, A});
+    const torch::Tensor a_exp = sb.expert.slice(0, B, B + K).view({K, S, n, A});
     const torch::Tensor a_det = torch::tanh(mean.slice(0, 0, K)).view({K, S, n, A});
     return ((a_det - a_exp).pow(2).sum(3) * agent_mask).sum() / agent_mask.sum().clamp_min(1.0);
   };
@@ -301,7 +255,7 @@ UpdateStats Learner::update(std::span<const float> items, std::span<const float>
         I.credit->allocate(in, out);
       }
     }
-    const torch::Tensor r_n = I.tensor(I.credit_r, {K, S, n});
+    const torch::Tensor r_n = torch::from_blob(I.credit_r.data(), {K, S, n}, torch::kFloat32).to(I.dev);
     const torch::Tensor y_n = r_n + y_part;
     const torch::Tensor agent_count = m_agent.sum().clamp_min(1.0);
     local_loss = (m_agent * isw.view({1, S, 1}) * ((qa1 - y_n).pow(2) + (qa2 - y_n).pow(2))).sum() /
@@ -383,108 +337,17 @@ UpdateStats Learner::update(std::span<const float> items, std::span<const float>
   return st;
 }
 
-double Learner::parameter_checksum() const {
-  torch::NoGradGuard g;
-  double sum = 0;
-  double k = 1;
-  for (const auto& [key, m] : impl_->modules()) {
-    for (const auto& p : m->parameters()) {
-      sum += k * p.to(torch::kCPU).to(torch::kFloat64).abs().sum().item<double>();
-      k += 1;
-    }
-  }
-  return sum + k * impl_->log_alpha.detach().to(torch::kCPU).to(torch::kFloat64).sum().item<double>();
-}
+double CoadmLearner::parameter_checksum() const { return archive_checksum(impl_->archive()); }
 
-void Learner::export_actor(ActorModel& model) const {
+void CoadmLearner::export_actor(ActorModel& model) const {
   COADM_CHECK(model.shape() == actor_shape(), "export_actor: shape mismatch");
   export_actor_weights(*impl_->actor, model);
 }
 
-torch::Tensor Learner::shape_tensor() const {
-  const Impl& I = *impl_;
-  return torch::tensor({static_cast<int64_t>(I.L.obs_dim), static_cast<int64_t>(I.L.state_dim),
-                        static_cast<int64_t>(I.L.n), static_cast<int64_t>(I.L.hidden),
-                        static_cast<int64_t>(I.L.action_dim), static_cast<int64_t>(I.cfg.critic_width),
-                        static_cast<int64_t>(I.cfg.qmix_hidden)},
-                       torch::kInt64);
-}
+std::string CoadmLearner::save() const { return save_archive(impl_->archive(), updates_, skipped_); }
 
-std::string Learner::save() const {
-  Impl& I = *impl_;
-  torch::serialize::OutputArchive ar;
-  ar.write("shape", shape_tensor());
-  for (const auto& [key, m] : I.modules()) {
-    torch::serialize::OutputArchive a;
-    m->save(a);
-    ar.write(key, a);
-  }
-  for (const auto& [key, o] : I.optimizers()) {
-    torch::serialize::OutputArchive a;
-    o->save(a);
-    ar.write(key, a);
-  }
-  ar.write("log_alpha", I.log_alpha.detach());
-  ar.write("updates", torch::tensor(static_cast<int64_t>(updates_)));
-  ar.write("skipped", torch::tensor(static_cast<int64_t>(skipped_)));
-  std::ostringstream os;
-  ar.save_to(os);
-  return os.str();
-}
-
-void Learner::load(const std::string& bytes, const std::string& origin) {
-  Impl& I = *impl_;
-  try {
-    std::istringstream is(bytes);
-    torch::serialize::InputArchive ar;
-    ar.load_from(is, I.dev);
-    // libtorch's Module::load replaces tensors of any size, so check first.
-    torch::Tensor shape;
-    ar.read("shape", shape);
-    const torch::Tensor want = shape_tensor();
-    if (!shape.to(torch::kCPU).equal(want)) {
-      auto str = [](const torch::Tensor& t) {
-        std::string r;
-        for (int64_t k = 0; k < t.numel(); ++k) {
-          if (k > 0) r += ',';
-          r += std::to_string(t[k].item<int64_t>());
-        }
-        return r;
-      };
-      throw UserError(origin + ": learner state has shape (obs, state, agents, hidden, action, critic, "
-                      "mixer) = (" + str(shape.to(torch::kCPU)) + "), this configuration needs (" + str(want) + ")");
-    }
-    for (const auto& [key, m] : I.modules()) {
-      torch::serialize::InputArchive a;
-      ar.read(key, a);
-      m->load(a);
-    }
-    for (const auto& [key, o] : I.optimizers()) {
-      torch::serialize::InputArchive a;
-      ar.read(key, a);
-      o->load(a);
-    }
-    torch::Tensor la, up, sk;
-    ar.read("log_alpha", la);
-    if (la.numel() != I.log_alpha.numel()) throw UserError(origin + ": temperature count differs");
-    {
-      torch::NoGradGuard g;
-      I.log_alpha.copy_(la);
-    }
-    ar.read("updates", up);
-    ar.read("skipped", sk);
-    updates_ = static_cast<uint64_t>(up.item<int64_t>());
-    skipped_ = static_cast<uint64_t>(sk.item<int64_t>());
-  } catch (const UserError&) {
-    throw;
-  } catch (const c10::Error& e) {
-    std::string what = e.what_without_backtrace();
-    throw UserError(origin + ": learner state does not fit this configuration: " +
-                    what.substr(0, what.find('\n')));
-  } catch (const std::exception& e) {
-    std::string what = e.what();
-    throw UserError(origin + ": unreadable learner state: " + what.substr(0, what.find('\n')));
-  }
+void CoadmLearner::load(const std::string& bytes, const std::string& origin) {
+  load_archive(bytes, origin, impl_->archive(), impl_->dev, updates_, skipped_);
 }
 
 }  // namespace coadm::rl

@@ -1,4 +1,5 @@
-// The COADM learner (DESIGN.md section 4): multi-agent soft actor-critic with
+// The learners of `coadm train --algo` behind one interface (Learner), and
+// the COADM learner (DESIGN.md section 4): multi-agent soft actor-critic with
 // twin per-agent utilities mixed by a monotonic QMIX mixer, per-agent
 // temperatures, target networks. libtorch lives only in learner.cpp; this
 // header is torch-free (pimpl) so the trainer and CLI compile fast.
@@ -44,18 +45,17 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "rl/actor_model.hpp"
 #include "rl/normalizer.hpp"
 #include "rl/sequence.hpp"
-
-namespace at {
-class Tensor;
-}
+#include "rl/train_config.hpp"
 
 namespace coadm::rl {
 
 struct LearnerConfig {
+  std::string algo = "coadm";    // coadm | qmix | ma2d3qn | matd3 | maddpg
   double actor_lr = 3e-4, critic_lr = 3e-4, alpha_lr = 3e-4;
   double gamma = 0.99;
   double tau = 0.001;
@@ -68,6 +68,11 @@ struct LearnerConfig {
   double grad_clip = 10.0;
   int qmix_hidden = 128;
   int critic_width = 128;
+  // TD3 (matd3): target policy smoothing noise and its clip, actor updates
+  // every policy_delay critic updates (maddpg: 1, no smoothing).
+  double policy_noise = 0.2, noise_clip = 0.5;
+  int policy_delay = 2;
+  double action_l2 = 1e-3;       // matd3/maddpg: weight of mean |pre-tanh action|^2 in the actor loss
   std::string device = "cpu";    // cpu | cuda | auto
   int threads = 1;               // torch intra-op threads
   uint64_t seed = 1;
@@ -89,46 +94,71 @@ struct UpdateOptions {
   bool bc_only = false;    // warm start: the actor minimizes L_bc, nothing else trains
 };
 
+// What a learning algorithm is to the trainer: updates on batches of
+// sequence items, an exported torch-free actor, a checkpointable state.
 class Learner {
  public:
-  Learner(const LearnerConfig& cfg, const SequenceLayout& layout);
-  ~Learner();
+  virtual ~Learner() = default;
+  Learner() = default;
   Learner(const Learner&) = delete;
   Learner& operator=(const Learner&) = delete;
 
   // items: count x layout.size() floats; weights: count IS weights; the
   // normalizers turn raw observations/states into network inputs. Writes
   // each item's new TD priority into td (count) unless the batch is skipped.
-  UpdateStats update(std::span<const float> items, std::span<const float> weights,
-                     const RunningNormalizer& obs_norm, const RunningNormalizer& state_norm,
-                     std::span<float> td, const UpdateOptions& options = {});
+  virtual UpdateStats update(std::span<const float> items, std::span<const float> weights,
+                             const RunningNormalizer& obs_norm, const RunningNormalizer& state_norm,
+                             std::span<float> td, const UpdateOptions& options = {}) = 0;
 
-  // Copies the actor's weights into a torch-free model of the same shape.
-  void export_actor(ActorModel& model) const;
-  ActorShape actor_shape() const;
-  // Per-agent temperatures alpha_n.
-  std::vector<double> alphas() const;
+  // Copies the actor's weights into a torch-free model of actor_shape().
+  virtual void export_actor(ActorModel& model) const = 0;
+  virtual ActorShape actor_shape() const = 0;
+  // Per-agent temperatures alpha_n (empty for algorithms without them).
+  virtual std::vector<double> alphas() const { return {}; }
 
-  // Networks, targets, optimizers and temperatures as bytes (torch archive).
-  std::string save() const;
-  // Throws UserError naming origin when the bytes do not fit this learner.
-  void load(const std::string& bytes, const std::string& origin);
+  // Networks, targets, optimizers and counters as bytes (torch archive).
+  virtual std::string save() const = 0;
+  // Throws UserError naming origin when the bytes do not fit this learner
+  // (another algorithm or shape).
+  virtual void load(const std::string& bytes, const std::string& origin) = 0;
+
+  virtual std::string device() const = 0;
+  // For tests: a checksum over every parameter, target and loose tensor.
+  virtual double parameter_checksum() const = 0;
 
   uint64_t updates() const { return updates_; }
   uint64_t skipped() const { return skipped_; }
-  std::string device() const;
-
   // For tests: forces the next update's critic (or actor) loss to be NaN.
   void inject_nan_for_test(bool actor = false) { (actor ? inject_nan_actor_ : inject_nan_) = true; }
-  // For tests: a checksum over every parameter, target and temperature.
-  double parameter_checksum() const;
+
+ protected:
+  uint64_t updates_ = 0, skipped_ = 0;
+  bool inject_nan_ = false, inject_nan_actor_ = false;
+};
+
+// The learner of cfg.algo (one of algorithms(), rl/train_config.hpp;
+// rl/learn/baselines.hpp has the four baselines).
+std::unique_ptr<Learner> make_learner(const LearnerConfig& cfg, const SequenceLayout& layout);
+
+class CoadmLearner final : public Learner {
+ public:
+  CoadmLearner(const LearnerConfig& cfg, const SequenceLayout& layout);
+  ~CoadmLearner() override;
+
+  UpdateStats update(std::span<const float> items, std::span<const float> weights,
+                     const RunningNormalizer& obs_norm, const RunningNormalizer& state_norm,
+                     std::span<float> td, const UpdateOptions& options = {}) override;
+  void export_actor(ActorModel& model) const override;
+  ActorShape actor_shape() const override;
+  std::vector<double> alphas() const override;
+  std::string save() const override;
+  void load(const std::string& bytes, const std::string& origin) override;
+  std::string device() const override;
+  double parameter_checksum() const override;
 
  private:
   struct Impl;
-  at::Tensor shape_tensor() const;
   std::unique_ptr<Impl> impl_;
-  uint64_t updates_ = 0, skipped_ = 0;
-  bool inject_nan_ = false, inject_nan_actor_ = false;
 };
 
 }  // namespace coadm::rl

@@ -49,9 +49,18 @@ const char* kLogHeader =
     "return_mean,crash_rate,critic_loss,actor_loss,alpha_loss,alpha,entropy,q_mean,td_mean,"
     "replay_safe,replay_danger,policy_lag,bc_loss,bc_weight,local_loss,credit_spread,blowups,"
     "dropped_items,predictor_loss,predictor_cv_loss,predictor_windows";
-const char* kEvalHeader =
-    "wall_s,env_steps,episodes,updates,eval_episodes,success_rate,uav_done_rate,crash_rate,"
-    "return_mean,completion_time_s,vssim,extra_distance_m,curvature_inv_m";
+// eval.csv: the evaluation's counters, then one column per aggregated metric
+// (metrics::metric_fields(): the harness's names).
+const std::string& eval_header() {
+  static const std::string h = [] {
+    std::string r = "wall_s,env_steps,episodes,updates,eval_episodes,success_rate,uav_done_rate,crash_rate,return_mean";
+    for (const metrics::MetricField& f : metrics::metric_fields()) {
+      if (f.mean) r += std::string(",") + f.key;
+    }
+    return r;
+  }();
+  return h;
+}
 
 SequenceLayout make_layout(const TrainConfig& c, const sim::WorldConfig& world) {
   sim::World w(world, 1);
@@ -95,9 +104,9 @@ EvalResult evaluate_actor(const ActorModel& model, const sim::WorldConfig& world
                           uint64_t seed0) {
   EvalResult r;
   r.episodes = episodes;
-  double ct_sum = 0, vs_sum = 0, ext_sum = 0, cur_sum = 0;
-  int ct_n = 0, vs_n = 0, cur_n = 0, uavs = 0, done = 0, crashed = 0, success = 0;
+  int uavs = 0, done = 0, crashed = 0;
   double ret = 0;
+  std::vector<metrics::EpisodeMetrics> all;
   for (int e = 0; e < episodes; ++e) {
     sim::World w(world, seed0);
     sim::TrajectoryRecorder rec;
@@ -109,30 +118,18 @@ EvalResult evaluate_actor(const ActorModel& model, const sim::WorldConfig& world
     sim::rollout(w, policy, INT64_MAX, [&](const sim::World& world_now) {
       for (float x : world_now.state().reward) episode_return += x;
     });
-    const metrics::EpisodeMetrics m = metrics::compute_episode(rec.trajectory(w));
+    all.push_back(metrics::compute_episode(rec.trajectory(w)));
+    const metrics::EpisodeMetrics& m = all.back();
     uavs += m.n_uav;
     done += m.uavs_done;
     crashed += m.uavs_crashed;
-    success += m.success;
     ret += episode_return / m.n_uav;
-    if (!m.success) continue;  // quality metrics count successful episodes only
-    if (std::isfinite(m.completion_time_s)) {
-      ct_sum += m.completion_time_s;
-      ext_sum += m.extra_distance_m;
-      ++ct_n;
-    }
-    if (std::isfinite(m.curvature_mean_inv_m)) cur_sum += m.curvature_mean_inv_m, ++cur_n;
-    if (std::isfinite(m.vssim)) vs_sum += m.vssim, ++vs_n;
   }
-  r.successes = success;
-  r.success_rate = static_cast<double>(success) / episodes;
+  r.metrics = metrics::aggregate_successful(all);
+  r.success_rate = r.metrics.success_rate;
   r.uav_done_rate = static_cast<double>(done) / std::max(1, uavs);
   r.crash_rate = static_cast<double>(crashed) / std::max(1, uavs);
   r.return_mean = ret / episodes;
-  r.completion_time_s = ct_n ? ct_sum / ct_n : std::nan("");
-  r.vssim = vs_n ? vs_sum / vs_n : std::nan("");
-  r.extra_distance_m = ct_n ? ext_sum / ct_n : std::nan("");
-  r.curvature_inv_m = cur_n ? cur_sum / cur_n : std::nan("");
   return r;
 }
 
@@ -159,7 +156,7 @@ class Job {
       : run_(run), cfg_(run.cfg), interrupt_(interrupt), dir_(run.out_dir),
         layout_(make_layout(run.cfg, run.world)),
         replay_(replay_config(), layout_.size(), layout_.key_dim(), run.cfg.seed + 17),
-        learner_(learner_config(), layout_),
+        learner_(make_learner(learner_config(), layout_)),
         obs_norm_(static_cast<size_t>(layout_.obs_dim)),
         state_norm_(static_cast<size_t>(layout_.state_dim)),
         sequences_(std::max(1, cfg_.batch_size / cfg_.sequence_length)) {
@@ -183,10 +180,21 @@ class Job {
     r.safe_capacity = std::max(1, cfg_.safety_buffer / cfg_.sequence_length);
     r.danger_capacity = std::max(1, cfg_.danger_buffer / cfg_.sequence_length);
     r.danger_share = cfg_.danger_share;
+    if (cfg_.algo != "coadm") {
+      // Eq. 10's recency and use factors are COADM's: plain PER or uniform for the baselines.
+      r.eps0 = r.eps1 = 0.0;
+      r.eps2 = 1.0;
+    }
+    if (!cfg_.prioritized_replay) r.alpha = 0.0;  // every priority 1: uniform sampling
     return r;
   }
   LearnerConfig learner_config() const {
     LearnerConfig l;
+    l.algo = cfg_.algo;
+    l.policy_noise = cfg_.policy_noise;
+    l.noise_clip = cfg_.noise_clip;
+    l.policy_delay = cfg_.policy_delay;
+    l.action_l2 = cfg_.action_l2;
     l.actor_lr = cfg_.actor_learning_rate;
     l.critic_lr = cfg_.critic_learning_rate;
     l.alpha_lr = cfg_.alpha_learning_rate;
@@ -208,12 +216,13 @@ class Job {
   }
 
   ActorModel current_actor() const {
-    ActorModel m(learner_.actor_shape());
-    learner_.export_actor(m);
+    ActorModel m(learner_->actor_shape());
+    learner_->export_actor(m);
     m.normalizer() = obs_norm_;
     m.airframe = sim::to_string(run_.world.airframe.type);
-    m.version = learner_.updates();
-    m.info = {{"env_steps", c_.env_steps}, {"episodes", c_.episodes}, {"updates", learner_.updates()},
+    m.algo = cfg_.algo;
+    m.version = learner_->updates();
+    m.info = {{"env_steps", c_.env_steps}, {"episodes", c_.episodes}, {"updates", learner_->updates()},
               {"scenario", cfg_.scenario}, {"config", cfg_.source}};
     if (predictor_) {
       m.predictor = ActorPredictor{predictor_->model(), predictor_->scale(), cfg_.predictor_embedding};
@@ -223,7 +232,7 @@ class Job {
     return m;
   }
   void publish() {
-    transport_.publish(PolicySnapshot{learner_.updates(), current_actor().to_bundle().serialize()});
+    transport_.publish(PolicySnapshot{learner_->updates(), current_actor().to_bundle().serialize()});
   }
   void ingest(ExperienceChunk&& chunk);
   void learn_once();
@@ -239,7 +248,7 @@ class Job {
                          ? std::min(1.0, static_cast<double>(c_.env_steps) / static_cast<double>(cfg_.bc_decay_steps))
                          : 0.0;
     o.bc_weight = cfg_.bc_weight + (cfg_.bc_final_weight - cfg_.bc_weight) * f;
-    o.bc_only = learner_.updates() < static_cast<uint64_t>(cfg_.bc_pretrain_updates);
+    o.bc_only = learner_->updates() < static_cast<uint64_t>(cfg_.bc_pretrain_updates);
     return o;
   }
   // Success rate, mean return and crashed share of the recent training
@@ -252,6 +261,14 @@ class Job {
     for (double& x : m) x = recent_.empty() ? std::nan("") : x / static_cast<double>(recent_.size());
     return m;
   }
+  // The epsilon the collector's schedule has reached (value-based algorithms).
+  double epsilon_now() const {
+    CollectorConfig cc;
+    cc.epsilon_start = cfg_.epsilon_start;
+    cc.epsilon_final = cfg_.epsilon_final;
+    cc.epsilon_decay_steps = cfg_.epsilon_decay_steps;
+    return epsilon_at(cc, c_.env_steps);
+  }
   double wall() const {
     return c_.wall_s + std::chrono::duration<double>(Clock::now() - start_).count();
   }
@@ -262,7 +279,7 @@ class Job {
   fs::path dir_;
   SequenceLayout layout_;
   DualReplay replay_;
-  Learner learner_;
+  std::unique_ptr<Learner> learner_;
   RunningNormalizer obs_norm_, state_norm_;
   InProcessTransport transport_{8};
   int sequences_;
@@ -344,7 +361,7 @@ void Job::learn_once() {
     std::copy(src.begin(), src.end(), batch_.begin() + static_cast<std::ptrdiff_t>(s * P));
   }
   last_options_ = update_options();
-  last_ = learner_.update(batch_, b.weight, obs_norm_, state_norm_, td_, last_options_);
+  last_ = learner_->update(batch_, b.weight, obs_norm_, state_norm_, td_, last_options_);
   c_.sampled += static_cast<int64_t>(S) * layout_.length;
   if (!last_.skipped) {
     if (last_.td_valid) replay_.update_td(b, td_);
@@ -356,7 +373,7 @@ void Job::learn_once() {
     spread_acc_ += last_.credit_spread;
     ++loss_n_;
   }
-  if (predictor_ && learner_.updates() % static_cast<uint64_t>(cfg_.predictor_every) == 0) {
+  if (predictor_ && learner_->updates() % static_cast<uint64_t>(cfg_.predictor_every) == 0) {
     last_predictor_ = predictor_->update(cfg_.predictor_batch, predictor_rng_);
     if (std::isfinite(last_predictor_.loss)) {
       pred_acc_ += last_predictor_.loss;
@@ -364,7 +381,7 @@ void Job::learn_once() {
       ++pred_n_;
     }
   }
-  if (learner_.updates() % static_cast<uint64_t>(cfg_.publish_every) == 0) publish();
+  if (learner_->updates() % static_cast<uint64_t>(cfg_.publish_every) == 0) publish();
 }
 
 void Job::write_log_row(double wall_s, double steps_rate, double upd_rate) {
@@ -373,11 +390,11 @@ void Job::write_log_row(double wall_s, double steps_rate, double upd_rate) {
   for (int k = 0; k < 7; ++k) m[k] = loss_n_ ? loss_acc_[k] / loss_n_ : std::nan("");
   std::ofstream f(dir_ / "train_log.csv", std::ios::app);
   f << fmt::format("{:.2f},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", wall_s,
-                   c_.env_steps, c_.episodes, learner_.updates(), learner_.skipped(), num(steps_rate),
+                   c_.env_steps, c_.episodes, learner_->updates(), learner_->skipped(), num(steps_rate),
                    num(upd_rate), num(recent[0]), num(recent[1]), num(recent[2]), num(m[0]), num(m[1]),
                    num(m[2]), num(m[3]), num(m[4]), num(m[5]), num(m[6]),
                    replay_.pool(PoolId::kSafe).size(), replay_.pool(PoolId::kDanger).size(),
-                   learner_.updates() - collected_version_, num(loss_n_ ? bc_acc_ / loss_n_ : std::nan("")),
+                   learner_->updates() - collected_version_, num(loss_n_ ? bc_acc_ / loss_n_ : std::nan("")),
                    num(last_options_.bc_weight), num(loss_n_ ? local_acc_ / loss_n_ : std::nan("")),
                    num(loss_n_ ? spread_acc_ / loss_n_ : std::nan("")), blowups_, dropped_items_,
                    num(pred_n_ ? pred_acc_ / pred_n_ : std::nan("")),
@@ -407,10 +424,13 @@ void Job::run_eval(double wall_s) {
     actor.save(dir_ / "actor_best.pt");
   }
   std::ofstream f(dir_ / "eval.csv", std::ios::app);
-  f << fmt::format("{:.2f},{},{},{},{},{},{},{},{},{},{},{},{}\n", wall_s, c_.env_steps, c_.episodes,
-                   learner_.updates(), r.episodes, num(r.success_rate), num(r.uav_done_rate),
-                   num(r.crash_rate), num(r.return_mean), num(r.completion_time_s), num(r.vssim),
-                   num(r.extra_distance_m), num(r.curvature_inv_m));
+  std::string row = fmt::format("{:.2f},{},{},{},{},{},{},{},{}", wall_s, c_.env_steps, c_.episodes,
+                                learner_->updates(), r.episodes, num(r.success_rate), num(r.uav_done_rate),
+                                num(r.crash_rate), num(r.return_mean));
+  for (const metrics::MetricField& m : metrics::metric_fields()) {
+    if (m.mean) row += "," + num((r.metrics.*m.mean).mean);
+  }
+  f << row << "\n";
 }
 
 void Job::write_checkpoint() {
@@ -430,7 +450,7 @@ void Job::write_checkpoint() {
   Bundle b;
   b.kind = "checkpoint";
   b.sections["meta"] = meta.dump();
-  b.sections["learner"] = learner_.save();
+  b.sections["learner"] = learner_->save();
   if (predictor_) {
     std::ostringstream p;
     predictor_->save(p);
@@ -485,7 +505,7 @@ void Job::load_checkpoint() {
   }
   obs_norm_ = RunningNormalizer::from_json(meta.at("obs_normalizer"), static_cast<size_t>(layout_.obs_dim));
   state_norm_ = RunningNormalizer::from_json(meta.at("state_normalizer"), static_cast<size_t>(layout_.state_dim));
-  learner_.load(b.at("learner", origin), origin);
+  learner_->load(b.at("learner", origin), origin);
   const nlohmann::json have_predictor = meta.value("predictor", nlohmann::json());
   const nlohmann::json want_predictor = predictor_ ? predict::to_json(predictor_->shape()) : nlohmann::json();
   if (have_predictor != want_predictor) {
@@ -513,21 +533,21 @@ TrainSummary Job::run() {
     }
     load_checkpoint();
     cut_log(dir_ / "train_log.csv", kLogHeader, c_.env_steps);
-    cut_log(dir_ / "eval.csv", kEvalHeader, c_.env_steps);
+    cut_log(dir_ / "eval.csv", eval_header().c_str(), c_.env_steps);
   } else {
     if (fs::exists(ckpt)) {
       throw UserError(dir_.string() + " already holds a training run; pass --resume to continue it "
                       "or choose another --out");
     }
     write_text_atomic(dir_ / "train_log.csv", std::string(kLogHeader) + "\n");
-    write_text_atomic(dir_ / "eval.csv", std::string(kEvalHeader) + "\n");
+    write_text_atomic(dir_ / "eval.csv", eval_header() + "\n");
     c_.next_eval = cfg_.eval_every;
   }
   nlohmann::json run_json = {{"description", run_.description}, {"config", cfg_.source},
                              {"airframe", sim::to_string(run_.world.airframe.type)},
                              {"scenario", cfg_.scenario}, {"world", run_.world.source},
                              {"n_agents", layout_.n}, {"obs_dim", layout_.obs_dim},
-                             {"state_dim", layout_.state_dim}, {"device", learner_.device()},
+                             {"state_dim", layout_.state_dim}, {"device", learner_->device()},
                              {"episodes", cfg_.episodes}, {"stepsize", cfg_.stepsize},
                              {"batch_transitions", cfg_.batch_size}, {"sequence_length", cfg_.sequence_length},
                              {"burn_in", cfg_.burn_in}, {"dual_pool", cfg_.dual_pool},
@@ -575,6 +595,9 @@ TrainSummary Job::run() {
   cc.noise = cfg_.network_noise;
   cc.sample = cfg_.policy_sampling;
   cc.noise_decay_steps = cfg_.noise_decay_steps / M;
+  cc.epsilon_start = cfg_.epsilon_start;
+  cc.epsilon_final = cfg_.epsilon_final;
+  cc.epsilon_decay_steps = cfg_.epsilon_decay_steps / M;
   if (layout_.expert) {
     if (!run_.make_expert) {
       throw UserError(cfg_.source + ": expert '" + cfg_.expert + "' is configured but this trainer "
@@ -621,7 +644,7 @@ TrainSummary Job::run() {
   });
 
   const int64_t start_steps = c_.env_steps;
-  const uint64_t start_updates = learner_.updates();
+  const uint64_t start_updates = learner_->updates();
   const int64_t budget = cfg_.stepsize;
   // The progress line counts whichever budget ends the run first: world
   // decisions, or wall seconds when --minutes binds.
@@ -633,7 +656,7 @@ TrainSummary Job::run() {
                     by_time ? "s" : "steps", run_.progress ? stderr : nullptr);
   auto last_log = Clock::now(), last_ckpt = Clock::now(), last_progress = Clock::now();
   int64_t log_steps = c_.env_steps;
-  uint64_t log_updates = learner_.updates();
+  uint64_t log_updates = learner_->updates();
   std::string stop_reason;
   try {
     while (true) {
@@ -658,11 +681,11 @@ TrainSummary Job::run() {
       const double since_log = std::chrono::duration<double>(now - last_log).count();
       if (since_log >= cfg_.log_every_s || !stop_reason.empty()) {
         const double sr = static_cast<double>(c_.env_steps - log_steps) / std::max(1e-9, since_log);
-        const double ur = static_cast<double>(learner_.updates() - log_updates) / std::max(1e-9, since_log);
+        const double ur = static_cast<double>(learner_->updates() - log_updates) / std::max(1e-9, since_log);
         write_log_row(w, sr, ur);
         last_log = now;
         log_steps = c_.env_steps;
-        log_updates = learner_.updates();
+        log_updates = learner_->updates();
       }
       if (cfg_.eval_every > 0 && c_.env_steps >= c_.next_eval) {
         run_eval(w);
@@ -679,18 +702,22 @@ TrainSummary Job::run() {
         progress.update(by_time ? static_cast<uint64_t>(w - wall0)
                                 : static_cast<uint64_t>(std::max<int64_t>(0, c_.env_steps - start_steps)),
                         fmt::format("{}upd {} ({:.1f}/s)  ep {}  succ {}  ret {}  "
-                                    "Lq {:.3g}  Lpi {:.3g}  alpha {:.3f}{}{}{}",
+                                    "Lq {:.3g}{}{}{}{}",
                                     by_time ? fmt::format("steps {} ({:.0f}/s)  ", c_.env_steps,
                                                           static_cast<double>(c_.env_steps - start_steps) /
                                                               std::max(1e-3, session_s))
                                             : "",
-                                    learner_.updates(),
-                                    static_cast<double>(learner_.updates() - start_updates) / std::max(1e-3, session_s),
+                                    learner_->updates(),
+                                    static_cast<double>(learner_->updates() - start_updates) / std::max(1e-3, session_s),
                                     c_.episodes,
                                     std::isfinite(recent[0]) ? fmt::format("{:.0f}%", 100.0 * recent[0]) : "-",
                                     std::isfinite(recent[1]) ? fmt::format("{:.1f}", recent[1]) : "-",
                                     last_.critic_loss,
-                                    last_.actor_loss, last_.alpha_mean,
+                                    // What the algorithm has: an actor loss, temperatures, epsilon.
+                                    is_value_based(cfg_.algo)
+                                        ? fmt::format("  eps {:.2f}", epsilon_now())
+                                        : fmt::format("  Lpi {:.3g}", last_.actor_loss),
+                                    cfg_.algo == "coadm" ? fmt::format("  alpha {:.3f}", last_.alpha_mean) : "",
                                     layout_.expert ? fmt::format("  bc {:.3g}{}", last_.bc_loss,
                                                                  last_options_.bc_only ? " (warm start)" : "")
                                                    : "",
@@ -722,7 +749,7 @@ TrainSummary Job::run() {
   actor.save(dir_ / "actor.pt");
   progress.finish(fmt::format("{}: {} steps, {} episodes, {} updates ({} skipped), {} numerical "
                               "blow-ups, {} non-finite items dropped", stop_reason, c_.env_steps,
-                              c_.episodes, learner_.updates(), learner_.skipped(), blowups_, dropped_items_));
+                              c_.episodes, learner_->updates(), learner_->skipped(), blowups_, dropped_items_));
   if (run_.plots) {
     const std::string cmd = fmt::format("/usr/bin/python3 '{}/plot_train.py' '{}' > /dev/null 2>&1",
                                         COADM_SCRIPTS_DIR, dir_.string());
@@ -732,8 +759,8 @@ TrainSummary Job::run() {
   }
   summary_.env_steps = c_.env_steps;
   summary_.episodes = c_.episodes;
-  summary_.updates = static_cast<int64_t>(learner_.updates());
-  summary_.skipped = static_cast<int64_t>(learner_.skipped());
+  summary_.updates = static_cast<int64_t>(learner_->updates());
+  summary_.skipped = static_cast<int64_t>(learner_->skipped());
   summary_.wall_s = w;
   summary_.actor_path = (dir_ / "actor.pt").string();
   summary_.checkpoint_path = ckpt.string();

@@ -8,8 +8,9 @@
 //   train_log.csv     one row every log_every_s: rates, episode statistics,
 //                     losses, temperature, replay sizes
 //   eval.csv          one row per evaluation (deterministic actor, fixed
-//                     validation seeds 1000001..): success, crashes, return, CT,
-//                     extra distance, curvature, VSSIM (the harness's metrics)
+//                     validation seeds 1000001..): success, crashes, return and
+//                     every aggregated metric of metrics::metric_fields() over
+//                     the successful episodes (as the harness reports them)
 //   checkpoint.bin    networks, optimizers, temperatures, normalizers,
 //                     counters and, with save_replay, the experience pool
 //                     (atomic write, every checkpoint_every_s and at the end)
@@ -28,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "metrics/metrics.hpp"
 #include "rl/actor_model.hpp"
 #include "rl/train_config.hpp"
 #include "sim/config.hpp"
@@ -56,13 +58,10 @@ struct EvalResult {
   double uav_done_rate = 0;   // UAVs at their goal / all UAVs
   double crash_rate = 0;      // crashed UAVs / all UAVs
   double return_mean = 0;     // mean over UAVs and episodes of the summed reward
-  double completion_time_s = 0;  // mean over successful episodes (NaN if none)
-  // Means over the successful episodes only (NaN if none), so that a swarm
-  // that crashes early cannot look good:
-  double vssim = 0;              // formation dissimilarity 1 - SSIM (Eq. 18)
-  double extra_distance_m = 0;   // Eq. 15 swarm sum
-  double curvature_inv_m = 0;    // mean Menger curvature
-  int successes = 0;             // n of those means
+  // Rates, crashes and the quality metrics (metrics::aggregate_successful:
+  // CT, extra distance, curvature, VSSIM, ... over the successful episodes
+  // only, n = successes), so that a swarm that crashes early cannot look good.
+  metrics::AggregateMetrics metrics;
 };
 
 struct TrainSummary {

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "core/error.hpp"
+
 namespace coadm::rl {
 
 namespace F = torch::nn::functional;
@@ -86,6 +88,77 @@ void export_actor_weights(ActorImpl& actor, ActorModel& model) {
                            "gru.bias_hh", "out.weight", "out.bias"}) {
     const torch::Tensor t = named[name].detach().to(torch::kCPU).to(torch::kFloat32).contiguous();
     flat.insert(flat.end(), t.data_ptr<float>(), t.data_ptr<float>() + t.numel());
+  }
+  model.set_parameters(flat);
+}
+
+RecurrentQImpl::RecurrentQImpl(int64_t obs_dim, int64_t n_agents, int64_t hidden, int64_t actions,
+                               bool dueling)
+    : n_agents_(n_agents), actions_(actions), dueling_(dueling) {
+  in_ = register_module("encoder", torch::nn::Linear(obs_dim + n_agents, hidden));
+  gru_ = register_module("gru", torch::nn::GRUCell(hidden, hidden));
+  if (dueling) {
+    value_ = register_module("value", torch::nn::Linear(hidden, 1));
+    advantage_ = register_module("advantage", torch::nn::Linear(hidden, actions));
+  } else {
+    out_ = register_module("out", torch::nn::Linear(hidden, actions));
+  }
+}
+
+std::pair<torch::Tensor, torch::Tensor> RecurrentQImpl::streams(const torch::Tensor& h) {
+  return {value_->forward(h), advantage_->forward(h)};
+}
+
+QOutput RecurrentQImpl::forward(const torch::Tensor& obs, const torch::Tensor& agent,
+                                const torch::Tensor& hidden) {
+  const torch::Tensor id = F::one_hot(agent, n_agents_).to(obs.dtype());
+  const torch::Tensor x = torch::relu(in_->forward(torch::cat({obs, id}, 1)));
+  const torch::Tensor h = gru_->forward(x, hidden);
+  if (!dueling_) return {out_->forward(h), h};
+  const auto [v, a] = streams(h);
+  return {v + a - a.mean(1, true), h};
+}
+
+GroupedMlpImpl::GroupedMlpImpl(int64_t groups, int64_t in, int64_t width, int64_t out) {
+  auto param = [&](const char* name, std::vector<int64_t> shape, int64_t fan_in) {
+    const double bound = 1.0 / std::sqrt(static_cast<double>(fan_in));
+    return register_parameter(name, torch::empty(shape).uniform_(-bound, bound));
+  };
+  w1_ = param("w1", {groups, in, width}, in);
+  b1_ = param("b1", {groups, 1, width}, in);
+  w2_ = param("w2", {groups, width, width}, width);
+  b2_ = param("b2", {groups, 1, width}, width);
+  w3_ = param("w3", {groups, width, out}, width);
+  b3_ = param("b3", {groups, 1, out}, width);
+}
+
+torch::Tensor GroupedMlpImpl::forward(const torch::Tensor& x) {
+  const torch::Tensor h1 = torch::relu(torch::baddbmm(b1_, x, w1_));
+  const torch::Tensor h2 = torch::relu(torch::baddbmm(b2_, h1, w2_));
+  return torch::baddbmm(b3_, h2, w3_);
+}
+
+void export_q_weights(RecurrentQImpl& q, ActorModel& model) {
+  torch::NoGradGuard g;
+  COADM_CHECK(model.shape().q_actions == q.actions(), "export_q_weights: head size");
+  const auto named = q.named_parameters();
+  std::vector<float> flat;
+  flat.reserve(model.shape().parameter_count());
+  auto append = [&](const torch::Tensor& t) {
+    const torch::Tensor c = t.detach().to(torch::kCPU).to(torch::kFloat32).contiguous();
+    flat.insert(flat.end(), c.data_ptr<float>(), c.data_ptr<float>() + c.numel());
+  };
+  for (const char* name : {"encoder.weight", "encoder.bias", "gru.weight_ih", "gru.weight_hh", "gru.bias_ih",
+                           "gru.bias_hh"}) {
+    append(named[name]);
+  }
+  if (q.dueling()) {
+    const torch::Tensor wa = named["advantage.weight"], ba = named["advantage.bias"];
+    append(named["value.weight"] + wa - wa.mean(0, true));
+    append(named["value.bias"] + ba - ba.mean());
+  } else {
+    append(named["out.weight"]);
+    append(named["out.bias"]);
   }
   model.set_parameters(flat);
 }

@@ -80,6 +80,54 @@ class MixerImpl : public torch::nn::Module {
 };
 TORCH_MODULE(Mixer);
 
+// Recurrent per-agent Q-network of the value-based baselines (QMIX,
+// MA2D3QN), parameters shared across UAVs: the actor's trunk (Linear(in, H)
+// -> ReLU -> GRUCell(H, H), in = obs + one-hot id) and K Q-values over the
+// discrete table (rl/discrete_actions.hpp). Plain: Linear(H, K) ("out").
+// Dueling (MA2D3QN): a value stream V = Linear(H, 1) and an advantage stream
+// A = Linear(H, K), Q_k = V + A_k - mean_j A_j (identifiable aggregation).
+struct QOutput {
+  torch::Tensor q, hidden;  // (B, K), (B, H)
+};
+
+class RecurrentQImpl : public torch::nn::Module {
+ public:
+  RecurrentQImpl(int64_t obs_dim, int64_t n_agents, int64_t hidden, int64_t actions, bool dueling);
+  QOutput forward(const torch::Tensor& obs, const torch::Tensor& agent, const torch::Tensor& hidden);
+  // The streams of the dueling head (tests): V (B, 1) and A (B, K) of the last forward's input.
+  std::pair<torch::Tensor, torch::Tensor> streams(const torch::Tensor& h);
+  bool dueling() const { return dueling_; }
+  int64_t actions() const { return actions_; }
+
+ private:
+  friend void export_q_weights(RecurrentQImpl& q, ActorModel& model);
+  int64_t n_agents_, actions_;
+  bool dueling_;
+  torch::nn::Linear in_{nullptr}, out_{nullptr}, value_{nullptr}, advantage_{nullptr};
+  torch::nn::GRUCell gru_{nullptr};
+};
+TORCH_MODULE(RecurrentQ);
+
+// G independent MLPs evaluated as one batched product (MADDPG's and MATD3's
+// centralized critics: one per agent, each its own weights): in -> width ->
+// ReLU -> width -> ReLU -> out. x (G, B, in) -> (G, B, out). Initialized as
+// torch's Linear (uniform +-1/sqrt(fan_in)).
+class GroupedMlpImpl : public torch::nn::Module {
+ public:
+  GroupedMlpImpl(int64_t groups, int64_t in, int64_t width, int64_t out);
+  torch::Tensor forward(const torch::Tensor& x);
+
+ private:
+  torch::Tensor w1_, b1_, w2_, b2_, w3_, b3_;
+};
+TORCH_MODULE(GroupedMlp);
+
+// Exports a Q-network into a torch-free model with a Q head (shape.q_actions
+// = K): the trunk as is; a dueling head is folded into one output layer,
+// W_k = W_V + W_A,k - mean_j W_A,j (and the same for the biases), which gives
+// the same Q-values.
+void export_q_weights(RecurrentQImpl& q, ActorModel& model);
+
 // Copies an actor's weights into the torch-free deployed model (same shape;
 // the normalizer and meta fields of `model` are left as they are).
 void export_actor_weights(ActorImpl& actor, ActorModel& model);

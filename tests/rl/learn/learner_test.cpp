@@ -78,7 +78,7 @@ TEST(Learner, TemperatureMovesTowardTheTargetEntropy) {
     LearnerConfig cfg;
     cfg.target_entropy = target;
     cfg.alpha_lr = 1e-2;
-    Learner l(cfg, fx.L);
+    CoadmLearner l(cfg, fx.L);
     const std::vector<double> a0 = l.alphas();
     double entropy = 0;
     for (int k = 0; k < 20; ++k) {
@@ -104,7 +104,7 @@ TEST(Learner, TemperatureMovesTowardTheTargetEntropy) {
 
 TEST(Learner, UpdatesChangeEveryNetworkAndReturnPriorities) {
   Fixture fx(layout());
-  Learner l(LearnerConfig{}, fx.L);
+  CoadmLearner l(LearnerConfig{}, fx.L);
   const std::vector<float> before = actor_params(l);
   const std::string s0 = l.save();
   const UpdateStats st = l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
@@ -118,7 +118,7 @@ TEST(Learner, UpdatesChangeEveryNetworkAndReturnPriorities) {
 
 TEST(Learner, NanLossIsSkippedCountedAndNeverSaved) {
   Fixture fx(layout());
-  Learner l(LearnerConfig{}, fx.L);
+  CoadmLearner l(LearnerConfig{}, fx.L);
   l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
   const std::vector<float> before = actor_params(l);
   const std::string saved = l.save();
@@ -132,7 +132,7 @@ TEST(Learner, NanLossIsSkippedCountedAndNeverSaved) {
   EXPECT_TRUE(fx.td == td_before);
   // Nothing of the bad batch reaches the saved state: it equals the one before
   // except for the skip counter.
-  Learner a(LearnerConfig{}, fx.L), b(LearnerConfig{}, fx.L);
+  CoadmLearner a(LearnerConfig{}, fx.L), b(LearnerConfig{}, fx.L);
   a.load(saved, "before");
   b.load(l.save(), "after");
   EXPECT_TRUE(actor_params(a) == actor_params(b));
@@ -150,7 +150,7 @@ TEST(Learner, ANonFiniteActorLossStepsNothing) {
   // Every loss is checked before anything is stepped: a bad actor loss must
   // leave the critics, mixers, targets and temperatures as they were too.
   Fixture fx(layout());
-  Learner l(LearnerConfig{}, fx.L);
+  CoadmLearner l(LearnerConfig{}, fx.L);
   l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
   const double before = l.parameter_checksum();
   const std::string saved = l.save();
@@ -182,7 +182,7 @@ TEST(Learner, BehaviourCloningPullsTheActorToTheExpertsActions) {
   }
   LearnerConfig cfg;
   cfg.actor_lr = 3e-3;
-  Learner l(cfg, L);
+  CoadmLearner l(cfg, L);
   UpdateOptions warm;
   warm.bc_weight = 1.0;
   warm.bc_only = true;
@@ -214,7 +214,7 @@ TEST(Learner, TeamRewardSumsOrAveragesTheUavsRewards) {
     cfg.gamma = 0.0;
     cfg.critic_lr = 3e-3;
     cfg.team_sum = sum;
-    Learner l(cfg, L);
+    CoadmLearner l(cfg, L);
     double q = 0;
     for (int k = 0; k < 300; ++k) q = l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td).q_mean;
     return q;
@@ -239,10 +239,10 @@ TEST(Learner, LocalCreditLossFitsEachUtilityToItsAllocatedReward) {
   cfg.gamma = 0.0;
   cfg.critic_lr = 3e-3;
   cfg.team_sum = true;
-  Learner off(cfg, L);
+  CoadmLearner off(cfg, L);
   EXPECT_EQ(off.update(fx.batch, fx.w, fx.on, fx.sn, fx.td).local_loss, 0.0);
   cfg.credit_weight = 1.0;
-  Learner l(cfg, L);
+  CoadmLearner l(cfg, L);
   const UpdateStats first = l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
   EXPECT_GT(first.local_loss, 0.5);
   EXPECT_NEAR(first.credit_spread, 0.0, 1e-5);
@@ -254,10 +254,10 @@ TEST(Learner, LocalCreditLossFitsEachUtilityToItsAllocatedReward) {
 
 TEST(Learner, StateRoundTripsAndMismatchIsRefused) {
   Fixture fx(layout());
-  Learner a(LearnerConfig{}, fx.L);
+  CoadmLearner a(LearnerConfig{}, fx.L);
   for (int k = 0; k < 3; ++k) a.update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
   const std::string bytes = a.save();
-  Learner b(LearnerConfig{}, fx.L);
+  CoadmLearner b(LearnerConfig{}, fx.L);
   b.load(bytes, "ckpt");
   EXPECT_TRUE(actor_params(a) == actor_params(b));
   EXPECT_EQ(a.alphas(), b.alphas());
@@ -272,7 +272,7 @@ TEST(Learner, StateRoundTripsAndMismatchIsRefused) {
   EXPECT_EQ(sa.actor_loss, sb.actor_loss);
   EXPECT_TRUE(actor_params(a) == actor_params(b));
   EXPECT_EQ(a.alphas(), b.alphas());
-  Learner other(LearnerConfig{}, layout(13));
+  CoadmLearner other(LearnerConfig{}, layout(13));
   try {
     other.load(bytes, "ckpt.bin");
     FAIL() << "a learner with another observation size loaded the state";

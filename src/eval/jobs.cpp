@@ -1,0 +1,158 @@
+#include "eval/jobs.hpp"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <spawn.h>
+#include <spdlog/spdlog.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <thread>
+
+#include "core/error.hpp"
+#include "core/files.hpp"
+#include "core/progress.hpp"
+
+extern char** environ;
+
+namespace coadm::eval {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+double number(const std::string& s) {
+  try {
+    size_t used = 0;
+    const double v = std::stod(s, &used);
+    return used == s.size() && std::isfinite(v) ? v : 0.0;
+  } catch (const std::exception&) {
+    return 0.0;
+  }
+}
+
+// The last row of a run's train_log.csv: (wall_s, env_steps), zeros if none
+// yet. Reads only the file's tail (the log grows for the whole run).
+std::pair<double, double> last_log_row(const fs::path& log) {
+  std::ifstream in(log, std::ios::binary | std::ios::ate);
+  if (!in) return {0.0, 0.0};
+  const std::streamoff size = in.tellg(), back = std::min<std::streamoff>(size, 4096);
+  in.seekg(size - back);
+  std::string tail(static_cast<size_t>(back), '\0');
+  in.read(tail.data(), back);
+  while (!tail.empty() && tail.back() == '\n') tail.pop_back();
+  const auto cells = split_fields(tail.substr(tail.find_last_of('\n') + 1));
+  if (cells.size() < 2) return {0.0, 0.0};
+  const double w = number(cells[0]), st = number(cells[1]);
+  return {w, st};
+}
+
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  std::vector<char*> argv;
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) throw UserError(fmt::format("cannot start {}: {}", args[0], std::strerror(rc)));
+  return pid;
+}
+
+std::string tail_of(const fs::path& log, int lines) {
+  std::ifstream in(log);
+  std::vector<std::string> all;
+  std::string line;
+  while (std::getline(in, line)) all.push_back(line);
+  std::string out;
+  for (size_t i = all.size() > static_cast<size_t>(lines) ? all.size() - lines : 0; i < all.size(); ++i) {
+    out += "  " + all[i] + "\n";
+  }
+  return out;
+}
+
+}  // namespace
+
+void run_train_jobs(const std::vector<TrainJob>& jobs, int parallel, double budget, bool by_time,
+                    const std::string& label, bool progress) {
+  std::vector<const TrainJob*> pending;
+  int finished = 0;
+  for (const TrainJob& j : jobs) {
+    if (fs::exists(fs::path(j.dir) / "done")) {
+      ++finished;
+    } else {
+      pending.push_back(&j);
+    }
+  }
+  if (finished > 0) spdlog::info("{}: {} of {} runs finished already", label, finished, jobs.size());
+  std::unique_ptr<Progress> bar;
+  if (progress) {
+    bar = std::make_unique<Progress>(label, static_cast<uint64_t>(budget * static_cast<double>(jobs.size())),
+                                     by_time ? "run-s" : "decisions");
+  }
+  std::map<pid_t, const TrainJob*> running;
+  std::string failure;
+  size_t next = 0;
+  auto next_draw = std::chrono::steady_clock::now();
+  // After a failure no run starts; the loop ends when the running ones have.
+  while ((failure.empty() && next < pending.size()) || !running.empty()) {
+    // Start runs up to `parallel` (none after a failure).
+    while (failure.empty() && next < pending.size() && static_cast<int>(running.size()) < parallel) {
+      const TrainJob& j = *pending[next++];
+      const fs::path dir(j.dir);
+      ensure_directory(dir.parent_path());
+      const bool resume = fs::exists(dir / "checkpoint.bin");
+      if (!resume) fs::remove_all(dir);  // a start that never checkpointed
+      std::vector<std::string> args = j.args;
+      if (resume) args.push_back("--resume");
+      const fs::path log = dir.string() + ".log";
+      {
+        std::ofstream(log, std::ios::app) << "$ " << fmt::format("{}", fmt::join(args, " ")) << "\n";
+      }
+      running[spawn(args, log)] = &j;
+    }
+    // Collect finished children.
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    if (pid > 0 && running.count(pid)) {
+      const TrainJob& j = *running[pid];
+      running.erase(pid);
+      if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+        write_text_atomic(fs::path(j.dir) / "done", "ok\n");
+        ++finished;
+      } else if (failure.empty()) {
+        failure = fmt::format("{} failed ({}); its log {}.log ends:\n{}", j.label,
+                              WIFEXITED(status) ? fmt::format("exit {}", WEXITSTATUS(status))
+                                                : fmt::format("signal {}", WTERMSIG(status)),
+                              j.dir, tail_of(j.dir + ".log", 8));
+      }
+      continue;
+    }
+    if (bar && std::chrono::steady_clock::now() >= next_draw) {
+      next_draw = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+      double done = budget * finished;
+      for (const auto& [p, j] : running) {
+        const auto [wall, steps] = last_log_row(fs::path(j->dir) / "train_log.csv");
+        done += std::min(budget, by_time ? wall : steps);
+      }
+      bar->update(static_cast<uint64_t>(done),
+                  fmt::format("{}/{} runs done, {} running", finished, jobs.size(), running.size()));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+  if (bar) bar->finish(fmt::format("{} runs", jobs.size()));
+  if (!failure.empty()) throw UserError(failure);
+}
+
+}  // namespace coadm::eval

@@ -1,0 +1,27 @@
+// Training runs of an experiment as `coadm train` child processes
+// (ablation, paper): each in its own directory with its log beside it
+// (DIR.log), `parallel` at a time, one progress line over all of them.
+// Resumable: a finished run (DIR/done) is kept, an interrupted one resumes
+// from its checkpoint (--resume is added), a start that never checkpointed
+// starts over.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace coadm::eval {
+
+struct TrainJob {
+  std::string label;              // for messages, e.g. "run full seed 2"
+  std::vector<std::string> args;  // the command line (binary first), without --resume
+  std::string dir;                // its --out
+};
+
+// Runs the jobs not finished yet. budget: each run's budget in wall seconds
+// (by_time) or world decisions, for the progress line (read from the runs'
+// train_log.csv). Throws UserError naming the first failed run and the tail
+// of its log (no new run starts after a failure; the running ones finish).
+void run_train_jobs(const std::vector<TrainJob>& jobs, int parallel, double budget, bool by_time,
+                    const std::string& label, bool progress);
+
+}  // namespace coadm::eval

@@ -1,0 +1,382 @@
+#include "eval/paper.hpp"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "core/files.hpp"
+#include "core/hash.hpp"
+#include "eval/evaluation.hpp"
+#include "eval/experiment.hpp"
+#include "eval/jobs.hpp"
+#include "rl/train_config.hpp"
+
+#ifndef COADM_SCRIPTS_DIR
+#define COADM_SCRIPTS_DIR "scripts"
+#endif
+
+namespace coadm::eval {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// The paper's numbers: Table 5 (VSSIM) and the gains of its text, in the
+// order APFCP, APPATT, MA2D3QN, PICO, QMIX, MATD3, MADDPG (COADM's own VSSIM last).
+struct PaperRow {
+  const char* method;
+  double vssim_mr, vssim_fw, sim_gain_mr, sim_gain_fw, stab_gain_mr, stab_gain_fw;
+};
+constexpr PaperRow kPaper[] = {
+    {"apfcp", 0.171, 0.283, 31.54, 43.65, 47.13, 83.45},
+    {"appatt", 0.173, 0.332, 32.31, 68.53, 129.75, 515.83},
+    {"ma2d3qn", 0.162, 0.294, 24.62, 49.24, 62.75, 159.27},
+    {"pico", 0.160, 0.243, 23.08, 23.39, 24.54, 32.94},
+    {"qmix", 0.193, 0.356, 48.46, 80.71, 72.12, 219.35},
+    {"matd3", 0.210, 0.425, 61.54, 115.23, 87.45, 332.82},
+    {"maddpg", 0.232, 0.399, 78.46, 102.54, 117.54, 615.08},
+    {"coadm", 0.130, 0.197, kNaN, kNaN, kNaN, kNaN},
+};
+
+const PaperRow* paper_row(const std::string& m) {
+  for (const PaperRow& r : kPaper) {
+    if (m == r.method) return &r;
+  }
+  return nullptr;
+}
+
+std::string train_dir(const PaperPlan& p, const std::string& algo, const std::string& airframe) {
+  return (fs::path(p.out) / "train" / (algo + "-" + airframe)).string();
+}
+
+std::string config_of(const std::string& algo, const std::string& airframe) {
+  return rl::default_train_config(algo, airframe);
+}
+
+std::string scenario_of(const PaperPlan& p) { return p.scenario.empty() ? "forest" : p.scenario; }
+
+nlohmann::json plan_identity(const PaperPlan& p) {
+  nlohmann::json configs = nlohmann::json::object();
+  for (const std::string& a : rl::algorithms()) {
+    for (const std::string& u : paper_airframes()) {
+      configs[a + "-" + u] = fmt::format("{:016x}", fnv1a(read_file(config_of(a, u))));
+    }
+  }
+  return {{"minutes_per_run", p.minutes_per_run}, {"seed", p.seed},          {"train_obstacles", p.train_obstacles},
+          {"scenario", scenario_of(p)},          {"quick", p.quick},         {"configs", configs}};
+}
+
+std::string csv_num(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : ""; }
+std::string fixed(double v, int prec) { return std::isfinite(v) ? fmt::format("{:.{}f}", v, prec) : "-"; }
+std::string mean_ci(const metrics::MeanCi& m, int prec) {
+  if (m.n == 0 || !std::isfinite(m.mean)) return "- (n=0)";
+  if (m.n == 1) return fmt::format("{:.{}f} (n=1)", m.mean, prec);
+  return fmt::format("{:.{}f} ± {:.{}f} (n={})", m.mean, prec, m.ci95, prec, m.n);
+}
+double gain_pct(double baseline, double coadm) {
+  return std::isfinite(baseline) && std::isfinite(coadm) && coadm != 0 ? 100.0 * (baseline - coadm) / coadm : kNaN;
+}
+double total_crash_rate(const metrics::AggregateMetrics& a) {
+  double t = 0;
+  for (const auto& [cause, r] : a.crash_rate) t += r;
+  return t;
+}
+
+// Spearman rank correlation (no ties expected among the paper's values).
+double spearman(const std::vector<double>& x, const std::vector<double>& y) {
+  const size_t n = x.size();
+  if (n < 3) return kNaN;
+  auto ranks = [n](const std::vector<double>& v) {
+    std::vector<size_t> idx(n);
+    for (size_t i = 0; i < n; ++i) idx[i] = i;
+    std::sort(idx.begin(), idx.end(), [&](size_t a, size_t b) { return v[a] < v[b]; });
+    std::vector<double> r(n);
+    for (size_t k = 0; k < n; ++k) r[idx[k]] = static_cast<double>(k);
+    return r;
+  };
+  const auto rx = ranks(x), ry = ranks(y);
+  double d2 = 0;
+  for (size_t i = 0; i < n; ++i) d2 += (rx[i] - ry[i]) * (rx[i] - ry[i]);
+  const double nn = static_cast<double>(n);
+  return 1.0 - 6.0 * d2 / (nn * (nn * nn - 1.0));
+}
+
+}  // namespace
+
+const std::vector<std::string>& paper_methods() {
+  static const std::vector<std::string> m = {"coadm", "qmix",   "ma2d3qn", "matd3", "maddpg",
+                                             "apfcp", "appatt", "pico",    "orca"};
+  return m;
+}
+
+const std::vector<std::string>& paper_airframes() {
+  static const std::vector<std::string> a = {"multirotor", "fixedwing"};
+  return a;
+}
+
+double paper_vssim(const std::string& method, const std::string& airframe) {
+  const PaperRow* r = paper_row(method);
+  return r ? (airframe == "multirotor" ? r->vssim_mr : r->vssim_fw) : kNaN;
+}
+double paper_similarity_gain_pct(const std::string& method, const std::string& airframe) {
+  const PaperRow* r = paper_row(method);
+  return r ? (airframe == "multirotor" ? r->sim_gain_mr : r->sim_gain_fw) : kNaN;
+}
+double paper_stability_gain_pct(const std::string& method, const std::string& airframe) {
+  const PaperRow* r = paper_row(method);
+  return r ? (airframe == "multirotor" ? r->stab_gain_mr : r->stab_gain_fw) : kNaN;
+}
+
+void apply_quick(PaperPlan& p) {
+  if (p.quick && p.scenario.empty()) p.scenario = rl::find_project_file("configs/scenarios/tiny.yaml");
+}
+
+void validate_paper_plan(const PaperPlan& p) {
+  if (!(p.minutes_per_run > 0)) throw UserError(fmt::format("--minutes-per-run {}: must be positive", p.minutes_per_run));
+  if (p.episodes < 1) throw UserError(fmt::format("--episodes {}: must be at least 1", p.episodes));
+  if (p.obstacles.empty()) throw UserError("--obstacles: the list is empty");
+  if (p.parallel < 1 || p.threads < 1) throw UserError("--parallel and --threads must be at least 1");
+  for (const std::string& a : rl::algorithms()) {
+    for (const std::string& u : paper_airframes()) rl::load_train_config(config_of(a, u), rl::Preset::kDemo);
+  }
+  if (!p.scenario.empty() && !fs::is_regular_file(p.scenario)) {
+    throw UserError("--scenario: no scenario YAML at '" + p.scenario + "'");
+  }
+}
+
+void run_paper_experiment(const PaperPlan& plan, const std::string& exe, bool progress) {
+  validate_paper_plan(plan);
+  ensure_directory(plan.out);
+  const fs::path ident = fs::path(plan.out) / "experiment.json";
+  const nlohmann::json id = plan_identity(plan);
+  if (fs::exists(ident)) {
+    const nlohmann::json old = nlohmann::json::parse(read_file(ident), nullptr, false);
+    if (old.is_discarded() || old != id) {
+      throw UserError(fmt::format("{} holds a paper experiment of another plan ({}); use another --out",
+                                  plan.out, ident.string()));
+    }
+  } else {
+    write_text_atomic(ident, id.dump(2) + "\n");
+  }
+  // ---- 1. train ----
+  std::vector<TrainJob> jobs;
+  for (const std::string& u : paper_airframes()) {
+    for (const std::string& a : rl::algorithms()) {
+      TrainJob j;
+      j.label = fmt::format("training {} on the {}", a, u);
+      j.dir = train_dir(plan, a, u);
+      j.args = {exe,         "train",         "--config", config_of(a, u), "--uav",       u,
+                "--preset",  "demo",          "--minutes", fmt::format("{}", plan.minutes_per_run),
+                "--seed",    std::to_string(plan.seed), "--obstacles", std::to_string(plan.train_obstacles),
+                "--out",     j.dir,           "--quiet"};
+      if (!plan.scenario.empty()) j.args.insert(j.args.end(), {"--scenario", plan.scenario});
+      if (plan.quick || !plan.plots) j.args.push_back("--no-plots");
+      jobs.push_back(std::move(j));
+    }
+  }
+  run_train_jobs(jobs, plan.parallel, plan.minutes_per_run * 60.0, true, "paper [1/2 train]", progress);
+  // ---- 2. evaluate ----
+  EvalSpec spec;
+  spec.methods = paper_methods();
+  spec.airframes = paper_airframes();
+  spec.scenario = scenario_of(plan);
+  spec.obstacles = plan.obstacles;
+  spec.episodes = plan.episodes;
+  spec.seed = plan.eval_seed;
+  spec.threads = plan.threads;
+  spec.out = (fs::path(plan.out) / "eval").string();
+  spec.plots = plan.plots;
+  spec.progress_label = "paper [2/2 evaluate]";
+  spec.command_line = fmt::format("coadm experiment paper --out {} (stage 2)", plan.out);
+  for (const std::string& u : paper_airframes()) {
+    for (const std::string& a : rl::algorithms()) {
+      const fs::path dir = train_dir(plan, a, u);
+      const fs::path best = dir / "actor_best.pt";
+      spec.policies[a + "@" + u] = (fs::exists(best) ? best : dir / "actor.pt").string();
+    }
+  }
+  run_evaluation(spec);
+  // ---- 3. report ----
+  write_paper_report(plan);
+}
+
+void write_paper_report(const PaperPlan& plan) {
+  const fs::path out(plan.out);
+  const std::vector<EpisodeRow> all = read_episodes_csv((out / "eval" / "episodes.csv").string());
+  // The plan's episodes only (a directory may hold more from a larger run).
+  std::map<std::pair<std::string, std::string>, std::vector<metrics::EpisodeMetrics>> groups;
+  for (const EpisodeRow& r : all) {
+    if (r.episode >= plan.episodes ||
+        std::find(plan.obstacles.begin(), plan.obstacles.end(), r.obstacles) == plan.obstacles.end()) {
+      continue;
+    }
+    groups[{r.method, r.airframe}].push_back(r.m);
+  }
+  std::map<std::pair<std::string, std::string>, metrics::AggregateMetrics> agg;
+  for (const auto& [key, eps] : groups) agg[key] = aggregate_report(eps);
+  auto find = [&](const std::string& m, const std::string& u) -> const metrics::AggregateMetrics* {
+    const auto it = agg.find({m, u});
+    return it == agg.end() ? nullptr : &it->second;
+  };
+
+  // table5.csv, gains.csv, training.csv
+  std::ostringstream t5, gains, training;
+  t5 << "airframe,method,episodes,successes,success_rate,uav_crash_rate,vssim,vssim_ci95,vssim_n,"
+        "curvature_normalized,curvature_normalized_ci95,paper_vssim\n";
+  gains << "airframe,method,similarity_gain_pct,paper_similarity_gain_pct,stability_gain_pct,"
+           "paper_stability_gain_pct\n";
+  training << "airframe,algo,evaluations,wall_s,env_steps,updates,final_success,best_success\n";
+  std::ostringstream md;
+  md << "# COADM against the paper's baselines\n\n";
+  md << fmt::format(
+      "Reproduces Table 5, the gains of the paper's text and Fig. 7-10 (Zhao et al., Drones 2024, 8, 461). "
+      "Every learned method trained {} min of wall time per airframe ({} preset demo, seed {}, {} obstacles "
+      "in training); all nine methods then flew the same scenario seeds {}..{} at {} obstacles, {} episode(s) "
+      "each, in the {} scenario.{}\n\n",
+      fixed(plan.minutes_per_run, 2), "`coadm train`", plan.seed, plan.train_obstacles, plan.eval_seed,
+      plan.eval_seed + static_cast<uint64_t>(plan.episodes) - 1, fmt::join(plan.obstacles, ", "), plan.episodes,
+      scenario_of(plan),
+      plan.quick ? " **Quick run (`--quick`): a pipeline check on a tiny world, not a measurement.**" : "");
+  md << "VSSIM (Eq. 18, dissimilarity 1 - SSIM, closer to 0 is better) and the normalized curvature cur_nor "
+        "(Eq. 17) average the successful episodes only (n), as the evaluation harness does: a swarm that "
+        "crashes early would look similar and smooth. Gains are (baseline - COADM) / COADM, as the paper "
+        "computes them; positive means COADM is better.\n\n";
+
+  md << "## Training\n\n| Airframe | Algorithm | Validation success, last / best | World decisions | Updates |\n"
+        "|---|---|---|---|---|\n";
+  for (const std::string& u : paper_airframes()) {
+    for (const std::string& a : rl::algorithms()) {
+      const fs::path csv = fs::path(train_dir(plan, a, u)) / "eval.csv";
+      if (!fs::exists(csv)) continue;
+      const RunOutcome o = read_run_outcome(csv.string(), 0.8);
+      training << fmt::format("{},{},{},{},{},{},{},{}\n", u, a, o.evaluations, csv_num(o.wall_s), o.env_steps,
+                              o.updates, csv_num(o.final_success), csv_num(o.best_success));
+      md << fmt::format("| {} | {} | {:.0f}% / {:.0f}% | {} | {} |\n", u, a, 100 * o.final_success,
+                        100 * o.best_success, o.env_steps, o.updates);
+    }
+  }
+
+  md << "\n## Table 5: formation similarity VSSIM\n\n"
+        "| Airframe | Method | VSSIM measured (95% CI, n) | Table 5 | Success | UAVs crashed |\n"
+        "|---|---|---|---|---|---|\n";
+  std::map<std::string, std::vector<std::string>> words;  // per airframe
+  for (const std::string& u : paper_airframes()) {
+    const metrics::AggregateMetrics* c = find("coadm", u);
+    std::vector<double> measured, paper;
+    std::vector<std::string> below;  // methods measured more similar than COADM
+    for (const std::string& m : paper_methods()) {
+      const metrics::AggregateMetrics* a = find(m, u);
+      if (!a) continue;
+      t5 << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{}\n", u, m, a->episodes, a->successes,
+                        csv_num(a->success_rate), csv_num(total_crash_rate(*a)), csv_num(a->vssim.mean),
+                        csv_num(a->vssim.ci95), a->vssim.n, csv_num(a->curvature_normalized_mean.mean),
+                        csv_num(a->curvature_normalized_mean.ci95), csv_num(paper_vssim(m, u)));
+      md << fmt::format("| {} | {} | {} | {} | {:.0f}% ({}/{}) | {:.0f}% |\n", u, m, mean_ci(a->vssim, 3),
+                        fixed(paper_vssim(m, u), 3), 100 * a->success_rate, a->successes, a->episodes,
+                        100 * total_crash_rate(*a));
+      if (std::isfinite(paper_vssim(m, u)) && a->vssim.n > 0) {
+        measured.push_back(a->vssim.mean);
+        paper.push_back(paper_vssim(m, u));
+      }
+      if (m != "coadm" && c && c->vssim.n > 0 && a->vssim.n > 0 && a->vssim.mean < c->vssim.mean) below.push_back(m);
+    }
+    // In words.
+    if (!c || c->vssim.n == 0) {
+      words[u].push_back(fmt::format("**{}**: COADM had no successful episode, so its similarity cannot be compared "
+                                  "(the paper reports the lowest VSSIM of all methods, {:.3f}).",
+                                  u, paper_vssim("coadm", u)));
+    } else if (below.empty()) {
+      words[u].push_back(fmt::format("**{}**: agrees with the paper: COADM's VSSIM ({:.3f}, n={}) is the lowest of "
+                                  "the methods that succeeded (paper {:.3f}).",
+                                  u, c->vssim.mean, c->vssim.n, paper_vssim("coadm", u)));
+    } else {
+      words[u].push_back(fmt::format("**{}**: disagrees with the paper: {} measured a lower VSSIM than COADM "
+                                  "({:.3f}, n={}); the paper has COADM lowest ({:.3f}).",
+                                  u, fmt::join(below, ", "), c->vssim.mean, c->vssim.n, paper_vssim("coadm", u)));
+    }
+    const double rho = spearman(measured, paper);
+    if (std::isfinite(rho)) {
+      words[u].push_back(fmt::format("**{}**: the ranking of the {} paper methods with a measured VSSIM has Spearman "
+                                  "rho = {:.2f} against Table 5's ({}).",
+                                  u, measured.size(), rho,
+                                  rho > 0.5 ? "similar order" : rho < -0.5 ? "reversed order" : "little relation"));
+    }
+    std::vector<std::string> failing;
+    for (const std::string& m : paper_methods()) {
+      const metrics::AggregateMetrics* a = find(m, u);
+      if (a && a->success_rate < 0.5) failing.push_back(fmt::format("{} ({:.0f}%)", m, 100 * a->success_rate));
+    }
+    if (!failing.empty()) {
+      words[u].push_back(fmt::format("**{}**: succeeded in fewer than half of the episodes: {}. The paper reports "
+                                  "no failures; similarity and curvature of these rest on few episodes.",
+                                  u, fmt::join(failing, ", ")));
+    }
+  }
+
+  md << "\n## Gains of COADM, (baseline - COADM) / COADM\n\n"
+        "| Airframe | Baseline | Similarity measured | paper | Stability (cur_nor) measured | paper |\n"
+        "|---|---|---|---|---|---|\n";
+  for (const std::string& u : paper_airframes()) {
+    const metrics::AggregateMetrics* c = find("coadm", u);
+    int agree = 0, compared = 0;
+    for (const std::string& m : paper_methods()) {
+      if (m == "coadm") continue;
+      const metrics::AggregateMetrics* a = find(m, u);
+      if (!a) continue;
+      const double sim = c && c->vssim.n > 0 && a->vssim.n > 0 ? gain_pct(a->vssim.mean, c->vssim.mean) : kNaN;
+      const double stab = c && c->curvature_normalized_mean.n > 0 && a->curvature_normalized_mean.n > 0
+                              ? gain_pct(std::abs(a->curvature_normalized_mean.mean),
+                                         std::abs(c->curvature_normalized_mean.mean))
+                              : kNaN;
+      const double ps = paper_similarity_gain_pct(m, u), pt = paper_stability_gain_pct(m, u);
+      gains << fmt::format("{},{},{},{},{},{}\n", u, m, csv_num(sim), csv_num(ps), csv_num(stab), csv_num(pt));
+      auto pcell = [](double v) { return std::isfinite(v) ? fmt::format("{:+.1f}%", v) : std::string("-"); };
+      md << fmt::format("| {} | {} | {} | {} | {} | {} |\n", u, m, pcell(sim), pcell(ps), pcell(stab), pcell(pt));
+      for (const auto& [meas, pap] : {std::pair{sim, ps}, std::pair{stab, pt}}) {
+        if (std::isfinite(meas) && std::isfinite(pap)) {
+          ++compared;
+          agree += (meas > 0) == (pap > 0);
+        }
+      }
+    }
+    if (compared > 0) {
+      words[u].push_back(fmt::format("**{}**: {} of {} gains have the paper's sign (COADM better); the paper's "
+                                  "magnitudes are not reproduced where the signs differ.",
+                                  u, agree, compared));
+    }
+  }
+  md << "\n## Where the measurement agrees with the paper and where it does not\n\n";
+  for (const std::string& u : paper_airframes()) {
+    for (const std::string& w : words[u]) md << "- " << w << "\n";
+  }
+  md << "\n## Figures\n\n"
+        "Fig. 7-10 of the paper (completion time, extra flight distance, curvature, VSSIM against the obstacle "
+        "count, per airframe) are `eval/*.png` of the evaluation harness; its `eval/report.md` has every metric "
+        "per obstacle count with success and crash rates by cause.\n\n";
+  if (plan.plots) md << "![Table 5](table5.png)\n\n![Gains](gains.png)\n\n";
+  md << "Files: `table5.csv`, `gains.csv`, `training.csv`, `eval/episodes.csv` (one row per episode), "
+        "`train/<algo>-<airframe>/` (each training run: logs, eval.csv, actor files).\n";
+  write_text_atomic(out / "table5.csv", t5.str());
+  write_text_atomic(out / "gains.csv", gains.str());
+  write_text_atomic(out / "training.csv", training.str());
+  if (plan.plots) {
+    const std::string cmd = fmt::format("/usr/bin/python3 '{}/plot_paper.py' '{}' >/dev/null", COADM_SCRIPTS_DIR,
+                                        plan.out);
+    if (std::system(cmd.c_str()) != 0) spdlog::warn("paper plots skipped: /usr/bin/python3 with matplotlib not available");
+  }
+  write_text_atomic(out / "paper.md", md.str());
+}
+
+}  // namespace coadm::eval

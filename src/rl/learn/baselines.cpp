@@ -1,0 +1,401 @@
+#include "rl/learn/baselines.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "core/error.hpp"
+#include "rl/discrete_actions.hpp"
+#include "rl/learn/baseline_math.hpp"
+#include "rl/learn/torch_common.hpp"
+#include "rl/nets/nets.hpp"
+
+namespace coadm::rl {
+
+namespace baseline {
+
+torch::Tensor double_q_value(const torch::Tensor& q_online, const torch::Tensor& q_target) {
+  const torch::Tensor greedy = q_online.detach().argmax(-1, true);
+  return q_target.gather(-1, greedy).squeeze(-1);
+}
+
+torch::Tensor smoothed_target_action(const torch::Tensor& mean, double std, double clip) {
+  const torch::Tensor noise = (torch::randn_like(mean) * std).clamp(-clip, clip);
+  return (torch::tanh(mean) + noise).clamp(-1.0, 1.0);
+}
+
+torch::Tensor critic_input(const torch::Tensor& state, const torch::Tensor& actions) {
+  return torch::cat({state, actions.reshape({actions.size(0), -1})}, 1);
+}
+
+torch::Tensor own_action_substituted(const torch::Tensor& buffer, const torch::Tensor& policy) {
+  const int64_t n = buffer.size(1);
+  const torch::Tensor eye = torch::eye(n, buffer.options()).view({n, 1, n, 1});
+  return eye * policy.unsqueeze(0) + (1 - eye) * buffer.unsqueeze(0);
+}
+
+}  // namespace baseline
+
+namespace {
+
+using StepFn = std::function<std::pair<torch::Tensor, torch::Tensor>(const torch::Tensor&, const torch::Tensor&,
+                                                                     const torch::Tensor&)>;
+
+StepFn q_step(RecurrentQ& q) {
+  return [&q](const torch::Tensor& o, const torch::Tensor& id, const torch::Tensor& h) {
+    QOutput out = q->forward(o, id, h);
+    return std::make_pair(out.q, out.hidden);
+  };
+}
+
+StepFn actor_step(Actor& a) {
+  return [&a](const torch::Tensor& o, const torch::Tensor& id, const torch::Tensor& h) {
+    ActorOutput out = a->forward(o, id, h);
+    return std::make_pair(out.mean, out.hidden);
+  };
+}
+
+// Per-item TD priority: mean |delta| over the item's weighted cells.
+void write_td(const torch::Tensor& abs_delta, const torch::Tensor& weight, std::span<float> td,
+              std::vector<int64_t> dims) {
+  torch::NoGradGuard g;
+  const torch::Tensor per = ((abs_delta * weight).sum(dims) / weight.sum(dims).clamp_min(1.0)).to(torch::kCPU).contiguous();
+  std::copy_n(per.data_ptr<float>(), td.size(), td.data());
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- QMIX, MA2D3QN
+
+struct ValueLearner::Impl {
+  LearnerConfig cfg;
+  SequenceLayout L;
+  torch::Device dev;
+  bool mixer;  // qmix
+  RecurrentQ q{nullptr}, qt{nullptr};
+  Mixer m{nullptr}, mt{nullptr};
+  std::unique_ptr<torch::optim::Adam> opt;
+  std::vector<torch::Tensor> params;
+  BatchStager stager;
+
+  Impl(const LearnerConfig& c, const SequenceLayout& l)
+      : cfg(c), L(l), dev(pick_device(c.device)), mixer(c.algo == "qmix"), stager(l, dev) {
+    COADM_CHECK(c.algo == "qmix" || c.algo == "ma2d3qn", "ValueLearner: algo " + c.algo);
+    torch::manual_seed(c.seed);
+    if (c.threads > 0) torch::set_num_threads(c.threads);
+    const bool dueling = !mixer;
+    q = RecurrentQ(L.obs_dim, L.n, L.hidden, kDiscreteActions, dueling);
+    qt = RecurrentQ(L.obs_dim, L.n, L.hidden, kDiscreteActions, dueling);
+    if (mixer) {
+      m = Mixer(L.n, L.state_dim, c.qmix_hidden);
+      mt = Mixer(L.n, L.state_dim, c.qmix_hidden);
+    }
+    for (const auto& [target, source] : targets()) {
+      target->to(dev);
+      source->to(dev);
+      copy_params(*target, *source);
+      set_requires_grad(*target, false);
+      for (auto& p : source->parameters()) params.push_back(p);
+    }
+    opt = std::make_unique<torch::optim::Adam>(params, torch::optim::AdamOptions(c.critic_lr));
+  }
+  std::vector<std::pair<torch::nn::Module*, torch::nn::Module*>> targets() {
+    std::vector<std::pair<torch::nn::Module*, torch::nn::Module*>> t{{qt.get(), q.get()}};
+    if (mixer) t.emplace_back(mt.get(), m.get());
+    return t;
+  }
+  ArchiveParts archive() {
+    ArchiveParts p;
+    p.algo = cfg.algo;
+    p.shape = torch::tensor({static_cast<int64_t>(L.obs_dim), static_cast<int64_t>(L.state_dim),
+                             static_cast<int64_t>(L.n), static_cast<int64_t>(L.hidden),
+                             static_cast<int64_t>(kDiscreteActions),
+                             static_cast<int64_t>(mixer ? cfg.qmix_hidden : 0)},
+                            torch::kInt64);
+    p.shape_names = "(obs, state, agents, hidden, actions, mixer)";
+    p.modules = {{"q", q.get()}, {"qt", qt.get()}};
+    if (mixer) {
+      p.modules.emplace_back("mixer", m.get());
+      p.modules.emplace_back("mixer_t", mt.get());
+    }
+    p.optimizers = {{"opt", opt.get()}};
+    return p;
+  }
+};
+
+ValueLearner::ValueLearner(const LearnerConfig& cfg, const SequenceLayout& layout)
+    : impl_(std::make_unique<Impl>(cfg, layout)) {}
+ValueLearner::~ValueLearner() = default;
+
+std::string ValueLearner::device() const { return impl_->dev.str(); }
+
+ActorShape ValueLearner::actor_shape() const {
+  const SequenceLayout& L = impl_->L;
+  return ActorShape{L.obs_dim, L.n, L.hidden, L.action_dim, kDiscreteActions};
+}
+
+void ValueLearner::export_actor(ActorModel& model) const {
+  COADM_CHECK(model.shape() == actor_shape(), "export_actor: shape mismatch");
+  export_q_weights(*impl_->q, model);
+}
+
+std::string ValueLearner::save() const { return save_archive(impl_->archive(), updates_, skipped_); }
+
+void ValueLearner::load(const std::string& bytes, const std::string& origin) {
+  load_archive(bytes, origin, impl_->archive(), impl_->dev, updates_, skipped_);
+}
+
+double ValueLearner::parameter_checksum() const { return archive_checksum(impl_->archive()); }
+
+UpdateStats ValueLearner::update(std::span<const float> items, std::span<const float> weights,
+                                 const RunningNormalizer& obs_norm, const RunningNormalizer& state_norm,
+                                 std::span<float> td, const UpdateOptions&) {
+  Impl& I = *impl_;
+  COADM_CHECK(td.size() == weights.size(), "Learner::update: batch sizes");
+  const StagedBatch b = I.stager.stage(items, weights, obs_norm, state_norm, true);
+  const int64_t S = b.S, n = b.n, K = b.K;
+  const torch::Tensor q_all = unroll(b, false, q_step(I.q));   // (K+1, S*n, Ka)
+  const torch::Tensor qt_all = unroll(b, true, q_step(I.qt));
+  const torch::Tensor alive_c = b.alive_now(), alive_n = b.alive_next(), mask = b.mask();
+  const torch::Tensor idx = b.action_index.slice(0, b.B, b.B + K).unsqueeze(2);
+  const torch::Tensor q_taken = q_all.slice(0, 0, K).gather(2, idx).squeeze(2).view({K, S, n}) * alive_c;
+  torch::Tensor q_next;
+  {
+    torch::NoGradGuard g;
+    q_next = baseline::double_q_value(q_all.slice(0, 1, K + 1), qt_all.slice(0, 1, K + 1)).view({K, S, n}) *
+             alive_n;
+  }
+  const torch::Tensor agent_mask = alive_c * mask.unsqueeze(2);
+  const torch::Tensor decisions = agent_mask.sum().clamp_min(1.0);
+  torch::Tensor loss, abs_delta, td_weight;
+  std::vector<int64_t> td_dims;
+  if (I.mixer) {
+    const torch::Tensor q_tot = I.m->forward(q_taken.view({K * S, n}), b.state_now()).view({K, S});
+    torch::Tensor y;
+    {
+      torch::NoGradGuard g;
+      const torch::Tensor next_tot = I.mt->forward(q_next.view({K * S, n}), b.state_next()).view({K, S});
+      const torch::Tensor r_tot =
+          b.reward(I.cfg.reward_scale / (I.cfg.team_sum ? 1.0 : static_cast<double>(n))).sum(2);
+      y = r_tot + I.cfg.gamma * b.not_terminal() * next_tot;
+    }
+    loss = (mask * b.isw * (q_tot - y).pow(2)).sum() / mask.sum().clamp_min(1.0);
+    abs_delta = (q_tot.detach() - y).abs();
+    td_weight = mask;
+    td_dims = {0};
+  } else {
+    torch::Tensor y;
+    {
+      torch::NoGradGuard g;
+      y = b.reward(I.cfg.reward_scale) + I.cfg.gamma * b.not_terminal().unsqueeze(2) * q_next;
+    }
+    loss = (agent_mask * b.isw.view({1, S, 1}) * (q_taken - y).pow(2)).sum() / decisions;
+    abs_delta = (q_taken.detach() - y).abs();
+    td_weight = agent_mask;
+    td_dims = {0, 2};
+  }
+  if (inject_nan_) {
+    loss = loss * std::numeric_limits<float>::quiet_NaN();
+    inject_nan_ = false;
+  }
+  UpdateStats st;
+  st.critic_loss = loss.item<double>();
+  if (!std::isfinite(st.critic_loss)) {
+    st.skipped = true;
+    ++skipped_;
+    return st;
+  }
+  I.opt->zero_grad();
+  loss.backward();
+  torch::nn::utils::clip_grad_norm_(I.params, I.cfg.grad_clip);
+  I.opt->step();
+  for (const auto& [target, source] : I.targets()) soft_update(*target, *source, I.cfg.tau);
+  write_td(abs_delta, td_weight, td, td_dims);
+  st.td_mean = ((abs_delta * td_weight).sum() / td_weight.sum().clamp_min(1.0)).item<double>();
+  st.q_mean = ((q_taken.detach() * agent_mask).sum() / decisions).item<double>();
+  ++updates_;
+  return st;
+}
+
+// ---------------------------------------------------------------- MATD3, MADDPG
+
+struct DeterministicLearner::Impl {
+  LearnerConfig cfg;
+  SequenceLayout L;
+  torch::Device dev;
+  bool twin;  // matd3
+  int delay;
+  Actor actor{nullptr}, actor_t{nullptr};
+  GroupedMlp c1{nullptr}, c2{nullptr}, c1t{nullptr}, c2t{nullptr};
+  std::unique_ptr<torch::optim::Adam> actor_opt, critic_opt;
+  std::vector<torch::Tensor> critic_params;
+  BatchStager stager;
+
+  Impl(const LearnerConfig& c, const SequenceLayout& l)
+      : cfg(c), L(l), dev(pick_device(c.device)), twin(c.algo == "matd3"),
+        delay(twin ? std::max(1, c.policy_delay) : 1), stager(l, dev) {
+    COADM_CHECK(c.algo == "matd3" || c.algo == "maddpg", "DeterministicLearner: algo " + c.algo);
+    torch::manual_seed(c.seed);
+    if (c.threads > 0) torch::set_num_threads(c.threads);
+    const int64_t in = L.state_dim + L.n * L.action_dim;
+    actor = Actor(L.obs_dim, L.n, L.hidden, L.action_dim);
+    actor_t = Actor(L.obs_dim, L.n, L.hidden, L.action_dim);
+    c1 = GroupedMlp(L.n, in, c.critic_width, 1);
+    c1t = GroupedMlp(L.n, in, c.critic_width, 1);
+    if (twin) {
+      c2 = GroupedMlp(L.n, in, c.critic_width, 1);
+      c2t = GroupedMlp(L.n, in, c.critic_width, 1);
+    }
+    for (const auto& [target, source] : targets()) {
+      target->to(dev);
+      source->to(dev);
+      copy_params(*target, *source);
+      set_requires_grad(*target, false);
+      if (source != actor.get()) {
+        for (auto& p : source->parameters()) critic_params.push_back(p);
+      }
+    }
+    actor_opt = std::make_unique<torch::optim::Adam>(actor->parameters(), torch::optim::AdamOptions(c.actor_lr));
+    critic_opt = std::make_unique<torch::optim::Adam>(critic_params, torch::optim::AdamOptions(c.critic_lr));
+  }
+  std::vector<std::pair<torch::nn::Module*, torch::nn::Module*>> targets() {
+    std::vector<std::pair<torch::nn::Module*, torch::nn::Module*>> t{{actor_t.get(), actor.get()},
+                                                                     {c1t.get(), c1.get()}};
+    if (twin) t.emplace_back(c2t.get(), c2.get());
+    return t;
+  }
+  ArchiveParts archive() {
+    ArchiveParts p;
+    p.algo = cfg.algo;
+    p.shape = torch::tensor({static_cast<int64_t>(L.obs_dim), static_cast<int64_t>(L.state_dim),
+                             static_cast<int64_t>(L.n), static_cast<int64_t>(L.hidden),
+                             static_cast<int64_t>(L.action_dim), static_cast<int64_t>(cfg.critic_width)},
+                            torch::kInt64);
+    p.shape_names = "(obs, state, agents, hidden, action, critic)";
+    p.modules = {{"actor", actor.get()}, {"actor_t", actor_t.get()}, {"c1", c1.get()}, {"c1t", c1t.get()}};
+    if (twin) {
+      p.modules.emplace_back("c2", c2.get());
+      p.modules.emplace_back("c2t", c2t.get());
+    }
+    p.optimizers = {{"actor_opt", actor_opt.get()}, {"critic_opt", critic_opt.get()}};
+    return p;
+  }
+  // Q (K, S, n) of every agent's critic on the same input x (K*S, in).
+  torch::Tensor critic(GroupedMlp& c, const torch::Tensor& x, int64_t K, int64_t S) const {
+    return c->forward(x.unsqueeze(0).expand({L.n, x.size(0), x.size(1)})).view({L.n, K, S}).permute({1, 2, 0});
+  }
+};
+
+DeterministicLearner::DeterministicLearner(const LearnerConfig& cfg, const SequenceLayout& layout)
+    : impl_(std::make_unique<Impl>(cfg, layout)) {}
+DeterministicLearner::~DeterministicLearner() = default;
+
+std::string DeterministicLearner::device() const { return impl_->dev.str(); }
+
+ActorShape DeterministicLearner::actor_shape() const {
+  const SequenceLayout& L = impl_->L;
+  return ActorShape{L.obs_dim, L.n, L.hidden, L.action_dim};
+}
+
+void DeterministicLearner::export_actor(ActorModel& model) const {
+  COADM_CHECK(model.shape() == actor_shape(), "export_actor: shape mismatch");
+  export_actor_weights(*impl_->actor, model);
+}
+
+std::string DeterministicLearner::save() const { return save_archive(impl_->archive(), updates_, skipped_); }
+
+void DeterministicLearner::load(const std::string& bytes, const std::string& origin) {
+  load_archive(bytes, origin, impl_->archive(), impl_->dev, updates_, skipped_);
+}
+
+double DeterministicLearner::parameter_checksum() const { return archive_checksum(impl_->archive()); }
+
+double DeterministicLearner::target_checksum() const {
+  ArchiveParts p;
+  p.modules = {{"actor_t", impl_->actor_t.get()}, {"c1t", impl_->c1t.get()}};
+  if (impl_->twin) p.modules.emplace_back("c2t", impl_->c2t.get());
+  return archive_checksum(p);
+}
+
+UpdateStats DeterministicLearner::update(std::span<const float> items, std::span<const float> weights,
+                                         const RunningNormalizer& obs_norm, const RunningNormalizer& state_norm,
+                                         std::span<float> td, const UpdateOptions&) {
+  Impl& I = *impl_;
+  COADM_CHECK(td.size() == weights.size(), "Learner::update: batch sizes");
+  const StagedBatch b = I.stager.stage(items, weights, obs_norm, state_norm);
+  const int64_t S = b.S, n = b.n, K = b.K, A = b.A;
+  const bool actor_turn = (updates_ + 1) % static_cast<uint64_t>(I.delay) == 0;
+  const torch::Tensor alive_c = b.alive_now(), alive_n = b.alive_next(), mask = b.mask();
+  const torch::Tensor agent_mask = alive_c * mask.unsqueeze(2);  // (K, S, n)
+  const torch::Tensor decisions = agent_mask.sum().clamp_min(1.0);
+  const torch::Tensor st_c = b.state_now(), st_n = b.state_next();
+  // ---- critics ----
+  torch::Tensor y;
+  {
+    torch::NoGradGuard g;
+    const torch::Tensor mean_t = unroll(b, true, actor_step(I.actor_t)).slice(0, 1, K + 1);  // (K, S*n, A)
+    torch::Tensor a_next = I.twin ? baseline::smoothed_target_action(mean_t, I.cfg.policy_noise, I.cfg.noise_clip)
+                                  : torch::tanh(mean_t);
+    a_next = a_next.view({K, S, n, A}) * alive_n.unsqueeze(3);
+    const torch::Tensor x_next = baseline::critic_input(st_n, a_next.view({K * S, n, A}));
+    torch::Tensor q_next = I.critic(I.c1t, x_next, K, S);
+    if (I.twin) q_next = torch::min(q_next, I.critic(I.c2t, x_next, K, S));
+    y = b.reward(I.cfg.reward_scale) + I.cfg.gamma * b.not_terminal().unsqueeze(2) * alive_n * q_next;
+  }
+  const torch::Tensor a_buf = b.act.slice(0, b.B, b.B + K).reshape({K * S, n, A});
+  const torch::Tensor x_now = baseline::critic_input(st_c, a_buf);
+  const torch::Tensor q1 = I.critic(I.c1, x_now, K, S);
+  const torch::Tensor w = agent_mask * b.isw.view({1, S, 1});
+  torch::Tensor critic_loss = (w * (q1 - y).pow(2)).sum() / decisions;
+  if (I.twin) critic_loss = critic_loss + (w * (I.critic(I.c2, x_now, K, S) - y).pow(2)).sum() / decisions;
+  if (inject_nan_) {
+    critic_loss = critic_loss * std::numeric_limits<float>::quiet_NaN();
+    inject_nan_ = false;
+  }
+  // ---- actor, on its turn, through the critic as it is now (frozen) ----
+  torch::Tensor actor_loss;
+  if (actor_turn) {
+    const torch::Tensor mean = unroll(b, false, actor_step(I.actor)).slice(0, 0, K);  // (K, S*n, A)
+    const torch::Tensor a_pi = torch::tanh(mean).reshape({K * S, n, A});
+    const torch::Tensor a_mix = baseline::own_action_substituted(a_buf, a_pi);  // (n, K*S, n, A)
+    const torch::Tensor x_mix =
+        torch::cat({st_c.unsqueeze(0).expand({n, K * S, b.sd}), a_mix.reshape({n, K * S, n * A})}, 2);
+    for (auto& p : I.critic_params) p.set_requires_grad(false);
+    const torch::Tensor q_pi = I.c1->forward(x_mix).view({n, K, S}).permute({1, 2, 0});
+    for (auto& p : I.critic_params) p.set_requires_grad(true);
+    const torch::Tensor reg = (mean.view({K, S, n, A}).pow(2).mean(3) * agent_mask).sum() / decisions;
+    actor_loss = -(agent_mask * q_pi).sum() / decisions + I.cfg.action_l2 * reg;
+    if (inject_nan_actor_) {
+      actor_loss = actor_loss * std::numeric_limits<float>::quiet_NaN();
+      inject_nan_actor_ = false;
+    }
+  }
+  UpdateStats st;
+  st.critic_loss = critic_loss.item<double>();
+  st.actor_loss = actor_turn ? actor_loss.item<double>() : 0.0;
+  if (!std::isfinite(st.critic_loss) || !std::isfinite(st.actor_loss)) {
+    st.skipped = true;
+    ++skipped_;
+    return st;
+  }
+  if (actor_turn) {
+    I.actor_opt->zero_grad();
+    actor_loss.backward();
+    torch::nn::utils::clip_grad_norm_(I.actor->parameters(), I.cfg.grad_clip);
+    I.actor_opt->step();
+  }
+  I.critic_opt->zero_grad();
+  critic_loss.backward();
+  torch::nn::utils::clip_grad_norm_(I.critic_params, I.cfg.grad_clip);
+  I.critic_opt->step();
+  if (actor_turn) {
+    for (const auto& [target, source] : I.targets()) soft_update(*target, *source, I.cfg.tau);
+  }
+  const torch::Tensor abs_delta = (q1.detach() - y).abs();
+  write_td(abs_delta, agent_mask, td, {0, 2});
+  st.td_mean = ((abs_delta * agent_mask).sum() / decisions).item<double>();
+  st.q_mean = ((q1.detach() * agent_mask).sum() / decisions).item<double>();
+  ++updates_;
+  return st;
+}
+
+}  // namespace coadm::rl

@@ -1,0 +1,93 @@
+// What every libtorch learner of rl/learn shares (internal; torch header):
+// the device choice, target-network helpers, the staging of a batch of
+// sequence items (rl/sequence.hpp) into (time, batch, ...) tensors, the
+// recurrent unroll with burn-in, and the checkpoint archive.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "rl/normalizer.hpp"
+#include "rl/sequence.hpp"
+
+namespace coadm::rl {
+
+torch::Device pick_device(const std::string& want);  // cpu | cuda | auto; UserError otherwise
+void set_requires_grad(torch::nn::Module& m, bool on);
+void copy_params(torch::nn::Module& dst, const torch::nn::Module& src);
+
+// One batch of S items as tensors, T = layout.frames() frames, rows S * n
+// (agent-major inside each item: row s * n + i):
+//   obs (T, S*n, od) and state (T, S, sd) normalized; act (T, S*n, A);
+//   rew, alive (T, S, n); frame_ok, step_ok, term (T, S); h0 (S*n, H);
+//   isw (1, S); ids (S*n) int64; expert (T, S*n, A) when the layout has it;
+//   action_index (T, S*n) int64 when asked for: the row of the discrete table
+//   (rl/discrete_actions.hpp) nearest each stored action.
+struct StagedBatch {
+  int64_t S = 0, n = 0, T = 0, B = 0, K = 0, od = 0, sd = 0, A = 0, H = 0;
+  torch::Tensor obs, state, act, rew, alive, frame_ok, step_ok, term, h0, isw, ids, expert,
+      action_index;
+  // Loss-frame views: frames [B, B + K) ("current") and [B + 1, T) ("next").
+  torch::Tensor mask() const { return step_ok.slice(0, B, B + K); }  // (K, S)
+  torch::Tensor alive_now() const { return alive.slice(0, B, B + K); }
+  torch::Tensor alive_next() const { return alive.slice(0, B + 1, T); }
+  torch::Tensor not_terminal() const { return 1 - term.slice(0, B, B + K); }
+  torch::Tensor state_now() const { return state.slice(0, B, B + K).reshape({K * S, sd}); }
+  torch::Tensor state_next() const { return state.slice(0, B + 1, T).reshape({K * S, sd}); }
+  // Per-UAV rewards of the loss frames times scale (K, S, n).
+  torch::Tensor reward(double scale) const { return rew.slice(0, B, B + K) * scale; }
+  // Frames' keep flags per row (S*n, 1): padding frames keep the GRU state.
+  torch::Tensor keep(int64_t t) const { return frame_ok[t].repeat_interleave(n).unsqueeze(1); }
+};
+
+class BatchStager {
+ public:
+  explicit BatchStager(const SequenceLayout& layout, torch::Device dev) : L_(layout), dev_(dev) {}
+  StagedBatch stage(std::span<const float> items, std::span<const float> weights,
+                    const RunningNormalizer& obs_norm, const RunningNormalizer& state_norm,
+                    bool action_index = false);
+
+ private:
+  torch::Tensor tensor(std::vector<float>& v, std::vector<int64_t> shape);
+  SequenceLayout L_;
+  torch::Device dev_;
+  std::vector<float> obs_, state_, act_, expert_, rew_, alive_, frame_ok_, step_ok_, term_, h0_, isw_;
+  std::vector<int64_t> index_;
+};
+
+// Unrolls a recurrent per-agent network over a staged batch: frames
+// [0, burn_in) without gradients (warming the state from h0), then frames
+// [burn_in, T) with gradients unless no_grad; returns the K + 1 outputs of
+// the later frames stacked (K + 1, S*n, ...). step(obs_t, ids, h) returns
+// (output, new hidden); padding frames keep the hidden state.
+torch::Tensor unroll(const StagedBatch& b, bool no_grad,
+                     const std::function<std::pair<torch::Tensor, torch::Tensor>(
+                         const torch::Tensor&, const torch::Tensor&, const torch::Tensor&)>& step);
+
+// A learner's checkpoint: a shape tensor (checked first, with its names for
+// the message), the algorithm, modules, optimizers and loose tensors (copied
+// in place on load, the same element count), the update counters.
+struct ArchiveParts {
+  std::string algo;
+  torch::Tensor shape;
+  std::string shape_names;  // e.g. "(obs, state, agents, hidden)"
+  std::vector<std::pair<std::string, torch::nn::Module*>> modules;
+  std::vector<std::pair<std::string, torch::optim::Optimizer*>> optimizers;
+  std::vector<std::pair<std::string, torch::Tensor*>> tensors;
+};
+std::string save_archive(const ArchiveParts& parts, uint64_t updates, uint64_t skipped);
+// Throws UserError naming origin when the bytes were written by another
+// algorithm or do not fit this shape.
+void load_archive(const std::string& bytes, const std::string& origin, const ArchiveParts& parts,
+                  torch::Device dev, uint64_t& updates, uint64_t& skipped);
+// A checksum over the modules' parameters and the loose tensors (tests).
+double archive_checksum(const ArchiveParts& parts);
+
+}  // namespace coadm::rl

@@ -1,0 +1,33 @@
+# Learning smoke test of maddpg (tests/rl/learn/baselines_learning_test.cpp).
+description: "maddpg on the tiny open field"
+algo: maddpg
+airframe: multirotor
+scenario: tiny_open.yaml
+agent_num: 2
+safety_buffer: 20000
+danger_buffer: 20000
+dual_pool: false
+prioritized_replay: false
+predictor: false
+rnn_hidden_dim: 64
+critic_hidden_dim: 128
+actor_learning_rate: 0.001
+critic_learning_rate: 0.001
+episodes: 100000
+stepsize: 400000
+net_update_rate: 0.005
+batch_size: 256
+sequence_length: 8
+burn_in: 2
+num_envs: 8
+threads: 1
+learning_starts: 2000
+random_steps: 4000
+policy_sampling: false
+network_noise: 0.3
+noise_decay_steps: 80000
+replay_ratio: 8
+eval_every: 16000
+eval_episodes: 10
+log_every_s: 2
+seed: 1
