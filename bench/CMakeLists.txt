@@ -29,6 +29,9 @@ if(NOT COADM_ONLY_GEOMETRY)
   coadm_add_bench(rl_bench.cpp coadm_rl_learn)
   target_precompile_headers(rl_bench REUSE_FROM coadm_rl_nets)
   target_include_directories(rl_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # support/rl_items.hpp
+  coadm_add_bench(baselines_bench.cpp coadm_rl_learn)
+  target_precompile_headers(baselines_bench REUSE_FROM coadm_rl_nets)
+  target_include_directories(baselines_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # support/rl_items.hpp
   coadm_add_bench(predict_bench.cpp coadm_rl_predict coadm_planners)
   target_precompile_headers(predict_bench REUSE_FROM coadm_rl_nets)
 endif()

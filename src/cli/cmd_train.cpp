@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <csignal>
+#include <cstdio>
 #include <filesystem>
 
 #include "cli/commands.hpp"
@@ -123,6 +124,9 @@ void add_train_command(CLI::App& app) {
       args.airframe = run.world.airframe.type;
       run.make_expert = [&registry, name = run.cfg.expert, args] { return registry.make(name, args); };
     }
+    fmt::print("train: {} from {} on the {}, {} -> {}\n", run.cfg.algo, config,
+               sim::to_string(run.world.airframe.type), run.world.source, run.out_dir);
+    std::fflush(stdout);
     g_interrupt = false;
     std::signal(SIGINT, on_sigint);
     const rl::TrainSummary s = rl::train(run, &g_interrupt);

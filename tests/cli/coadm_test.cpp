@@ -240,3 +240,79 @@ TEST(Coadm, ExperimentAblationTrainsEveryArmResumesAndRefusesAnotherPlan) {
   EXPECT_EQ(train_bogus.code, 2) << train_bogus.output;
   EXPECT_NE(train_bogus.output.find("'nothing'"), std::string::npos) << train_bogus.output;
 }
+
+// The learned baselines from the command line: --algo picks the shipped
+// config, a config of another algorithm is refused, the actor joins the
+// evaluation registry under its own name only.
+TEST(Coadm, TrainABaselineByNameAndEvaluateItBesideCoadm) {
+  const fs::path out = tmpdir("train_matd3");
+  const Result r = run("train --algo matd3 --preset smoke --obstacles 10 --envs 2 --no-plots --quiet --out " +
+                       out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("configs/train/matd3.yaml"), std::string::npos) << r.output;
+  ASSERT_TRUE(fs::exists(out / "actor.pt"));
+  const nlohmann::json run_json = nlohmann::json::parse(std::ifstream(out / "run.json"));
+  EXPECT_EQ(run_json["algo"], "matd3");
+  const std::string cfg = std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-multirotor.yaml";
+  const Result mismatch = run("train --algo qmix --config " + cfg + " --preset smoke --out " + tmpdir("mm").string());
+  EXPECT_EQ(mismatch.code, 2) << mismatch.output;
+  EXPECT_NE(mismatch.output.find("--algo qmix"), std::string::npos) << mismatch.output;
+  // Under its own name with METHOD=FILE, beside a classical planner; refused as coadm.
+  const fs::path ev = tmpdir("eval_matd3");
+  const Result e = run("eval --method matd3,apfcp --policy matd3=" + (out / "actor.pt").string() +
+                       " --uav multirotor --obstacles 10 --episodes 1 --no-plots --out " + ev.string());
+  ASSERT_EQ(e.code, 0) << e.output;
+  std::ifstream rows(ev / "episodes.csv");
+  std::string all((std::istreambuf_iterator<char>(rows)), std::istreambuf_iterator<char>());
+  EXPECT_NE(all.find("matd3,multirotor"), std::string::npos) << all;
+  const Result wrong = run("eval --method coadm --policy " + (out / "actor.pt").string() +
+                           " --uav multirotor --obstacles 10 --episodes 1 --no-plots --out " + tmpdir("wrong").string());
+  EXPECT_EQ(wrong.code, 2) << wrong.output;
+  EXPECT_NE(wrong.output.find("trained by matd3"), std::string::npos) << wrong.output;
+  const Result stray = run("eval --method apfcp --policy qmix=" + (out / "actor.pt").string() +
+                           " --episodes 1 --no-plots --out " + tmpdir("stray").string());
+  EXPECT_EQ(stray.code, 2) << stray.output;
+  EXPECT_NE(stray.output.find("'qmix'"), std::string::npos) << stray.output;
+}
+
+// The paper experiment's whole pipeline on --quick (three UAVs, seconds per
+// run): ten training runs, nine methods on both airframes, the report; a
+// second start finds everything done; another plan is refused.
+TEST(Coadm, ExperimentPaperQuickRunsThePipelineAndResumes) {
+  const fs::path out = tmpdir("paper");
+  const std::string base = "experiment paper --quick --minutes-per-run 0.05 --obstacles 10,50 --no-plots --out " +
+                           out.string();
+  const Result r = run(base);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("paper [1/2 train]"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("paper [2/2 evaluate]"), std::string::npos) << r.output;
+  for (const char* algo : {"coadm", "qmix", "ma2d3qn", "matd3", "maddpg"}) {
+    for (const char* uav : {"multirotor", "fixedwing"}) {
+      const fs::path d = out / "train" / (std::string(algo) + "-" + uav);
+      EXPECT_TRUE(fs::exists(d / "done") && fs::exists(d / "actor.pt")) << d;
+    }
+  }
+  auto lines = [](const fs::path& p) {
+    std::ifstream in(p);
+    std::vector<std::string> v;
+    for (std::string l; std::getline(in, l);) v.push_back(l);
+    return v;
+  };
+  EXPECT_EQ(lines(out / "table5.csv").size(), 1u + 9 * 2);
+  EXPECT_EQ(lines(out / "training.csv").size(), 1u + 5 * 2);
+  EXPECT_EQ(lines(out / "gains.csv").size(), 1u + 8 * 2);
+  EXPECT_EQ(lines(out / "eval" / "episodes.csv").size(), 1u + 9 * 2 * 2);
+  std::ifstream md(out / "paper.md");
+  const std::string report((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  // The paper's values sit beside the measurement (Table 5's COADM VSSIM, a text gain).
+  for (const char* want : {"## Table 5", "0.130", "0.197", "## Gains", "+615.1%", "Quick run"}) {
+    EXPECT_NE(report.find(want), std::string::npos) << want;
+  }
+  EXPECT_NE(report.find("## Where the measurement agrees with the paper and where it does not"), std::string::npos);
+  const Result again = run(base);
+  ASSERT_EQ(again.code, 0) << again.output;
+  EXPECT_NE(again.output.find("10 of 10 runs finished already"), std::string::npos) << again.output;
+  const Result other = run("experiment paper --quick --minutes-per-run 0.1 --no-plots --out " + out.string());
+  EXPECT_EQ(other.code, 2) << other.output;
+  EXPECT_NE(other.output.find("another plan"), std::string::npos) << other.output;
+}

@@ -386,3 +386,64 @@ TEST(Evaluation, ForeignCsvIsNotOverwritten) {
 }
 
 }  // namespace coadm::eval
+
+namespace coadm::eval {
+
+// One table of fields (metrics::metric_fields) drives every record: each
+// field has its column in episodes.csv and round-trips through it, has its
+// key in the episode and aggregate JSON, its aggregate.csv columns and, when
+// it has a title, its report table; its flags decide which episodes it averages.
+TEST(Schema, EveryMetricFieldDrivesCsvJsonAggregatesAndReports) {
+  EpisodeRow r;
+  r.method = "apfcp";
+  r.airframe = "multirotor";
+  r.obstacles = 10;
+  r.m.end = "success";
+  r.m.success = true;
+  r.m.uavs_done = 7;
+  double v = 1.25;
+  for (const metrics::MetricField& f : metrics::metric_fields()) r.m.*f.value = (v += 1.0);
+  const std::string header = episodes_csv_header();
+  const fs::path dir = fs::temp_directory_path() / "coadm_schema_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "episodes.csv") << header << "\n" << to_csv(r) << "\n";
+  const std::vector<EpisodeRow> back = read_episodes_csv((dir / "episodes.csv").string());
+  ASSERT_EQ(back.size(), 1u);
+  const nlohmann::json ej = metrics::to_json(r.m);
+  const metrics::AggregateMetrics failed_only = metrics::aggregate_successful({[&] {
+    metrics::EpisodeMetrics m = r.m;
+    m.success = false;
+    m.end = "crash";
+    return m;
+  }()});
+  const nlohmann::json aj = metrics::to_json(metrics::aggregate({r.m}));
+  EvalSpec spec;
+  spec.methods = {"apfcp"};
+  spec.airframes = {"multirotor"};
+  spec.obstacles = {10};
+  spec.episodes = 1;
+  spec.out = dir.string();
+  spec.plots = false;
+  write_reports(spec, back);
+  std::ifstream agg_in(dir / "aggregate.csv"), md_in(dir / "report.md");
+  const std::string agg((std::istreambuf_iterator<char>(agg_in)), std::istreambuf_iterator<char>());
+  const std::string md((std::istreambuf_iterator<char>(md_in)), std::istreambuf_iterator<char>());
+  for (const metrics::MetricField& f : metrics::metric_fields()) {
+    SCOPED_TRACE(f.key);
+    EXPECT_NE(header.find(std::string(",") + f.key + ","), std::string::npos);
+    EXPECT_DOUBLE_EQ(back[0].m.*f.value, r.m.*f.value);
+    ASSERT_TRUE(ej.contains(f.key));
+    EXPECT_DOUBLE_EQ(ej[f.key].get<double>(), r.m.*f.value);
+    if (!f.mean) continue;
+    EXPECT_TRUE(aj.contains(f.key));
+    EXPECT_NE(agg.find(std::string(f.key) + "_mean"), std::string::npos);
+    if (f.title) {
+      EXPECT_NE(md.find(f.title), std::string::npos);
+    }
+    // A failed episode counts only for the fields that average every episode.
+    EXPECT_EQ((failed_only.*f.mean).n, f.successful_only ? 0 : 1);
+  }
+}
+
+}  // namespace coadm::eval

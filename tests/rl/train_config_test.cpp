@@ -42,6 +42,76 @@ TEST(TrainConfig, RepositoryFilesCarryTable4) {
   }
 }
 
+TEST(TrainConfig, TheBaselineFilesCarryTable4WhereItAppliesAndNothingOfCoadm) {
+  for (const std::string algo : {"qmix", "ma2d3qn", "matd3", "maddpg"}) {
+    SCOPED_TRACE(algo);
+    const std::string f = std::string(COADM_SOURCE_DIR) + "/configs/train/" + algo + ".yaml";
+    EXPECT_TRUE(std::filesystem::equivalent(default_train_config(algo, "fixedwing"), f));
+    const TrainConfig c = load_train_config(f);
+    const TrainConfig coadm = load_train_config(std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-multirotor.yaml");
+    EXPECT_EQ(c.algo, algo);
+    EXPECT_DOUBLE_EQ(c.actor_learning_rate, 3e-4);
+    EXPECT_DOUBLE_EQ(c.critic_learning_rate, 3e-4);
+    EXPECT_EQ(c.agent_num, 7);
+    EXPECT_EQ(c.safety_buffer, 50000);
+    EXPECT_EQ(c.rnn_hidden_dim, 128);
+    EXPECT_EQ(c.qmix_hidden_dim, 128);
+    EXPECT_DOUBLE_EQ(c.gamma, 0.99);
+    EXPECT_DOUBLE_EQ(c.net_update_rate, 0.001);
+    // The same budget and collection as COADM's configuration.
+    EXPECT_EQ(c.episodes, coadm.episodes);
+    EXPECT_EQ(c.stepsize, coadm.stepsize);
+    EXPECT_EQ(c.batch_size, coadm.batch_size);
+    EXPECT_EQ(c.num_envs, coadm.num_envs);
+    EXPECT_EQ(c.sequence_length, coadm.sequence_length);
+    EXPECT_EQ(c.eval_every, coadm.eval_every);
+    // None of COADM's parts.
+    EXPECT_FALSE(c.predictor);
+    EXPECT_FALSE(c.dual_pool);
+    EXPECT_EQ(c.expert, "none");
+    EXPECT_EQ(c.prioritized_replay, algo == "ma2d3qn");
+    EXPECT_EQ(c.network_noise > 0, !is_value_based(algo));
+    const sim::WorldConfig w = sim::resolve_world_config(c.airframe, c.scenario);
+    EXPECT_NO_THROW(validate(c, w));
+  }
+  EXPECT_THROW(default_train_config("dqn", "multirotor"), UserError);
+}
+
+TEST(TrainConfig, TheAlgorithmAndWhatItCannotTrainWithAreChecked) {
+  const auto p = std::filesystem::temp_directory_path() / "coadm_train_algo.yaml";
+  std::ofstream(p) << "algo: dqn\n";
+  try {
+    load_train_config(p.string());
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("key 'algo' = 'dqn'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("maddpg"), std::string::npos) << e.what();
+  }
+  const sim::WorldConfig w = sim::default_world_config(sim::AirframeType::kMultirotor, sim::ScenarioType::kForest);
+  auto refusal = [&](TrainConfig t) -> std::string {
+    t.source = "t.yaml";
+    try {
+      validate(t, w);
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  TrainConfig t;
+  t.algo = "qmix";
+  t.network_noise = 0.1;
+  EXPECT_NE(refusal(t).find("key 'network_noise'"), std::string::npos);
+  t.network_noise = 0;
+  EXPECT_EQ(refusal(t), "");
+  t.predictor = true;
+  EXPECT_NE(refusal(t).find("key 'predictor'"), std::string::npos);
+  t.predictor = false;
+  t.expert = "pico";
+  EXPECT_NE(refusal(t).find("key 'expert'"), std::string::npos);
+  t.algo = "coadm";
+  EXPECT_EQ(refusal(t), "");
+}
+
 TEST(TrainConfig, PresetsShrinkTheBudget) {
   const std::string f = std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-multirotor.yaml";
   const TrainConfig demo = load_train_config(f, Preset::kDemo);

@@ -543,7 +543,7 @@ TrainSummary Job::run() {
     write_text_atomic(dir_ / "eval.csv", eval_header() + "\n");
     c_.next_eval = cfg_.eval_every;
   }
-  nlohmann::json run_json = {{"description", run_.description}, {"config", cfg_.source},
+  nlohmann::json run_json = {{"description", run_.description}, {"algo", cfg_.algo}, {"config", cfg_.source},
                              {"airframe", sim::to_string(run_.world.airframe.type)},
                              {"scenario", cfg_.scenario}, {"world", run_.world.source},
                              {"n_agents", layout_.n}, {"obs_dim", layout_.obs_dim},
@@ -577,6 +577,13 @@ TrainSummary Job::run() {
                                {"reward_blend", cfg_.predictor_reward_blend},
                                {"embedding", cfg_.predictor_embedding}}},
                              {"net_update_rate", cfg_.net_update_rate}};
+  if (cfg_.algo != "coadm") {
+    run_json["baseline_settings"] = {{"epsilon_start", cfg_.epsilon_start}, {"epsilon_final", cfg_.epsilon_final},
+                                     {"epsilon_decay_steps", cfg_.epsilon_decay_steps},
+                                     {"policy_noise", cfg_.policy_noise}, {"noise_clip", cfg_.noise_clip},
+                                     {"policy_delay", cfg_.policy_delay}, {"action_l2", cfg_.action_l2},
+                                     {"prioritized_replay", cfg_.prioritized_replay}};
+  }
   write_text_atomic(dir_ / "run.json", run_json.dump(2) + "\n");
 
   publish();

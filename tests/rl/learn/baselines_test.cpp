@@ -9,6 +9,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <algorithm>
 #include <map>
 
 #include "core/error.hpp"
@@ -302,8 +304,34 @@ TEST(Baselines, QmixFitsTheTeamRewardMa2d3qnEachUavsOwn) {
   UpdateStats s;
   for (int k = 0; k < 300; ++k) s = l->update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
   EXPECT_LT(s.critic_loss, 0.05);
-  // Mean chosen Q over the 3 UAVs ~ (1 + 0 + 0) / 3.
+  // Mean chosen Q over the 3 UAVs ~ (1 + 0 + 0) / 3, and the exported
+  // network separates them: UAV 0's values near 1, the others' near 0 (a
+  // team-reward target would give all three 1/3).
   EXPECT_NEAR(s.q_mean, 1.0 / 3.0, 0.1);
+  ActorModel m(l->actor_shape());
+  l->export_actor(m);
+  // Each UAV's Q at the action it took in the first loss frame, the GRU
+  // warmed over the burn-in from the stored state (as the learner unrolls).
+  double q0 = 0, q1 = 0;
+  for (int s_item = 0; s_item < 16; ++s_item) {
+    const float* item = fx.batch.data() + static_cast<size_t>(s_item) * L.size();
+    std::vector<float> h(item, item + L.h0_size()), q(static_cast<size_t>(L.n * kDiscreteActions));
+    for (int f = 0; f <= L.burn_in; ++f) {
+      const float* fr = item + L.frame_begin(f);
+      const std::vector<float> obs(fr + L.obs_off(), fr + L.obs_off() + static_cast<size_t>(L.n * L.obs_dim));
+      m.q_values(obs, std::vector<int>{0, 1, 2}, h, q);
+    }
+    const float* fr = item + L.frame_begin(L.burn_in);
+    auto taken = [&](int i) {
+      const int k = nearest_discrete_action(std::span<const float>(fr + L.action_off() + static_cast<size_t>(i * 4), 4));
+      return q[static_cast<size_t>(i * kDiscreteActions + k)];
+    };
+    q0 += taken(0) / 16.0;
+    q1 += taken(1) / 16.0;
+  }
+  std::printf("MA2D3QN Q of the taken action, UAV 0: %.3f, UAV 1: %.3f\n", q0, q1);
+  EXPECT_GT(q0, 0.7);
+  EXPECT_LT(q1, 0.3);
   cfg.algo = "qmix";
   auto q = make_learner(cfg, L);
   for (int k = 0; k < 300; ++k) s = q->update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
