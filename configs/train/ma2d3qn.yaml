@@ -39,5 +39,5 @@ expert: none
 network_noise: 0
 random_steps: 0
 epsilon_start: 1.0
-epsilon_final: 0.05
+epsilon_final: 0.05        # QMIX (Rashid et al. 2018) anneals epsilon 1 -> 0.05
 epsilon_decay_steps: 500000   # as COADM's noise decay

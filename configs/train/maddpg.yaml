@@ -41,4 +41,4 @@ policy_sampling: false
 network_noise: 0.2
 noise_decay_steps: 500000
 random_steps: 4000
-action_l2: 0.001
+action_l2: 0.001           # the MADDPG reference code penalizes the pre-activation by 1e-3

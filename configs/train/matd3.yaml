@@ -41,7 +41,7 @@ policy_sampling: false
 network_noise: 0.2
 noise_decay_steps: 500000
 random_steps: 4000
-action_l2: 0.001
+action_l2: 0.001           # the MADDPG reference code penalizes the pre-activation by 1e-3
 policy_noise: 0.2          # target policy smoothing (TD3 paper)
-noise_clip: 0.5
-policy_delay: 2
+noise_clip: 0.5             # TD3
+policy_delay: 2             # TD3 (Fujimoto et al. 2018)

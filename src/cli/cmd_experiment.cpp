@@ -37,6 +37,10 @@ void add_paper_command(CLI::App& exp) {
                                   "wall-clock budget of every training run (10 runs)")
                       ->check(CLI::Range(0.001, 1e6))
                       ->capture_default_str();
+  cmd->add_option("--steps-per-run", p->steps_per_run,
+                  "world-decision budget of every run (the same steps for every method; the wall budget "
+                  "still caps it)")
+      ->check(CLI::Range(int64_t{1}, int64_t{1} << 50));
   auto* episodes = cmd->add_option("--episodes", p->episodes,
                                    "evaluation episodes per method, airframe and obstacle count")
                        ->check(CLI::Range(1, 100000))

@@ -32,6 +32,10 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Fewer successful episodes than this and a method's similarity and
+// curvature are shown but not compared (ranks, "lowest", gains).
+constexpr int kMinSuccesses = 5;
+bool comparable(const metrics::MeanCi& m) { return m.n >= kMinSuccesses && std::isfinite(m.mean); }
 
 // The paper's numbers: Table 5 (VSSIM) and the gains of its text, in the
 // order APFCP, APPATT, MA2D3QN, PICO, QMIX, MATD3, MADDPG (COADM's own VSSIM last).
@@ -74,7 +78,7 @@ nlohmann::json plan_identity(const PaperPlan& p) {
       configs[a + "-" + u] = fmt::format("{:016x}", fnv1a(read_file(config_of(a, u))));
     }
   }
-  return {{"minutes_per_run", p.minutes_per_run}, {"seed", p.seed},          {"train_obstacles", p.train_obstacles},
+  return {{"minutes_per_run", p.minutes_per_run}, {"steps_per_run", p.steps_per_run}, {"seed", p.seed},          {"train_obstacles", p.train_obstacles},
           {"scenario", scenario_of(p)},          {"quick", p.quick},         {"configs", configs}};
 }
 
@@ -181,12 +185,15 @@ void run_paper_experiment(const PaperPlan& plan, const std::string& exe, bool pr
                 "--preset",  "demo",          "--minutes", fmt::format("{}", plan.minutes_per_run),
                 "--seed",    std::to_string(plan.seed), "--obstacles", std::to_string(plan.train_obstacles),
                 "--out",     j.dir,           "--quiet"};
+      if (plan.steps_per_run > 0) j.args.insert(j.args.end(), {"--steps", std::to_string(plan.steps_per_run)});
       if (!plan.scenario.empty()) j.args.insert(j.args.end(), {"--scenario", plan.scenario});
       if (plan.quick || !plan.plots) j.args.push_back("--no-plots");
       jobs.push_back(std::move(j));
     }
   }
-  run_train_jobs(jobs, plan.parallel, plan.minutes_per_run * 60.0, true, "paper [1/2 train]", progress);
+  const bool by_steps = plan.steps_per_run > 0;
+  run_train_jobs(jobs, plan.parallel, by_steps ? static_cast<double>(plan.steps_per_run) : plan.minutes_per_run * 60.0,
+                 !by_steps, "paper [1/2 train]", progress);
   // ---- 2. evaluate ----
   EvalSpec spec;
   spec.methods = paper_methods();
@@ -242,17 +249,23 @@ void write_paper_report(const PaperPlan& plan) {
   md << "# COADM against the paper's baselines\n\n";
   md << fmt::format(
       "Reproduces Table 5, the gains of the paper's text and Fig. 7-10 (Zhao et al., Drones 2024, 8, 461). "
-      "Every learned method trained {} min of wall time per airframe ({} preset demo, seed {}, {} obstacles "
+      "Every learned method trained {} per airframe ({} preset demo, seed {}, {} obstacles "
       "in training); all nine methods then flew the same scenario seeds {}..{} at {} obstacles, {} episode(s) "
       "each, in the {} scenario.{}\n\n",
-      fixed(plan.minutes_per_run, 2), "`coadm train`", plan.seed, plan.train_obstacles, plan.eval_seed,
+      plan.steps_per_run > 0
+          ? fmt::format("{} world decisions (at most {} min of wall time)", plan.steps_per_run,
+                        fixed(plan.minutes_per_run, 2))
+          : fmt::format("{} min of wall time", fixed(plan.minutes_per_run, 2)),
+      "`coadm train`", plan.seed, plan.train_obstacles, plan.eval_seed,
       plan.eval_seed + static_cast<uint64_t>(plan.episodes) - 1, fmt::join(plan.obstacles, ", "), plan.episodes,
       scenario_of(plan),
       plan.quick ? " **Quick run (`--quick`): a pipeline check on a tiny world, not a measurement.**" : "");
-  md << "VSSIM (Eq. 18, dissimilarity 1 - SSIM, closer to 0 is better) and the normalized curvature cur_nor "
-        "(Eq. 17) average the successful episodes only (n), as the evaluation harness does: a swarm that "
-        "crashes early would look similar and smooth. Gains are (baseline - COADM) / COADM, as the paper "
-        "computes them; positive means COADM is better.\n\n";
+  md << fmt::format("VSSIM (Eq. 18, dissimilarity 1 - SSIM, closer to 0 is better) and the normalized curvature "
+                    "cur_nor (Eq. 17) average the successful episodes only (n), as the evaluation harness does: a "
+                    "swarm that crashes early would look similar and smooth. A method with fewer than {} successful "
+                    "episodes is shown but not compared. Gains are (baseline - COADM) / COADM, as the paper computes "
+                    "them; positive means COADM is better.\n\n",
+                    kMinSuccesses);
 
   md << "## Training\n\n| Airframe | Algorithm | Validation success, last / best | World decisions | Updates |\n"
         "|---|---|---|---|---|\n";
@@ -286,21 +299,23 @@ void write_paper_report(const PaperPlan& plan) {
       md << fmt::format("| {} | {} | {} | {} | {:.0f}% ({}/{}) | {:.0f}% |\n", u, m, mean_ci(a->vssim, 3),
                         fixed(paper_vssim(m, u), 3), 100 * a->success_rate, a->successes, a->episodes,
                         100 * total_crash_rate(*a));
-      if (std::isfinite(paper_vssim(m, u)) && a->vssim.n > 0) {
+      if (std::isfinite(paper_vssim(m, u)) && comparable(a->vssim)) {
         measured.push_back(a->vssim.mean);
         paper.push_back(paper_vssim(m, u));
       }
-      if (m != "coadm" && c && c->vssim.n > 0 && a->vssim.n > 0 && a->vssim.mean < c->vssim.mean) below.push_back(m);
+      if (m != "coadm" && c && comparable(c->vssim) && comparable(a->vssim) && a->vssim.mean < c->vssim.mean) {
+        below.push_back(m);
+      }
     }
     // In words.
-    if (!c || c->vssim.n == 0) {
-      words[u].push_back(fmt::format("**{}**: COADM had no successful episode, so its similarity cannot be compared "
-                                  "(the paper reports the lowest VSSIM of all methods, {:.3f}).",
-                                  u, paper_vssim("coadm", u)));
+    if (!c || !comparable(c->vssim)) {
+      words[u].push_back(fmt::format("**{}**: COADM had fewer than {} successful episodes, so its similarity cannot "
+                                  "be compared (the paper reports the lowest VSSIM of all methods, {:.3f}).",
+                                  u, kMinSuccesses, paper_vssim("coadm", u)));
     } else if (below.empty()) {
       words[u].push_back(fmt::format("**{}**: agrees with the paper: COADM's VSSIM ({:.3f}, n={}) is the lowest of "
-                                  "the methods that succeeded (paper {:.3f}).",
-                                  u, c->vssim.mean, c->vssim.n, paper_vssim("coadm", u)));
+                                  "the methods with at least {} successful episodes (paper {:.3f}).",
+                                  u, c->vssim.mean, c->vssim.n, kMinSuccesses, paper_vssim("coadm", u)));
     } else {
       words[u].push_back(fmt::format("**{}**: disagrees with the paper: {} measured a lower VSSIM than COADM "
                                   "({:.3f}, n={}); the paper has COADM lowest ({:.3f}).",
@@ -308,10 +323,29 @@ void write_paper_report(const PaperPlan& plan) {
     }
     const double rho = spearman(measured, paper);
     if (std::isfinite(rho)) {
-      words[u].push_back(fmt::format("**{}**: the ranking of the {} paper methods with a measured VSSIM has Spearman "
+      words[u].push_back(fmt::format("**{}**: the ranking of the {} paper methods with a comparable VSSIM (n >= 5) has Spearman "
                                   "rho = {:.2f} against Table 5's ({}).",
                                   u, measured.size(), rho,
                                   rho > 0.5 ? "similar order" : rho < -0.5 ? "reversed order" : "little relation"));
+    }
+    // Success: the paper reports none, but a similarity is only worth its successes.
+    if (c) {
+      std::string best_classical;
+      double best_rate = -1;
+      for (const char* m : {"apfcp", "appatt", "pico", "orca"}) {
+        const metrics::AggregateMetrics* a = find(m, u);
+        if (a && a->success_rate > best_rate) best_rate = a->success_rate, best_classical = m;
+      }
+      if (best_rate >= 0) {
+        words[u].push_back(fmt::format("**{}**: COADM succeeded in {:.0f}% of the episodes, {} the best classical "
+                                       "planner ({}, {:.0f}%){}.",
+                                       u, 100 * c->success_rate,
+                                       c->success_rate >= best_rate ? "at least as often as" : "less often than",
+                                       best_classical, 100 * best_rate,
+                                       c->success_rate < best_rate
+                                           ? "; its similarity averages its successful episodes, which may be the easier ones"
+                                           : ""));
+      }
     }
     std::vector<std::string> failing;
     for (const std::string& m : paper_methods()) {
@@ -335,8 +369,8 @@ void write_paper_report(const PaperPlan& plan) {
       if (m == "coadm") continue;
       const metrics::AggregateMetrics* a = find(m, u);
       if (!a) continue;
-      const double sim = c && c->vssim.n > 0 && a->vssim.n > 0 ? gain_pct(a->vssim.mean, c->vssim.mean) : kNaN;
-      const double stab = c && c->curvature_normalized_mean.n > 0 && a->curvature_normalized_mean.n > 0
+      const double sim = c && comparable(c->vssim) && comparable(a->vssim) ? gain_pct(a->vssim.mean, c->vssim.mean) : kNaN;
+      const double stab = c && comparable(c->curvature_normalized_mean) && comparable(a->curvature_normalized_mean)
                               ? gain_pct(std::abs(a->curvature_normalized_mean.mean),
                                          std::abs(c->curvature_normalized_mean.mean))
                               : kNaN;

@@ -8,7 +8,8 @@
 //   1. train   OUT/train/<algo>-<airframe>/ (a `coadm train` run each, its log
 //              beside it): coadm with configs/train/coadm-<airframe>.yaml, a
 //              baseline with configs/train/<algo>.yaml --uav <airframe>;
-//              preset demo, --minutes M, --seed S, --obstacles train_obstacles
+//              preset demo, --minutes M (or --steps N: the same world decisions
+//              for every method), --seed S, --obstacles train_obstacles
 //   2. evaluate OUT/eval/ (the harness, eval/evaluation.hpp): every method x
 //              airframe x obstacle count, `episodes` episodes on scenario seeds
 //              eval_seed.. (never the trainers' validation seeds 1000001..);
@@ -38,6 +39,7 @@ namespace coadm::eval {
 
 struct PaperPlan {
   double minutes_per_run = 10;   // wall budget of every training run
+  int64_t steps_per_run = 0;     // world-decision budget of every run instead (0: the wall budget only)
   int episodes = 5;              // evaluation episodes per method, airframe and obstacle count
   std::vector<int> obstacles = {10, 20, 30, 40, 50};
   int train_obstacles = 20;      // obstacle count of the training worlds
