@@ -18,7 +18,7 @@
 
 #include "core/rng.hpp"
 #include "rl/actor_model.hpp"
-#include "rl/collector.hpp"
+#include "dist/collector.hpp"
 #include "rl/learn/learner.hpp"
 #include "rl/predict/record.hpp"
 #include "sim/config.hpp"

@@ -7,7 +7,7 @@
 #include <chrono>
 #include <thread>
 
-#include "rl/transport.hpp"
+#include "dist/transport.hpp"
 
 namespace coadm::rl {
 

@@ -15,7 +15,7 @@
 
 #include "core/error.hpp"
 #include "core/rng.hpp"
-#include "rl/collector.hpp"
+#include "dist/collector.hpp"
 #include "rl/discrete_actions.hpp"
 #include "rl/learn/baseline_math.hpp"
 #include "rl/nets/nets.hpp"

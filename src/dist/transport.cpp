@@ -1,4 +1,4 @@
-#include "rl/transport.hpp"
+#include "dist/transport.hpp"
 
 namespace coadm::rl {
 

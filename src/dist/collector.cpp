@@ -1,4 +1,4 @@
-#include "rl/collector.hpp"
+#include "dist/collector.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,7 +1,7 @@
 // The collector's behaviour schedule with an expert: DAgger mixing flies
 // whole episodes by the expert with the configured probability, records who
 // flew each finished episode, and otherwise flies the actor.
-#include "rl/collector.hpp"
+#include "dist/collector.hpp"
 
 #include <gtest/gtest.h>
 

@@ -17,7 +17,7 @@
 #include "rl/actor_model.hpp"
 #include "rl/predict/predicted_reward.hpp"
 #include "rl/sequence.hpp"
-#include "rl/transport.hpp"
+#include "dist/transport.hpp"
 #include "sim/vec_env.hpp"
 
 namespace coadm::rl {
@@ -52,7 +52,7 @@ namespace coadm::rl {
 //     blend, rl/predict/predicted_reward.hpp; a UAV's last decision of a
 //     flight keeps the world's reward: there is no frame after it);
 //   - and every UAV's new frames go to the learner with each chunk
-//     (GraphSegment pieces of its flight, rl/transport.hpp).
+//     (GraphSegment pieces of its flight, dist/transport.hpp).
 struct CollectorPredictor {
   bool on = false;
   int window = 8, horizon = 1;
