@@ -12,7 +12,16 @@ Progress::Progress(std::string label, uint64_t total, std::string unit, std::FIL
       out_(out),
       tty_(out != nullptr && isatty(fileno(out)) != 0),
       start_(std::chrono::steady_clock::now()),
+      stage_start_(start_),
       last_draw_(start_) {}
+
+void Progress::restart(std::string label, uint64_t total, std::string unit) {
+  label_ = std::move(label);
+  unit_ = std::move(unit);
+  total_ = total;
+  done_ = 0;
+  stage_start_ = std::chrono::steady_clock::now();
+}
 
 Progress::~Progress() {
   if (!finished_ && done_ > 0 && tty_) std::fputc('\n', out_);
@@ -46,12 +55,12 @@ void Progress::finish(const std::string& extra) {
 
 void Progress::draw(bool final_line, const std::string& extra) {
   if (out_ == nullptr) return;
-  const double t = elapsed_s();
+  const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - stage_start_).count();
   const double rate = t > 0 ? static_cast<double>(done_) / t : 0.0;
   const double eta = rate > 0 ? static_cast<double>(total_ - std::min(done_, total_)) / rate : -1;
   std::string line = fmt::format("{} {}/{} {} ({:.0f}%)  {:.1f} {}/s  ", label_, done_, total_,
                                  unit_, total_ ? 100.0 * done_ / total_ : 100.0, rate, unit_);
-  line += final_line ? "took " + format_duration(t) : "ETA " + format_duration(eta);
+  line += final_line ? "took " + format_duration(elapsed_s()) : "ETA " + format_duration(eta);
   if (!extra.empty()) line += "  " + extra;
   if (tty_) {
     std::fprintf(out_, "\r\033[K%s%s", line.c_str(), final_line ? "\n" : "");

@@ -17,8 +17,12 @@ class Progress {
 
   // Sets the number of completed items; extra is appended to the line.
   void update(uint64_t done, const std::string& extra = "");
-  // Prints the final line with the total time.
+  // Prints the final line with the total time (since construction).
   void finish(const std::string& extra = "");
+  // The next stage of the same work on the same line: new label, total and
+  // unit, its rate and ETA counted from now (the final line's time stays
+  // the whole work's).
+  void restart(std::string label, uint64_t total, std::string unit);
 
   double elapsed_s() const;
   static std::string format_duration(double seconds);
@@ -30,7 +34,7 @@ class Progress {
   uint64_t total_, done_ = 0;
   std::FILE* out_;
   bool tty_, finished_ = false;
-  std::chrono::steady_clock::time_point start_, last_draw_;
+  std::chrono::steady_clock::time_point start_, stage_start_, last_draw_;
 };
 
 }  // namespace coadm

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <optional>
 #include <fstream>
 #include <mutex>
 #include <set>
@@ -280,7 +281,13 @@ EvalSummary run_evaluation(const EvalSpec& s) {
   std::FILE* out = std::fopen(csv.c_str(), "ab");
   if (!out) throw UserError("cannot append to " + csv.string());
   std::mutex mu;
-  Progress progress(s.progress_label, static_cast<uint64_t>(jobs.size()), "episodes");
+  std::optional<Progress> own;
+  if (s.progress) {
+    s.progress->restart(s.progress_label, static_cast<uint64_t>(jobs.size()), "episodes");
+  } else {
+    own.emplace(s.progress_label, static_cast<uint64_t>(jobs.size()), "episodes");
+  }
+  Progress& progress = s.progress ? *s.progress : *own;
   int finished = 0, successes = 0;
   ThreadPool pool(std::max(1, s.threads));
   try {
@@ -305,7 +312,7 @@ EvalSummary run_evaluation(const EvalSpec& s) {
     throw;
   }
   std::fclose(out);
-  progress.finish(fmt::format("{}/{} successful", successes, finished));
+  if (own) own->finish(fmt::format("{}/{} successful", successes, finished));
   summary.ran = finished;
   write_reports(s, rows);
   summary.report = (fs::path(s.out) / "report.md").string();

@@ -27,6 +27,10 @@
 
 #include "metrics/metrics.hpp"
 
+namespace coadm {
+class Progress;
+}
+
 namespace coadm::eval {
 
 struct EvalSpec {
@@ -45,6 +49,7 @@ struct EvalSpec {
   bool plots = true;
   std::string command_line;  // for the report
   std::string progress_label = "eval";
+  Progress* progress = nullptr;  // draw on this line (restarted, left unfinished) instead of a new one
 };
 
 // One finished episode: its key and metrics (a row of episodes.csv).

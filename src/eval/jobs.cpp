@@ -85,7 +85,7 @@ std::string tail_of(const fs::path& log, int lines) {
 }  // namespace
 
 void run_train_jobs(const std::vector<TrainJob>& jobs, int parallel, double budget, bool by_time,
-                    const std::string& label, bool progress) {
+                    const std::string& label, bool progress, Progress* shared) {
   std::vector<const TrainJob*> pending;
   int finished = 0;
   for (const TrainJob& j : jobs) {
@@ -96,10 +96,16 @@ void run_train_jobs(const std::vector<TrainJob>& jobs, int parallel, double budg
     }
   }
   if (finished > 0) spdlog::info("{}: {} of {} runs finished already", label, finished, jobs.size());
-  std::unique_ptr<Progress> bar;
-  if (progress) {
-    bar = std::make_unique<Progress>(label, static_cast<uint64_t>(budget * static_cast<double>(jobs.size())),
-                                     by_time ? "run-s" : "decisions");
+  const auto total = static_cast<uint64_t>(budget * static_cast<double>(jobs.size()));
+  const std::string unit = by_time ? "run-s" : "decisions";
+  std::unique_ptr<Progress> own;
+  Progress* bar = nullptr;
+  if (shared) {
+    shared->restart(label, total, unit);
+    bar = shared;
+  } else if (progress) {
+    own = std::make_unique<Progress>(label, total, unit);
+    bar = own.get();
   }
   std::map<pid_t, const TrainJob*> running;
   std::string failure;
@@ -151,7 +157,7 @@ void run_train_jobs(const std::vector<TrainJob>& jobs, int parallel, double budg
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
   }
-  if (bar) bar->finish(fmt::format("{} runs", jobs.size()));
+  if (own) own->finish(fmt::format("{} runs", jobs.size()));
   if (!failure.empty()) throw UserError(failure);
 }
 

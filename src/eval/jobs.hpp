@@ -9,6 +9,10 @@
 #include <string>
 #include <vector>
 
+namespace coadm {
+class Progress;
+}
+
 namespace coadm::eval {
 
 struct TrainJob {
@@ -21,7 +25,9 @@ struct TrainJob {
 // (by_time) or world decisions, for the progress line (read from the runs'
 // train_log.csv). Throws UserError naming the first failed run and the tail
 // of its log (no new run starts after a failure; the running ones finish).
+// shared: draw on this progress line (restarted with label; the caller
+// finishes it) instead of one of its own.
 void run_train_jobs(const std::vector<TrainJob>& jobs, int parallel, double budget, bool by_time,
-                    const std::string& label, bool progress);
+                    const std::string& label, bool progress, Progress* shared = nullptr);
 
 }  // namespace coadm::eval

@@ -16,6 +16,7 @@
 #include "core/error.hpp"
 #include "core/files.hpp"
 #include "core/hash.hpp"
+#include "core/progress.hpp"
 #include "eval/evaluation.hpp"
 #include "eval/experiment.hpp"
 #include "eval/jobs.hpp"
@@ -191,9 +192,11 @@ void run_paper_experiment(const PaperPlan& plan, const std::string& exe, bool pr
       jobs.push_back(std::move(j));
     }
   }
+  // One progress line over the whole experiment, the stage in its label.
+  Progress line("paper [1/2 train]", 0, "run-s", progress ? stderr : nullptr);
   const bool by_steps = plan.steps_per_run > 0;
   run_train_jobs(jobs, plan.parallel, by_steps ? static_cast<double>(plan.steps_per_run) : plan.minutes_per_run * 60.0,
-                 !by_steps, "paper [1/2 train]", progress);
+                 !by_steps, "paper [1/2 train]", progress, &line);
   // ---- 2. evaluate ----
   EvalSpec spec;
   spec.methods = paper_methods();
@@ -206,6 +209,7 @@ void run_paper_experiment(const PaperPlan& plan, const std::string& exe, bool pr
   spec.out = (fs::path(plan.out) / "eval").string();
   spec.plots = plan.plots;
   spec.progress_label = "paper [2/2 evaluate]";
+  spec.progress = &line;
   spec.command_line = fmt::format("coadm experiment paper --out {} (stage 2)", plan.out);
   for (const std::string& u : paper_airframes()) {
     for (const std::string& a : rl::algorithms()) {
@@ -217,6 +221,7 @@ void run_paper_experiment(const PaperPlan& plan, const std::string& exe, bool pr
   run_evaluation(spec);
   // ---- 3. report ----
   write_paper_report(plan);
+  line.finish("report written");
 }
 
 void write_paper_report(const PaperPlan& plan) {

@@ -19,6 +19,9 @@
 //              plots, table5.png and gains.png (scripts/plot_paper.py) beside
 //              the harness's Fig. 7-10 plots in OUT/eval/
 // OUT/experiment.json records the plan; a directory of another plan is refused.
+// One progress line covers the experiment, redrawn in place through the
+// stages ("paper [1/2 train]": run budget done, rate, ETA; then "paper [2/2
+// evaluate]": episodes).
 //
 // Table 5: VSSIM per method and airframe over all obstacle counts (the
 // successful episodes, as the harness averages it), mean and 95% CI, the
