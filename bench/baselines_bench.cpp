@@ -17,35 +17,16 @@
 #include "rl/train_config.hpp"
 #include "sim/config.hpp"
 #include "sim/world.hpp"
-#include "support/rl_items.hpp"
+#include "support/learner_batch.hpp"
 
 using namespace coadm;
 
 namespace {
 
-rl::SequenceLayout full_layout(int n) {
-  const sim::WorldConfig w = sim::resolve_world_config("multirotor", "forest", 20);
-  sim::World world(w, 1);
-  rl::SequenceLayout L;
-  L.n = n;
-  L.obs_dim = world.layout().size;
-  L.state_dim = 21 * n + 1;
-  L.hidden = 128;
-  L.burn_in = 4;
-  L.length = 8;
-  L.ray_offset = world.layout().ray_offset;
-  L.rays = world.layout().rays;
-  return L;
-}
+rl::SequenceLayout full_layout(int n) { return coadm::testing::full_size_layout(n); }
 
 const std::string& algo_of(const benchmark::State& state) {
   return rl::algorithms().at(static_cast<size_t>(state.range(0)));
-}
-
-// Random actions in [-1, 1]: the value-based learners map each onto its
-// nearest row of the discrete table, which costs the same as table actions.
-std::vector<float> items_for(const rl::SequenceLayout& L, int S) {
-  return coadm::testing::well_formed_items(L, S, 3, 0.5, /*terminals=*/false);
 }
 
 void BM_AlgoUpdate(benchmark::State& state) {
@@ -57,7 +38,9 @@ void BM_AlgoUpdate(benchmark::State& state) {
   cfg.threads = 1;
   auto learner = rl::make_learner(cfg, L);
   const int S = 256 / L.length;
-  const std::vector<float> items = items_for(L, S);
+  // Random actions in [-1, 1]: the value-based learners map each onto its
+  // nearest row of the discrete table, which costs what table rows cost.
+  const std::vector<float> items = coadm::testing::well_formed_items(L, S, 3, 0.5, /*terminals=*/false);
   const std::vector<float> w(static_cast<size_t>(S), 1.0f);
   std::vector<float> td(static_cast<size_t>(S));
   rl::RunningNormalizer on(static_cast<size_t>(L.obs_dim)), sn(static_cast<size_t>(L.state_dim));

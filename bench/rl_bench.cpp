@@ -23,26 +23,13 @@
 #include "rl/predict/record.hpp"
 #include "sim/config.hpp"
 #include "sim/world.hpp"
-#include "support/rl_items.hpp"
+#include "support/learner_batch.hpp"
 
 using namespace coadm;
 
 namespace {
 
-rl::SequenceLayout full_layout(int n) {
-  const sim::WorldConfig w = sim::resolve_world_config("multirotor", "forest", 20);
-  sim::World world(w, 1);
-  rl::SequenceLayout L;
-  L.n = n;
-  L.obs_dim = world.layout().size;
-  L.state_dim = 21 * n + 1;
-  L.hidden = 128;
-  L.burn_in = 4;
-  L.length = 8;
-  L.ray_offset = world.layout().ray_offset;
-  L.rays = world.layout().rays;
-  return L;
-}
+rl::SequenceLayout full_layout(int n) { return coadm::testing::full_size_layout(n); }
 
 void BM_LearnerUpdate(benchmark::State& state) {
   mallopt(M_MMAP_THRESHOLD, 32 << 20);

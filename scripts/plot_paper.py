@@ -4,7 +4,8 @@
     scripts/plot_paper.py OUT
 
 OUT/table5.png: VSSIM per method and airframe, measured (mean over the
-successful episodes with its 95% CI; hatched where no episode succeeded)
+successful episodes with its 95% CI, labelled with the success rate and n;
+hatched where fewer than 5 episodes succeeded, "no success" where none did)
 beside Table 5 of the paper. OUT/gains.png: COADM's similarity and stability
 gains over each baseline, (baseline - COADM) / COADM, measured beside the
 paper's text.
@@ -47,9 +48,17 @@ def table5(out):
                yerr=[0 if math.isnan(c) else c for c in ci], capsize=3, label="measured", color="tab:blue")
         ax.bar([i + 0.2 for i in x], [0 if math.isnan(p) else p for p in paper], 0.4, label="Table 5",
                color="tab:gray")
-        for i, m in enumerate(meas):
+        for i, (m, r) in enumerate(zip(meas, rs)):
             if math.isnan(m):
                 ax.text(i - 0.2, 0.005, "no success", rotation=90, ha="center", va="bottom", fontsize=7)
+            else:
+                if int(r["vssim_n"]) < 5:  # too few successes to compare (as paper.md)
+                    ax.patches[i].set_hatch("//")
+                    ax.patches[i].set_alpha(0.4)
+                # The similarity averages the successful episodes: show how many there were.
+                ax.text(i - 0.2, m + (0 if math.isnan(ci[i]) else ci[i]),
+                        f"{100 * num(r['success_rate']):.0f}%\nn={r['vssim_n']}",
+                        ha="center", va="bottom", fontsize=6)
         ax.set_xticks(list(x))
         ax.set_xticklabels([r["method"] for r in rs], rotation=30)
         ax.set_ylabel("VSSIM (1 - SSIM, lower is better)")

@@ -125,18 +125,7 @@ std::vector<AblationRun> plan_runs(const AblationPlan& p) {
 
 void run_ablation_experiment(const AblationPlan& plan, const std::string& exe, bool progress) {
   validate_plan(plan);
-  ensure_directory(plan.out);
-  const fs::path ident = fs::path(plan.out) / "experiment.json";
-  const nlohmann::json id = plan_identity(plan);
-  if (fs::exists(ident)) {
-    const nlohmann::json old = nlohmann::json::parse(read_file(ident), nullptr, false);
-    if (old.is_discarded() || old != id) {
-      throw UserError(fmt::format("{} holds an experiment of another plan ({}); use another --out",
-                                  plan.out, ident.string()));
-    }
-  } else {
-    write_text_atomic(ident, id.dump(2) + "\n");
-  }
+  claim_experiment_dir(plan.out, plan_identity(plan).dump(2));
 
   // Each run's budget, for the progress line: wall seconds when the runs are
   // limited by time, else world decisions.

@@ -15,6 +15,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "core/error.hpp"
@@ -83,6 +84,20 @@ std::string tail_of(const fs::path& log, int lines) {
 }
 
 }  // namespace
+
+void claim_experiment_dir(const std::string& out, const std::string& plan_json) {
+  ensure_directory(out);
+  const fs::path ident = fs::path(out) / "experiment.json";
+  if (fs::exists(ident)) {
+    const nlohmann::json old = nlohmann::json::parse(read_file(ident), nullptr, false);
+    if (old.is_discarded() || old != nlohmann::json::parse(plan_json)) {
+      throw UserError(fmt::format("{} holds an experiment of another plan ({}); use another --out", out,
+                                  ident.string()));
+    }
+  } else {
+    write_text_atomic(ident, plan_json + "\n");
+  }
+}
 
 void run_train_jobs(const std::vector<TrainJob>& jobs, int parallel, double budget, bool by_time,
                     const std::string& label, bool progress, Progress* shared) {

@@ -15,6 +15,11 @@ class Progress;
 
 namespace coadm::eval {
 
+// An experiment's directory: OUT/experiment.json records its plan (JSON
+// text); a directory holding another plan is refused (UserError), a new one
+// gets the record.
+void claim_experiment_dir(const std::string& out, const std::string& plan_json);
+
 struct TrainJob {
   std::string label;              // for messages, e.g. "run full seed 2"
   std::vector<std::string> args;  // the command line (binary first), without --resume

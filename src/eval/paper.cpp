@@ -163,18 +163,7 @@ void validate_paper_plan(const PaperPlan& p) {
 
 void run_paper_experiment(const PaperPlan& plan, const std::string& exe, bool progress) {
   validate_paper_plan(plan);
-  ensure_directory(plan.out);
-  const fs::path ident = fs::path(plan.out) / "experiment.json";
-  const nlohmann::json id = plan_identity(plan);
-  if (fs::exists(ident)) {
-    const nlohmann::json old = nlohmann::json::parse(read_file(ident), nullptr, false);
-    if (old.is_discarded() || old != id) {
-      throw UserError(fmt::format("{} holds a paper experiment of another plan ({}); use another --out",
-                                  plan.out, ident.string()));
-    }
-  } else {
-    write_text_atomic(ident, id.dump(2) + "\n");
-  }
+  claim_experiment_dir(plan.out, plan_identity(plan).dump(2));
   // ---- 1. train ----
   std::vector<TrainJob> jobs;
   for (const std::string& u : paper_airframes()) {

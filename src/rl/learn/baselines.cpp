@@ -106,6 +106,7 @@ struct ValueLearner::Impl {
   ArchiveParts archive() {
     ArchiveParts p;
     p.algo = cfg.algo;
+    p.device = dev;
     p.shape = torch::tensor({static_cast<int64_t>(L.obs_dim), static_cast<int64_t>(L.state_dim),
                              static_cast<int64_t>(L.n), static_cast<int64_t>(L.hidden),
                              static_cast<int64_t>(kDiscreteActions),
@@ -126,8 +127,6 @@ ValueLearner::ValueLearner(const LearnerConfig& cfg, const SequenceLayout& layou
     : impl_(std::make_unique<Impl>(cfg, layout)) {}
 ValueLearner::~ValueLearner() = default;
 
-std::string ValueLearner::device() const { return impl_->dev.str(); }
-
 ActorShape ValueLearner::actor_shape() const {
   const SequenceLayout& L = impl_->L;
   return ActorShape{L.obs_dim, L.n, L.hidden, L.action_dim, kDiscreteActions};
@@ -138,13 +137,7 @@ void ValueLearner::export_actor(ActorModel& model) const {
   export_q_weights(*impl_->q, model);
 }
 
-std::string ValueLearner::save() const { return save_archive(impl_->archive(), updates_, skipped_); }
-
-void ValueLearner::load(const std::string& bytes, const std::string& origin) {
-  load_archive(bytes, origin, impl_->archive(), impl_->dev, updates_, skipped_);
-}
-
-double ValueLearner::parameter_checksum() const { return archive_checksum(impl_->archive()); }
+ArchiveParts ValueLearner::archive() const { return impl_->archive(); }
 
 UpdateStats ValueLearner::update(std::span<const float> items, std::span<const float> weights,
                                  const RunningNormalizer& obs_norm, const RunningNormalizer& state_norm,
@@ -266,6 +259,7 @@ struct DeterministicLearner::Impl {
   ArchiveParts archive() {
     ArchiveParts p;
     p.algo = cfg.algo;
+    p.device = dev;
     p.shape = torch::tensor({static_cast<int64_t>(L.obs_dim), static_cast<int64_t>(L.state_dim),
                              static_cast<int64_t>(L.n), static_cast<int64_t>(L.hidden),
                              static_cast<int64_t>(L.action_dim), static_cast<int64_t>(cfg.critic_width)},
@@ -289,8 +283,6 @@ DeterministicLearner::DeterministicLearner(const LearnerConfig& cfg, const Seque
     : impl_(std::make_unique<Impl>(cfg, layout)) {}
 DeterministicLearner::~DeterministicLearner() = default;
 
-std::string DeterministicLearner::device() const { return impl_->dev.str(); }
-
 ActorShape DeterministicLearner::actor_shape() const {
   const SequenceLayout& L = impl_->L;
   return ActorShape{L.obs_dim, L.n, L.hidden, L.action_dim};
@@ -301,13 +293,7 @@ void DeterministicLearner::export_actor(ActorModel& model) const {
   export_actor_weights(*impl_->actor, model);
 }
 
-std::string DeterministicLearner::save() const { return save_archive(impl_->archive(), updates_, skipped_); }
-
-void DeterministicLearner::load(const std::string& bytes, const std::string& origin) {
-  load_archive(bytes, origin, impl_->archive(), impl_->dev, updates_, skipped_);
-}
-
-double DeterministicLearner::parameter_checksum() const { return archive_checksum(impl_->archive()); }
+ArchiveParts DeterministicLearner::archive() const { return impl_->archive(); }
 
 double DeterministicLearner::target_checksum() const {
   ArchiveParts p;

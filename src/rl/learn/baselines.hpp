@@ -55,12 +55,9 @@ class ValueLearner final : public Learner {
                      std::span<float> td, const UpdateOptions& options = {}) override;
   void export_actor(ActorModel& model) const override;
   ActorShape actor_shape() const override;
-  std::string save() const override;
-  void load(const std::string& bytes, const std::string& origin) override;
-  std::string device() const override;
-  double parameter_checksum() const override;
 
  private:
+  ArchiveParts archive() const override;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
@@ -74,15 +71,12 @@ class DeterministicLearner final : public Learner {
                      std::span<float> td, const UpdateOptions& options = {}) override;
   void export_actor(ActorModel& model) const override;
   ActorShape actor_shape() const override;
-  std::string save() const override;
-  void load(const std::string& bytes, const std::string& origin) override;
-  std::string device() const override;
-  double parameter_checksum() const override;
   // For tests: a checksum of the target networks only (they move with the
   // delayed actor updates of MATD3).
   double target_checksum() const;
 
  private:
+  ArchiveParts archive() const override;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -75,6 +75,7 @@ struct CoadmLearner::Impl {
   ArchiveParts archive() {
     ArchiveParts p;
     p.algo = "coadm";
+    p.device = dev;
     p.shape = torch::tensor({static_cast<int64_t>(L.obs_dim), static_cast<int64_t>(L.state_dim),
                              static_cast<int64_t>(L.n), static_cast<int64_t>(L.hidden),
                              static_cast<int64_t>(L.action_dim), static_cast<int64_t>(cfg.critic_width),
@@ -88,6 +89,16 @@ struct CoadmLearner::Impl {
   }
 };
 
+std::string Learner::save() const { return save_archive(archive(), updates_, skipped_); }
+
+void Learner::load(const std::string& bytes, const std::string& origin) {
+  load_archive(bytes, origin, archive(), updates_, skipped_);
+}
+
+std::string Learner::device() const { return archive().device.str(); }
+
+double Learner::parameter_checksum() const { return archive_checksum(archive()); }
+
 std::unique_ptr<Learner> make_learner(const LearnerConfig& cfg, const SequenceLayout& layout) {
   check_algorithm(cfg.algo);
   if (cfg.algo == "coadm") return std::make_unique<CoadmLearner>(cfg, layout);
@@ -99,8 +110,6 @@ CoadmLearner::CoadmLearner(const LearnerConfig& cfg, const SequenceLayout& layou
     : impl_(std::make_unique<Impl>(cfg, layout)) {}
 
 CoadmLearner::~CoadmLearner() = default;
-
-std::string CoadmLearner::device() const { return impl_->dev.str(); }
 
 ActorShape CoadmLearner::actor_shape() const {
   return ActorShape{impl_->L.obs_dim, impl_->L.n, impl_->L.hidden, impl_->L.action_dim};
@@ -337,17 +346,12 @@ UpdateStats CoadmLearner::update(std::span<const float> items, std::span<const f
   return st;
 }
 
-double CoadmLearner::parameter_checksum() const { return archive_checksum(impl_->archive()); }
+ArchiveParts CoadmLearner::archive() const { return impl_->archive(); }
 
 void CoadmLearner::export_actor(ActorModel& model) const {
   COADM_CHECK(model.shape() == actor_shape(), "export_actor: shape mismatch");
   export_actor_weights(*impl_->actor, model);
 }
 
-std::string CoadmLearner::save() const { return save_archive(impl_->archive(), updates_, skipped_); }
-
-void CoadmLearner::load(const std::string& bytes, const std::string& origin) {
-  load_archive(bytes, origin, impl_->archive(), impl_->dev, updates_, skipped_);
-}
 
 }  // namespace coadm::rl

@@ -54,6 +54,8 @@
 
 namespace coadm::rl {
 
+struct ArchiveParts;  // rl/learn/torch_common.hpp
+
 struct LearnerConfig {
   std::string algo = "coadm";    // coadm | qmix | ma2d3qn | matd3 | maddpg
   double actor_lr = 3e-4, critic_lr = 3e-4, alpha_lr = 3e-4;
@@ -116,15 +118,14 @@ class Learner {
   // Per-agent temperatures alpha_n (empty for algorithms without them).
   virtual std::vector<double> alphas() const { return {}; }
 
-  // Networks, targets, optimizers and counters as bytes (torch archive).
-  virtual std::string save() const = 0;
+  // Networks, targets, optimizers and counters as bytes (torch archive of archive()).
+  std::string save() const;
   // Throws UserError naming origin when the bytes do not fit this learner
   // (another algorithm or shape).
-  virtual void load(const std::string& bytes, const std::string& origin) = 0;
-
-  virtual std::string device() const = 0;
+  void load(const std::string& bytes, const std::string& origin);
+  std::string device() const;
   // For tests: a checksum over every parameter, target and loose tensor.
-  virtual double parameter_checksum() const = 0;
+  double parameter_checksum() const;
 
   uint64_t updates() const { return updates_; }
   uint64_t skipped() const { return skipped_; }
@@ -132,6 +133,9 @@ class Learner {
   void inject_nan_for_test(bool actor = false) { (actor ? inject_nan_actor_ : inject_nan_) = true; }
 
  protected:
+  // What a checkpoint holds: shape, algorithm, modules, optimizers, loose
+  // tensors and the device (rl/learn/torch_common.hpp).
+  virtual ArchiveParts archive() const = 0;
   uint64_t updates_ = 0, skipped_ = 0;
   bool inject_nan_ = false, inject_nan_actor_ = false;
 };
@@ -151,12 +155,9 @@ class CoadmLearner final : public Learner {
   void export_actor(ActorModel& model) const override;
   ActorShape actor_shape() const override;
   std::vector<double> alphas() const override;
-  std::string save() const override;
-  void load(const std::string& bytes, const std::string& origin) override;
-  std::string device() const override;
-  double parameter_checksum() const override;
 
  private:
+  ArchiveParts archive() const override;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -168,11 +168,11 @@ std::string ints(const torch::Tensor& t) {
 }  // namespace
 
 void load_archive(const std::string& bytes, const std::string& origin, const ArchiveParts& parts,
-                  torch::Device dev, uint64_t& updates, uint64_t& skipped) {
+                  uint64_t& updates, uint64_t& skipped) {
   try {
     std::istringstream is(bytes);
     torch::serialize::InputArchive ar;
-    ar.load_from(is, dev);
+    ar.load_from(is, parts.device);
     std::string algo = "coadm";  // states written before the algorithms had names
     torch::Tensor algo_t;
     if (ar.try_read("algo", algo_t)) {

@@ -73,9 +73,11 @@ torch::Tensor unroll(const StagedBatch& b, bool no_grad,
 
 // A learner's checkpoint: a shape tensor (checked first, with its names for
 // the message), the algorithm, modules, optimizers and loose tensors (copied
-// in place on load, the same element count), the update counters.
+// in place on load, the same element count), the update counters. The
+// Learner base class saves, loads and checksums what archive() returns.
 struct ArchiveParts {
   std::string algo;
+  torch::Device device{torch::kCPU};  // where the state lives (load maps onto it)
   torch::Tensor shape;
   std::string shape_names;  // e.g. "(obs, state, agents, hidden)"
   std::vector<std::pair<std::string, torch::nn::Module*>> modules;
@@ -86,7 +88,7 @@ std::string save_archive(const ArchiveParts& parts, uint64_t updates, uint64_t s
 // Throws UserError naming origin when the bytes were written by another
 // algorithm or do not fit this shape.
 void load_archive(const std::string& bytes, const std::string& origin, const ArchiveParts& parts,
-                  torch::Device dev, uint64_t& updates, uint64_t& skipped);
+                  uint64_t& updates, uint64_t& skipped);
 // A checksum over the modules' parameters and the loose tensors (tests).
 double archive_checksum(const ArchiveParts& parts);
 

@@ -94,13 +94,12 @@ class RecurrentQImpl : public torch::nn::Module {
  public:
   RecurrentQImpl(int64_t obs_dim, int64_t n_agents, int64_t hidden, int64_t actions, bool dueling);
   QOutput forward(const torch::Tensor& obs, const torch::Tensor& agent, const torch::Tensor& hidden);
-  // The streams of the dueling head (tests): V (B, 1) and A (B, K) of the last forward's input.
+  // The dueling head's streams for GRU output h (tests): V (B, 1) and A (B, K).
   std::pair<torch::Tensor, torch::Tensor> streams(const torch::Tensor& h);
   bool dueling() const { return dueling_; }
   int64_t actions() const { return actions_; }
 
  private:
-  friend void export_q_weights(RecurrentQImpl& q, ActorModel& model);
   int64_t n_agents_, actions_;
   bool dueling_;
   torch::nn::Linear in_{nullptr}, out_{nullptr}, value_{nullptr}, advantage_{nullptr};

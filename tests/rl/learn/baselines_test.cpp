@@ -19,35 +19,18 @@
 #include "rl/discrete_actions.hpp"
 #include "rl/learn/baseline_math.hpp"
 #include "rl/nets/nets.hpp"
-#include "support/rl_items.hpp"
+#include "support/learner_batch.hpp"
 
 namespace coadm::rl {
 
 namespace {
 
-SequenceLayout layout(int obs_dim = 12) {
-  SequenceLayout L;
-  L.n = 3;
-  L.obs_dim = obs_dim;
-  L.state_dim = 7;
-  L.hidden = 16;
-  L.burn_in = 2;
-  L.length = 4;
-  L.ray_offset = 8;
-  L.rays = 4;
-  return L;
-}
+SequenceLayout layout(int obs_dim = 12) { return testing::small_layout(obs_dim); }
 
-// Items whose stored actions are rows of the discrete table (what a Q-head
+// A batch whose stored actions are rows of the discrete table (what a Q-head
 // actor flies), or any actions in [-1, 1].
-struct Fixture {
-  SequenceLayout L;
-  std::vector<float> batch, w, td;
-  RunningNormalizer on, sn;
-  Fixture(const SequenceLayout& l, bool discrete, int count = 8)
-      : L(l), batch(testing::well_formed_items(l, count, 9, 1.0, /*terminals=*/true)),
-        w(static_cast<size_t>(count), 1.0f), td(static_cast<size_t>(count)),
-        on(static_cast<size_t>(l.obs_dim)), sn(static_cast<size_t>(l.state_dim)) {
+struct Fixture : testing::LearnerBatch {
+  Fixture(const SequenceLayout& l, bool discrete, int count = 8) : LearnerBatch(l, count) {
     if (!discrete) return;
     Rng rng(3);
     const auto table = discrete_actions();
@@ -71,11 +54,7 @@ LearnerConfig config(const std::string& algo) {
   return c;
 }
 
-std::vector<float> actor_params(const Learner& l) {
-  ActorModel m(l.actor_shape());
-  l.export_actor(m);
-  return m.parameters();
-}
+using testing::actor_params;
 
 }  // namespace
 

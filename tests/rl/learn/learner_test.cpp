@@ -10,39 +10,15 @@
 #include "core/error.hpp"
 #include "core/rng.hpp"
 #include "rl/nets/nets.hpp"
-#include "support/rl_items.hpp"
+#include "support/learner_batch.hpp"
 
 namespace coadm::rl {
 
 namespace {
 
-SequenceLayout layout(int obs_dim = 12) {
-  SequenceLayout L;
-  L.n = 3;
-  L.obs_dim = obs_dim;
-  L.state_dim = 7;
-  L.hidden = 16;
-  L.burn_in = 2;
-  L.length = 4;
-  L.ray_offset = 8;
-  L.rays = 4;
-  return L;
-}
-
-struct Fixture {
-  SequenceLayout L;
-  std::vector<float> batch, w, td;
-  RunningNormalizer on, sn;
-  explicit Fixture(const SequenceLayout& l, int count = 8)
-      : L(l), batch(testing::well_formed_items(l, count, 9, 1.0, /*terminals=*/true)), w(static_cast<size_t>(count), 1.0f), td(static_cast<size_t>(count)),
-        on(static_cast<size_t>(l.obs_dim)), sn(static_cast<size_t>(l.state_dim)) {}
-};
-
-std::vector<float> actor_params(const Learner& l) {
-  ActorModel m(l.actor_shape());
-  l.export_actor(m);
-  return m.parameters();
-}
+SequenceLayout layout(int obs_dim = 12) { return testing::small_layout(obs_dim); }
+using Fixture = testing::LearnerBatch;
+using testing::actor_params;
 
 }  // namespace
 
