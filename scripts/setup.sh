@@ -11,6 +11,7 @@ PACKAGES=(
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libglpk-dev libnlopt-cxx-dev
+  redis-server libhiredis-dev
   python3-matplotlib python3-numpy
 )
 

@@ -9,6 +9,7 @@
 #include <filesystem>
 
 #include "cli/commands.hpp"
+#include "cli/train_options.hpp"
 #include "core/error.hpp"
 #include "eval/registry.hpp"
 #include "rl/learn/trainer.hpp"
@@ -25,26 +26,15 @@ extern "C" void on_sigint(int) {
   std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C stops at once
 }
 
-struct TrainOptions {
-  std::string config, algo, uav, scenario, preset = "paper", out, device;
-  bool resume = false, no_plots = false, quiet = false;
-  int obstacles = -1, envs = 0;
-  int64_t eval_every = -1;
-  double minutes = -1;
-  int64_t steps = 0;
-  uint64_t seed = 0;
-  bool seed_set = false;
-  std::vector<std::string> ablate;
-};
-
 }  // namespace
 
-void add_train_command(CLI::App& app) {
-  auto o = std::make_shared<TrainOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "train",
-      "train COADM (multi-agent SAC, QMIX critic, dual replay) or a learned baseline (--algo); logs, "
-      "checkpoints, actor.pt");
+std::string train_config_path(const TrainOptions& o) {
+  return o.config.empty() ? rl::default_train_config(o.algo.empty() ? "coadm" : o.algo,
+                                                     o.uav.empty() ? "multirotor" : o.uav)
+                          : o.config;
+}
+
+void add_train_options(CLI::App* cmd, const std::shared_ptr<TrainOptions>& o) {
   cmd->add_option("--config", o->config,
                   "training YAML (default: configs/train/coadm-<uav>.yaml for coadm, "
                   "configs/train/<algo>.yaml for a baseline)")
@@ -82,48 +72,61 @@ void add_train_command(CLI::App& app) {
       ->delimiter(',');
   cmd->add_flag("--no-plots", o->no_plots, "skip learning_curves.png");
   cmd->add_flag("--quiet", o->quiet, "no progress line");
+}
+
+rl::TrainRun make_train_run(const TrainOptions& o, const std::string& command, const std::string& default_out) {
+  const rl::Preset preset = rl::preset_from_string(o.preset);
+  const std::string config = train_config_path(o);
+  rl::TrainRun run;
+  run.cfg = rl::load_train_config(config, preset);
+  if (!o.algo.empty() && o.algo != run.cfg.algo) {
+    throw UserError(fmt::format("--algo {}: {} trains {} (its algo key); pass a config of {} or leave out --algo",
+                                o.algo, config, run.cfg.algo, o.algo));
+  }
+  if (!o.uav.empty()) run.cfg.airframe = o.uav;
+  if (!o.scenario.empty()) run.cfg.scenario = o.scenario;
+  if (!o.device.empty()) run.cfg.device = o.device;
+  if (o.minutes >= 0) run.cfg.max_minutes = o.minutes;
+  if (o.steps > 0) run.cfg.stepsize = o.steps;
+  if (o.envs > 0) run.cfg.num_envs = o.envs;
+  if (o.eval_every >= 0) run.cfg.eval_every = o.eval_every;
+  if (o.seed_set) run.cfg.seed = o.seed;
+  rl::apply_ablation(run.cfg, o.ablate);
+  run.world = sim::resolve_world_config(run.cfg.airframe, run.cfg.scenario, o.obstacles);
+  if (!o.scenario.empty()) run.cfg.agent_num = run.world.episode.n_uav;
+  run.out_dir = !o.out.empty()           ? o.out
+                : !default_out.empty() ? default_out
+                                       : "runs/" + std::filesystem::path(config).stem().string() +
+                                             (o.uav.empty() ? "" : "-" + o.uav) + "-" + o.preset;
+  run.resume = o.resume;
+  run.plots = !o.no_plots;
+  run.progress = !o.quiet;
+  run.description = fmt::format("{} --config {} --preset {}", command, config, o.preset);
+  if (!o.uav.empty()) run.description += " --uav " + o.uav;
+  if (!o.scenario.empty()) run.description += " --scenario " + o.scenario;
+  if (!o.ablate.empty()) run.description += fmt::format(" --ablate {}", fmt::join(o.ablate, ","));
+  if (run.cfg.expert != "none") {
+    // The expert planner comes from the evaluation registry (built-in
+    // parameters, configs/planners/*.yaml document them); one per world.
+    const eval::MethodRegistry& registry = eval::methods();
+    registry.find(run.cfg.expert);
+    eval::MethodArgs args;
+    args.airframe = run.world.airframe.type;
+    run.make_expert = [&registry, name = run.cfg.expert, args] { return registry.make(name, args); };
+  }
+  return run;
+}
+
+void add_train_command(CLI::App& app) {
+  auto o = std::make_shared<TrainOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "train",
+      "train COADM (multi-agent SAC, QMIX critic, dual replay) or a learned baseline (--algo); logs, "
+      "checkpoints, actor.pt");
+  add_train_options(cmd, o);
   cmd->callback([o] {
-    const rl::Preset preset = rl::preset_from_string(o->preset);
-    const std::string config = o->config.empty() ? rl::default_train_config(o->algo.empty() ? "coadm" : o->algo,
-                                                                            o->uav.empty() ? "multirotor" : o->uav)
-                                                 : o->config;
-    rl::TrainRun run;
-    run.cfg = rl::load_train_config(config, preset);
-    if (!o->algo.empty() && o->algo != run.cfg.algo) {
-      throw UserError(fmt::format("--algo {}: {} trains {} (its algo key); pass a config of {} or leave out --algo",
-                                  o->algo, config, run.cfg.algo, o->algo));
-    }
-    if (!o->uav.empty()) run.cfg.airframe = o->uav;
-    if (!o->scenario.empty()) run.cfg.scenario = o->scenario;
-    if (!o->device.empty()) run.cfg.device = o->device;
-    if (o->minutes >= 0) run.cfg.max_minutes = o->minutes;
-    if (o->steps > 0) run.cfg.stepsize = o->steps;
-    if (o->envs > 0) run.cfg.num_envs = o->envs;
-    if (o->eval_every >= 0) run.cfg.eval_every = o->eval_every;
-    if (o->seed_set) run.cfg.seed = o->seed;
-    rl::apply_ablation(run.cfg, o->ablate);
-    run.world = sim::resolve_world_config(run.cfg.airframe, run.cfg.scenario, o->obstacles);
-    if (!o->scenario.empty()) run.cfg.agent_num = run.world.episode.n_uav;
-    run.out_dir = o->out.empty()
-                      ? "runs/" + std::filesystem::path(config).stem().string() + (o->uav.empty() ? "" : "-" + o->uav) +
-                            "-" + o->preset
-                      : o->out;
-    run.resume = o->resume;
-    run.plots = !o->no_plots;
-    run.progress = !o->quiet;
-    run.description = fmt::format("coadm train --config {} --preset {}", config, o->preset);
-    if (!o->uav.empty()) run.description += " --uav " + o->uav;
-    if (!o->scenario.empty()) run.description += " --scenario " + o->scenario;
-    if (!o->ablate.empty()) run.description += fmt::format(" --ablate {}", fmt::join(o->ablate, ","));
-    if (run.cfg.expert != "none") {
-      // The expert planner comes from the evaluation registry (built-in
-      // parameters, configs/planners/*.yaml document them); one per world.
-      const eval::MethodRegistry& registry = eval::methods();
-      registry.find(run.cfg.expert);
-      eval::MethodArgs args;
-      args.airframe = run.world.airframe.type;
-      run.make_expert = [&registry, name = run.cfg.expert, args] { return registry.make(name, args); };
-    }
+    const std::string config = train_config_path(*o);
+    rl::TrainRun run = make_train_run(*o, "coadm train");
     fmt::print("train: {} from {} on the {}, {} -> {}\n", run.cfg.algo, config,
                sim::to_string(run.world.airframe.type), run.world.source, run.out_dir);
     std::fflush(stdout);

@@ -121,6 +121,14 @@ bool Collector::refresh_policy(bool wait) {
   std::optional<PolicySnapshot> snap =
       wait ? source_.wait_first() : source_.latest(model_ ? model_->version : 0);
   if (!snap) return !wait;
+  if (cfg_.follow_learner_clock && snap->env_steps >= 0) {
+    // The schedules count the whole run's world decisions, as the learner saw them.
+    clock_offset_ = std::max(clock_offset_, snap->env_steps / env_.num_envs() - (cfg_.step0 + env_steps_));
+  }
+  if (snap->final) {
+    finished_ = true;
+    return false;
+  }
   ActorModel m = ActorModel::from_bundle(Bundle::parse(snap->actor_bytes, "policy snapshot"),
                                          "policy snapshot");
   if (m.shape().obs_dim != layout_.obs_dim || m.shape().n_agents < layout_.n ||
@@ -227,10 +235,11 @@ bool Collector::flush() {
 }
 
 bool Collector::step() {
-  if (!model_ && !refresh_policy(true)) return false;
+  if (finished_ || (!model_ && !refresh_policy(true))) return false;
   if (++since_poll_ >= cfg_.poll_every) {
     since_poll_ = 0;
     refresh_policy(false);
+    if (finished_) return false;
   }
   const int M = env_.num_envs(), n = layout_.n;
   const size_t od = static_cast<size_t>(layout_.obs_dim), sd = static_cast<size_t>(layout_.state_dim),
@@ -243,7 +252,7 @@ bool Collector::step() {
   const std::span<const float> obs = wide ? std::span<const float>(obs_aug_) : env_.obs();
   // Keep the GRU state before acting (stored with the item), then act.
   hidden_before_.assign(hidden_.begin(), hidden_.end());
-  const int64_t k = cfg_.step0 + env_steps_;
+  const int64_t k = schedule_step();
   const bool demo = layout_.expert && k < cfg_.demo_steps;
   const bool random = !demo && k < cfg_.random_steps;
   const bool q_head = model_->shape().q_actions > 0;
@@ -398,6 +407,50 @@ void Collector::run(const std::atomic<bool>& stop) {
   while (!stop.load(std::memory_order_relaxed)) {
     if (!step()) return;
   }
+}
+
+}  // namespace coadm::rl
+
+namespace coadm::rl {
+
+CollectorConfig collection_config(const TrainConfig& cfg) {
+  CollectorConfig cc;
+  cc.num_envs = 1;
+  cc.threads = cfg.threads;
+  cc.random_steps = cfg.random_steps;
+  cc.demo_steps = cfg.demo_steps;
+  cc.expert_share = cfg.expert_share;
+  cc.expert_share_decay_steps = cfg.expert_share_decay_steps;
+  cc.noise = cfg.network_noise;
+  cc.sample = cfg.policy_sampling;
+  cc.noise_decay_steps = cfg.noise_decay_steps;
+  cc.epsilon_start = cfg.epsilon_start;
+  cc.epsilon_final = cfg.epsilon_final;
+  cc.epsilon_decay_steps = cfg.epsilon_decay_steps;
+  cc.hidden = cfg.rnn_hidden_dim;
+  cc.burn_in = cfg.burn_in;
+  cc.length = cfg.sequence_length;
+  if (cfg.predictor) {
+    cc.predictor.on = true;
+    cc.predictor.window = cfg.predictor_window;
+    cc.predictor.horizon = cfg.predictor_horizon;
+    cc.predictor.embedding_dim = cfg.predictor_embedding ? cfg.predictor_lstm_hidden : 0;
+    cc.predictor.reward_blend = predict::reward_blend_weight(
+        predict::reward_mode_from_string(cfg.predictor_reward), cfg.predictor_reward_blend);
+  }
+  return cc;
+}
+
+CollectorConfig for_worlds(CollectorConfig c, int num_envs, int64_t env_steps) {
+  const int64_t M = std::max(1, num_envs);
+  c.num_envs = static_cast<int>(M);
+  c.step0 = env_steps / M;
+  c.random_steps /= M;
+  c.demo_steps /= M;
+  c.expert_share_decay_steps /= M;
+  c.noise_decay_steps /= M;
+  c.epsilon_decay_steps /= M;
+  return c;
 }
 
 }  // namespace coadm::rl

@@ -17,6 +17,7 @@
 #include "rl/actor_model.hpp"
 #include "rl/predict/predicted_reward.hpp"
 #include "rl/sequence.hpp"
+#include "rl/train_config.hpp"
 #include "dist/transport.hpp"
 #include "sim/vec_env.hpp"
 
@@ -82,7 +83,19 @@ struct CollectorConfig {
   int hidden = 128;
   int burn_in = 4, length = 8;
   CollectorPredictor predictor;
+  // An edge of a distributed run: the schedules' step k is at least the
+  // learner's count of world decisions (PolicySnapshot::env_steps, the whole
+  // run's, all edges) / num_envs, so they advance with the run, not with this
+  // edge alone.
+  bool follow_learner_clock = false;
 };
+
+// The collection settings of a training configuration (the schedules in
+// world decisions, one world; expert, predictor, sequence sizes). Every
+// collector of a run starts from it: for_worlds gives M worlds' VecEnv steps,
+// with `env_steps` world decisions already taken.
+CollectorConfig collection_config(const TrainConfig& cfg);
+CollectorConfig for_worlds(CollectorConfig c, int num_envs, int64_t env_steps);
 
 // Epsilon of the epsilon-greedy behaviour at VecEnv step k (Q-head actors, see above).
 double epsilon_at(const CollectorConfig& c, int64_t k);
@@ -99,6 +112,11 @@ class Collector {
   // Returns false when the transport is closed.
   bool step();
   uint64_t policy_version() const { return model_ ? model_->version : 0; }
+  // The learner published its final snapshot: step() returns false from now on.
+  bool finished() const { return finished_; }
+  // The schedules' VecEnv step (see CollectorConfig::follow_learner_clock).
+  int64_t schedule_step() const { return cfg_.step0 + env_steps_ + clock_offset_; }
+  int64_t steps() const { return env_steps_; }  // VecEnv steps taken by this collector
   const SequenceLayout& layout() const { return layout_; }
   sim::VecEnv& env() { return env_; }
   // Exploration noise std at VecEnv step k (see above).
@@ -147,6 +165,8 @@ class Collector {
   std::vector<double> goal_dist_;      // each UAV's distance to its final goal slot before the step
   bool predicted_ = false;             // batch_ holds the current frames' output
   ExperienceChunk chunk_;
+  int64_t clock_offset_ = 0;  // follow_learner_clock: VecEnv steps other collectors took
+  bool finished_ = false;
   int64_t env_steps_ = 0,  // VecEnv steps (x num_envs world decisions)
           steps_in_chunk_ = 0, since_poll_ = 0;
 };

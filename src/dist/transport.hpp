@@ -1,13 +1,16 @@
 // The two interfaces between collection (edge) and learning (cloud), DESIGN.md
 // section 6, and their in-process transport (threads and a bounded queue).
-// The gRPC transport of the edge/cloud issue implements the same four
-// interfaces; neither the collector nor the learner knows which one it has.
+// The Redis transport (dist/redis_transport.hpp) implements the same four
+// interfaces for separate edge and cloud processes; neither the collector nor
+// the learner knows which one it has.
 //
 //   edge  --ExperienceSink::push-->   [transport]  --ExperienceSource::pop-->  cloud
 //   edge  <--PolicySource::latest--   [transport]  <--PolicyPublisher::publish-- cloud
 //
-// Backpressure: push blocks while the queue is full, so collection never runs
-// further ahead of learning than the queue's capacity.
+// Backpressure (in-process): push blocks while the queue is full, so
+// collection never runs further ahead of learning than the queue's capacity.
+// An edge behind Redis never blocks: its push drops the oldest buffered
+// message when the broker is away for long (dropped_messages counts them).
 #pragma once
 
 #include <chrono>
@@ -48,12 +51,16 @@ struct ExperienceChunk {
   // With the prediction network: its training data (rl/predict/online.hpp),
   // every UAV's graph frames since the previous chunk (see GraphSegment).
   std::vector<GraphSegment> graph_segments;
+  int64_t dropped_messages = 0;  // the edge's buffer overflows so far (Redis edges)
 };
 
 // A published actor: an actor file's bytes (rl/actor_model.hpp) and its version.
 struct PolicySnapshot {
   uint64_t version = 0;
   std::string actor_bytes;
+  int64_t env_steps = -1;  // world decisions the learner had received (-1: unknown);
+                           // an edge's behaviour schedules follow it
+  bool final = false;      // the run is over: collectors stop
 };
 
 class ExperienceSink {
@@ -68,6 +75,10 @@ class ExperienceSource {
   virtual ~ExperienceSource() = default;
   // Waits up to timeout for a chunk; nullopt on timeout or when closed and empty.
   virtual std::optional<ExperienceChunk> pop(std::chrono::milliseconds timeout) = 0;
+  // Everything popped so far is in a checkpoint written to disk (the
+  // learner calls it after each checkpoint): a durable transport acknowledges
+  // it, so a restarted learner is handed only what came after.
+  virtual void commit() {}
 };
 
 class PolicySource {

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 #include <fstream>
 #include <malloc.h>
+#include <map>
 #include <cstdlib>
 #include <mutex>
 #include <sstream>
@@ -49,6 +50,8 @@ const char* kLogHeader =
     "return_mean,crash_rate,critic_loss,actor_loss,alpha_loss,alpha,entropy,q_mean,td_mean,"
     "replay_safe,replay_danger,policy_lag,bc_loss,bc_weight,local_loss,credit_spread,blowups,"
     "dropped_items,predictor_loss,predictor_cv_loss,predictor_windows";
+const char* kEdgesHeader =
+    "wall_s,env_steps,edge,edge_env_steps,steps_per_s,messages,policy_lag,staleness_s,dropped_messages";
 // eval.csv: the evaluation's counters, then one column per aggregated metric
 // (metrics::metric_fields(): the harness's names).
 const std::string& eval_header() {
@@ -62,20 +65,6 @@ const std::string& eval_header() {
   return h;
 }
 
-SequenceLayout make_layout(const TrainConfig& c, const sim::WorldConfig& world) {
-  sim::World w(world, 1);
-  SequenceLayout L;
-  L.n = w.n_uav();
-  L.obs_dim = w.layout().size + (c.predictor && c.predictor_embedding ? c.predictor_lstm_hidden : 0);
-  L.state_dim = w.layout().global_size;
-  L.hidden = c.rnn_hidden_dim;
-  L.burn_in = c.burn_in;
-  L.length = c.sequence_length;
-  L.ray_offset = w.layout().ray_offset;
-  L.rays = w.layout().rays;
-  L.expert = c.expert != "none";
-  return L;
-}
 
 // Keeps the header and the rows whose env_steps (column 1) is at most limit.
 void cut_log(const fs::path& path, const char* header, int64_t limit) {
@@ -99,6 +88,21 @@ void cut_log(const fs::path& path, const char* header, int64_t limit) {
 std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "nan"; }
 
 }  // namespace
+
+SequenceLayout sequence_layout(const TrainConfig& c, const sim::WorldConfig& world) {
+  sim::World w(world, 1);
+  SequenceLayout L;
+  L.n = w.n_uav();
+  L.obs_dim = w.layout().size + (c.predictor && c.predictor_embedding ? c.predictor_lstm_hidden : 0);
+  L.state_dim = w.layout().global_size;
+  L.hidden = c.rnn_hidden_dim;
+  L.burn_in = c.burn_in;
+  L.length = c.sequence_length;
+  L.ray_offset = w.layout().ray_offset;
+  L.rays = w.layout().rays;
+  L.expert = c.expert != "none";
+  return L;
+}
 
 EvalResult evaluate_actor(const ActorModel& model, const sim::WorldConfig& world, int episodes,
                           uint64_t seed0) {
@@ -154,7 +158,7 @@ class Job {
  public:
   Job(const TrainRun& run, const std::atomic<bool>* interrupt)
       : run_(run), cfg_(run.cfg), interrupt_(interrupt), dir_(run.out_dir),
-        layout_(make_layout(run.cfg, run.world)),
+        layout_(sequence_layout(run.cfg, run.world)),
         replay_(replay_config(), layout_.size(), layout_.key_dim(), run.cfg.seed + 17),
         learner_(make_learner(learner_config(), layout_)),
         obs_norm_(static_cast<size_t>(layout_.obs_dim)),
@@ -231,8 +235,26 @@ class Job {
     }
     return m;
   }
-  void publish() {
-    transport_.publish(PolicySnapshot{learner_->updates(), current_actor().to_bundle().serialize()});
+  void publish(bool final = false) {
+    PolicySnapshot snap;
+    snap.version = learner_->updates();
+    snap.actor_bytes = current_actor().to_bundle().serialize();
+    snap.env_steps = c_.env_steps;
+    snap.final = final;
+    publisher_.publish(std::move(snap));
+  }
+  void write_edges_rows(double wall_s);
+  // "edges K (lag L)": edges heard from in the last 10 s, the largest policy lag among them.
+  std::string edges_summary() const {
+    const auto now = Clock::now();
+    int live = 0;
+    uint64_t lag = 0;
+    for (const auto& [name, e] : edges_) {
+      if (now - e.last_seen > std::chrono::seconds(10)) continue;
+      ++live;
+      lag = std::max(lag, learner_->updates() - std::min(learner_->updates(), e.policy_version));
+    }
+    return fmt::format("  edges {} (lag {})", live, lag);
   }
   void ingest(ExperienceChunk&& chunk);
   void learn_once();
@@ -282,6 +304,16 @@ class Job {
   std::unique_ptr<Learner> learner_;
   RunningNormalizer obs_norm_, state_norm_;
   InProcessTransport transport_{8};
+  ExperienceSource& source_ = run_.source ? *run_.source : transport_;
+  PolicyPublisher& publisher_ = run_.publisher ? *run_.publisher : transport_;
+  bool remote_ = run_.source != nullptr;
+  // Every collecting edge seen: counters since the start of this session.
+  struct EdgeStats {
+    int64_t env_steps = 0, messages = 0, dropped = 0, logged_steps = 0;
+    uint64_t policy_version = 0;
+    Clock::time_point last_seen, logged_at;
+  };
+  std::map<std::string, EdgeStats> edges_;
   int sequences_;
   Counters c_;
   Clock::time_point start_ = Clock::now();
@@ -305,6 +337,15 @@ class Job {
 };
 
 void Job::ingest(ExperienceChunk&& chunk) {
+  {
+    EdgeStats& e = edges_[chunk.edge];
+    if (e.messages == 0) e.logged_at = Clock::now();
+    e.env_steps += chunk.env_steps;
+    ++e.messages;
+    e.dropped = chunk.dropped_messages;
+    e.policy_version = chunk.policy_version;
+    e.last_seen = Clock::now();
+  }
   c_.env_steps += chunk.env_steps;
   c_.uav_decisions += chunk.uav_decisions;
   collected_version_ = chunk.policy_version;
@@ -406,6 +447,20 @@ void Job::write_log_row(double wall_s, double steps_rate, double upd_rate) {
   loss_n_ = 0;
 }
 
+void Job::write_edges_rows(double wall_s) {
+  std::ofstream f(dir_ / "edges.csv", std::ios::app);
+  const auto now = Clock::now();
+  for (auto& [name, e] : edges_) {
+    const double dt = std::chrono::duration<double>(now - e.logged_at).count();
+    f << fmt::format("{:.2f},{},{},{},{},{},{},{:.2f},{}\n", wall_s, c_.env_steps, name, e.env_steps,
+                     num(static_cast<double>(e.env_steps - e.logged_steps) / std::max(1e-9, dt)), e.messages,
+                     learner_->updates() - std::min(learner_->updates(), e.policy_version),
+                     std::chrono::duration<double>(now - e.last_seen).count(), e.dropped);
+    e.logged_steps = e.env_steps;
+    e.logged_at = now;
+  }
+}
+
 void Job::run_eval(double wall_s) {
   ActorModel actor = current_actor();
   EvalResult r = evaluate_actor(actor, run_.world, cfg_.eval_episodes, kValidationSeed0);
@@ -460,6 +515,8 @@ void Job::write_checkpoint() {
   }
   if (cfg_.save_replay) b.sections["replay"] = replay_.save();
   b.write(dir_ / "checkpoint.bin");
+  // Everything ingested is in the checkpoint now: a durable transport may forget it.
+  source_.commit();
 }
 
 void Job::load_checkpoint() {
@@ -534,6 +591,7 @@ TrainSummary Job::run() {
     load_checkpoint();
     cut_log(dir_ / "train_log.csv", kLogHeader, c_.env_steps);
     cut_log(dir_ / "eval.csv", eval_header().c_str(), c_.env_steps);
+    cut_log(dir_ / "edges.csv", kEdgesHeader, c_.env_steps);
   } else {
     if (fs::exists(ckpt)) {
       throw UserError(dir_.string() + " already holds a training run; pass --resume to continue it "
@@ -541,6 +599,7 @@ TrainSummary Job::run() {
     }
     write_text_atomic(dir_ / "train_log.csv", std::string(kLogHeader) + "\n");
     write_text_atomic(dir_ / "eval.csv", eval_header() + "\n");
+    write_text_atomic(dir_ / "edges.csv", std::string(kEdgesHeader) + "\n");
     c_.next_eval = cfg_.eval_every;
   }
   nlohmann::json run_json = {{"description", run_.description}, {"algo", cfg_.algo}, {"config", cfg_.source},
@@ -587,41 +646,16 @@ TrainSummary Job::run() {
   write_text_atomic(dir_ / "run.json", run_json.dump(2) + "\n");
 
   publish();
-  CollectorConfig cc;
-  cc.num_envs = cfg_.num_envs;
+  CollectorConfig cc = for_worlds(collection_config(cfg_), cfg_.num_envs, c_.env_steps);
   cc.threads = cfg_.threads;
   // A resumed run continues on fresh scenario seeds.
   cc.seed = cfg_.seed * 1000003ull + static_cast<uint64_t>(c_.env_steps);
-  // The schedules count world decisions, the collector VecEnv steps.
-  const int64_t M = std::max(1, cfg_.num_envs);
-  cc.step0 = c_.env_steps / M;
-  cc.random_steps = cfg_.random_steps / M;
-  cc.demo_steps = cfg_.demo_steps / M;
-  cc.expert_share = cfg_.expert_share;
-  cc.expert_share_decay_steps = cfg_.expert_share_decay_steps / M;
-  cc.noise = cfg_.network_noise;
-  cc.sample = cfg_.policy_sampling;
-  cc.noise_decay_steps = cfg_.noise_decay_steps / M;
-  cc.epsilon_start = cfg_.epsilon_start;
-  cc.epsilon_final = cfg_.epsilon_final;
-  cc.epsilon_decay_steps = cfg_.epsilon_decay_steps / M;
   if (layout_.expert) {
     if (!run_.make_expert) {
       throw UserError(cfg_.source + ": expert '" + cfg_.expert + "' is configured but this trainer "
                       "was given no planner to build it from");
     }
     cc.make_expert = run_.make_expert;
-  }
-  cc.hidden = cfg_.rnn_hidden_dim;
-  cc.burn_in = cfg_.burn_in;
-  cc.length = cfg_.sequence_length;
-  if (cfg_.predictor) {
-    cc.predictor.on = true;
-    cc.predictor.window = cfg_.predictor_window;
-    cc.predictor.horizon = cfg_.predictor_horizon;
-    cc.predictor.embedding_dim = cfg_.predictor_embedding ? cfg_.predictor_lstm_hidden : 0;
-    cc.predictor.reward_blend = predict::reward_blend_weight(
-        predict::reward_mode_from_string(cfg_.predictor_reward), cfg_.predictor_reward_blend);
   }
   // The collector thread's failure, handed to this thread under a lock.
   struct Failure {
@@ -640,15 +674,23 @@ TrainSummary Job::run() {
     }
   } collector_failure;
   std::atomic<bool> stop{false};
-  std::thread collector([&] {
-    try {
-      Collector col(run_.world, cc, transport_, transport_);
-      col.run(stop);
-    } catch (...) {
-      collector_failure.put(std::current_exception());
-      transport_.close();
-    }
-  });
+  std::thread collector;
+  if (!remote_) {
+    collector = std::thread([&] {
+      try {
+        Collector col(run_.world, cc, transport_, transport_);
+        col.run(stop);
+      } catch (...) {
+        collector_failure.put(std::current_exception());
+        transport_.close();
+      }
+    });
+  }
+  auto stop_collector = [&] {
+    stop = true;
+    transport_.close();
+    if (collector.joinable()) collector.join();
+  };
 
   const int64_t start_steps = c_.env_steps;
   const uint64_t start_updates = learner_->updates();
@@ -674,7 +716,7 @@ TrainSummary Job::run() {
       // Backpressure: while updates are due nothing is taken, so the queue
       // fills and the collector waits; the replay ratio holds either way.
       if (!due) {
-        if (auto chunk = transport_.pop(std::chrono::milliseconds(20))) ingest(std::move(*chunk));
+        if (auto chunk = source_.pop(std::chrono::milliseconds(20))) ingest(std::move(*chunk));
       }
       collector_failure.rethrow();
       if (due) learn_once();
@@ -690,6 +732,7 @@ TrainSummary Job::run() {
         const double sr = static_cast<double>(c_.env_steps - log_steps) / std::max(1e-9, since_log);
         const double ur = static_cast<double>(learner_->updates() - log_updates) / std::max(1e-9, since_log);
         write_log_row(w, sr, ur);
+        write_edges_rows(w);
         last_log = now;
         log_steps = c_.env_steps;
         log_updates = learner_->updates();
@@ -709,7 +752,7 @@ TrainSummary Job::run() {
         progress.update(by_time ? static_cast<uint64_t>(w - wall0)
                                 : static_cast<uint64_t>(std::max<int64_t>(0, c_.env_steps - start_steps)),
                         fmt::format("{}upd {} ({:.1f}/s)  ep {}  succ {}  ret {}  "
-                                    "Lq {:.3g}{}{}{}{}",
+                                    "Lq {:.3g}{}{}{}{}{}",
                                     by_time ? fmt::format("steps {} ({:.0f}/s)  ", c_.env_steps,
                                                           static_cast<double>(c_.env_steps - start_steps) /
                                                               std::max(1e-3, session_s))
@@ -734,19 +777,16 @@ TrainSummary Job::run() {
                                         : "",
                                     blowups_ + dropped_items_ > 0
                                         ? fmt::format("  blow-ups {}  dropped {}", blowups_, dropped_items_)
-                                        : ""));
+                                        : "",
+                                    remote_ ? edges_summary() : ""));
       }
       if (!stop_reason.empty()) break;
     }
   } catch (...) {
-    stop = true;
-    transport_.close();
-    collector.join();
+    stop_collector();
     throw;
   }
-  stop = true;
-  transport_.close();
-  collector.join();
+  stop_collector();
   collector_failure.rethrow();
 
   const double w = wall();
@@ -754,6 +794,7 @@ TrainSummary Job::run() {
   write_checkpoint();
   const ActorModel actor = current_actor();
   actor.save(dir_ / "actor.pt");
+  if (remote_) publish(/*final=*/true);  // the edges stop
   progress.finish(fmt::format("{}: {} steps, {} episodes, {} updates ({} skipped), {} numerical "
                               "blow-ups, {} non-finite items dropped", stop_reason, c_.env_steps,
                               c_.episodes, learner_->updates(), learner_->skipped(), blowups_, dropped_items_));

@@ -14,6 +14,11 @@
 //   checkpoint.bin    networks, optimizers, temperatures, normalizers,
 //                     counters and, with save_replay, the experience pool
 //                     (atomic write, every checkpoint_every_s and at the end)
+//   edges.csv         one row per collecting edge every log_every_s: its
+//                     world decisions and rate, messages, policy lag
+//                     (updates since the actor it flew), staleness (seconds
+//                     since its last message) and buffer drops ("local" is the
+//                     in-process collector)
 //   actor.pt          the exported actor (rl/actor_model.hpp), loadable by
 //                     `coadm eval --method coadm --policy` and the onboard module
 //   learning_curves.png
@@ -31,10 +36,14 @@
 
 #include "metrics/metrics.hpp"
 #include "rl/actor_model.hpp"
+#include "rl/sequence.hpp"
 #include "rl/train_config.hpp"
 #include "sim/config.hpp"
 
 namespace coadm::rl {
+
+class ExperienceSource;
+class PolicyPublisher;
 
 struct TrainRun {
   TrainConfig cfg;
@@ -48,6 +57,13 @@ struct TrainRun {
   // required when cfg.expert is not "none" (the CLI takes it from the
   // evaluation registry, so rl does not depend on the planners).
   std::function<std::unique_ptr<sim::Policy>()> make_expert;
+  // The cloud role of a distributed run (coadm cloud): experience comes from
+  // `source`, actors go to `publisher` (the Redis transport, dist/), and no
+  // collector runs in this process; the source's commit() follows every
+  // checkpoint, and the last actor is published as final. Both null: the
+  // in-process collector and transport.
+  ExperienceSource* source = nullptr;
+  PolicyPublisher* publisher = nullptr;
 };
 
 struct EvalResult {
@@ -72,6 +88,9 @@ struct TrainSummary {
 };
 
 TrainSummary train(const TrainRun& run, const std::atomic<bool>* interrupt = nullptr);
+
+// The replay items of a run (the learner's and every collector's layout).
+SequenceLayout sequence_layout(const TrainConfig& cfg, const sim::WorldConfig& world);
 
 // Deterministic evaluation of an actor on scenario seeds seed0 .. seed0 + episodes - 1.
 EvalResult evaluate_actor(const ActorModel& model, const sim::WorldConfig& world, int episodes,

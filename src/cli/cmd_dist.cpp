@@ -1,0 +1,323 @@
+// coadm cloud and coadm edge: the two roles of a distributed training run
+// through a Redis broker (DESIGN.md section 6; src/dist/redis_transport.hpp).
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "cli/commands.hpp"
+#include "cli/train_options.hpp"
+#include "core/error.hpp"
+#include "core/files.hpp"
+#include "core/progress.hpp"
+#include "dist/collector.hpp"
+#include "dist/redis_transport.hpp"
+#include "eval/registry.hpp"
+#include "rl/predict/record.hpp"
+
+namespace coadm::cli {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void on_stop_signal(int sig) {
+  g_stop.store(true);
+  std::signal(sig, SIG_DFL);  // a second signal stops at once
+}
+
+void catch_stop_signals() {
+  g_stop = false;
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+}
+
+struct BrokerOptions {
+  std::string url, password_file, run;
+  void add_to(CLI::App* cmd) {
+    cmd->add_option("--broker", url, "Redis broker, redis://[USER@]HOST:PORT")->required();
+    cmd->add_option("--password-file", password_file,
+                    "file whose first line is USER's password (mode 0600; also $COADM_BROKER_PASSWORD_FILE)");
+    cmd->add_option("--run", run, "run name (the broker's keys coadm:RUN:*)")->required();
+  }
+  dist::BrokerAddress resolve() const {
+    dist::BrokerAddress a = dist::BrokerAddress::parse(url);
+    std::string file = password_file;
+    if (file.empty()) {
+      if (const char* env = std::getenv("COADM_BROKER_PASSWORD_FILE")) file = env;
+    }
+    if (!file.empty()) a.password = dist::read_password_file(file);
+    dist::check_broker_security(a);
+    dist::RunKeys::of(run);  // validates the name
+    return a;
+  }
+};
+
+bool is_yaml_path(const std::string& s) {
+  return s.ends_with(".yaml") || s.ends_with(".yml") || s.find('/') != std::string::npos;
+}
+
+std::string hostname() {
+  char buf[256] = {0};
+  if (::gethostname(buf, sizeof(buf) - 1) != 0) return "edge";
+  return buf;
+}
+
+}  // namespace
+
+void add_cloud_command(CLI::App& app) {
+  auto o = std::make_shared<TrainOptions>();
+  auto b = std::make_shared<BrokerOptions>();
+  auto maxlen = std::make_shared<size_t>(256);
+  auto backlog = std::make_shared<size_t>(16);
+  CLI::App* cmd = app.add_subcommand(
+      "cloud",
+      "the learner of a distributed run: reads the edges' experience from a Redis broker, trains, "
+      "publishes actors (the options of train, plus the broker)");
+  b->add_to(cmd);
+  cmd->add_option("--stream-maxlen", *maxlen, "experience messages the broker keeps (XADD MAXLEN ~)")
+      ->check(CLI::Range(size_t{1}, size_t{1} << 24))
+      ->capture_default_str();
+  cmd->add_option("--backlog-limit", *backlog, "an edge pauses while this many of its experience messages wait unread")
+      ->check(CLI::Range(size_t{1}, size_t{1} << 24))
+      ->capture_default_str();
+  add_train_options(cmd, o);
+  cmd->callback([o, b, maxlen, backlog] {
+    const dist::BrokerAddress address = b->resolve();
+    rl::TrainRun run = make_train_run(*o, fmt::format("coadm cloud --run {}", b->run), "runs/" + b->run);
+    const rl::SequenceLayout layout = rl::sequence_layout(run.cfg, run.world);
+    dist::RunSpec spec;
+    spec.run = b->run;
+    spec.algo = run.cfg.algo;
+    spec.uav = run.cfg.airframe;
+    if (is_yaml_path(spec.uav)) {
+      spec.uav = read_file(spec.uav);
+      spec.uav_is_yaml = true;
+    }
+    spec.scenario = run.cfg.scenario;
+    if (is_yaml_path(spec.scenario)) {
+      spec.scenario = read_file(spec.scenario);
+      spec.scenario_is_yaml = true;
+    }
+    spec.obstacles = o->obstacles;
+    spec.seed = run.cfg.seed;
+    spec.collection = rl::collection_config(run.cfg);
+    spec.expert = run.cfg.expert;
+    spec.item_size = layout.size();
+    spec.key_dim = layout.key_dim();
+    spec.n_uav = layout.n;
+    spec.obs_dim = layout.obs_dim;
+    spec.stream_maxlen = *maxlen;
+    spec.backlog_limit = *backlog;
+    dist::CloudLink::Options lo;
+    lo.broker = address;
+    lo.run = b->run;
+    lo.shape.run = b->run;
+    lo.shape.item_size = layout.size();
+    lo.shape.key_dim = layout.key_dim();
+    lo.shape.graph_nodes =
+        run.cfg.predictor ? rl::predict::graph_shape(run.world, run.cfg.predictor_window).nodes() : 0;
+    lo.resume = o->resume;
+    dist::CloudLink link(lo);
+    run.source = &link;
+    run.publisher = &link;
+    catch_stop_signals();
+    fmt::print("cloud: {} from {} on the {}, run {} at {} -> {}\n", run.cfg.algo, train_config_path(*o),
+               sim::to_string(run.world.airframe.type), b->run, address.url(), run.out_dir);
+    std::fflush(stdout);
+    link.start(spec, &g_stop);
+    const rl::TrainSummary s = rl::train(run, &g_stop);
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    const dist::CloudLink::Counters& c = link.counters();
+    nlohmann::json refused;
+    for (int r = 0; r < dist::kNumRefusals; ++r) {
+      refused[dist::to_string(static_cast<dist::Refusal>(r))] = c.refused[static_cast<size_t>(r)];
+    }
+    const nlohmann::json broker = {{"broker", address.url()}, {"run", b->run},
+                                   {"accepted", c.accepted}, {"redelivered", c.redelivered},
+                                   {"missing", c.missing}, {"acknowledged", c.acked},
+                                   {"reconnects", c.reconnects}, {"refused", refused}};
+    write_text_atomic(fs::path(run.out_dir) / "broker.json", broker.dump(2) + "\n");
+    fmt::print("trained {} world decisions, {} episodes, {} updates in {:.0f} s; experience messages: {} "
+               "accepted ({} pending from an earlier session), {} refused, {} reconnects\n",
+               s.env_steps, s.episodes, s.updates, s.wall_s, c.accepted, c.redelivered, c.refused_total(),
+               c.reconnects);
+    fmt::print("actor: {}\ncheckpoint: {}\nlogs: {}/train_log.csv, {}/edges.csv, {}/broker.json\n", s.actor_path,
+               s.checkpoint_path, run.out_dir, run.out_dir, run.out_dir);
+  });
+}
+
+void add_edge_command(CLI::App& app) {
+  struct EdgeOptions {
+    BrokerOptions broker;
+    std::string id;
+    int worlds = 8, threads = 2;
+    size_t buffer = 32;
+    double minutes = 0;
+    bool quiet = false;
+    uint64_t seed = 0;
+  };
+  auto o = std::make_shared<EdgeOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "edge",
+      "a collector of a distributed run: flies M worlds with the newest actor from the broker and "
+      "streams their experience to the cloud");
+  o->broker.add_to(cmd);
+  cmd->add_option("--worlds", o->worlds, "vectorized worlds on this edge")->check(CLI::Range(1, 4096))->capture_default_str();
+  cmd->add_option("--threads", o->threads, "world-stepping threads")->check(CLI::Range(1, 256))->capture_default_str();
+  cmd->add_option("--id", o->id, "edge id (default HOST-PID)");
+  cmd->add_option("--buffer", o->buffer, "experience messages held while the broker is away (then the oldest is dropped)")
+      ->check(CLI::Range(size_t{1}, size_t{1} << 20))
+      ->capture_default_str();
+  cmd->add_option("--minutes", o->minutes, "stop after this many minutes (0: when the run ends or on Ctrl-C)")
+      ->check(CLI::Range(0.0, 1e6));
+  cmd->add_option("--seed", o->seed, "scenario seed base (default: from the run's seed and the edge id)");
+  cmd->add_flag("--quiet", o->quiet, "no progress line");
+  cmd->callback([o] {
+    const dist::BrokerAddress address = o->broker.resolve();
+    const std::string run_name = o->broker.run;
+    const std::string id = o->id.empty() ? fmt::format("{}-{}", hostname(), ::getpid()) : o->id;
+    if (id.size() > 128 || id.find_first_of(" \t\n") != std::string::npos) {
+      throw UserError(fmt::format("--id '{}': an edge id is at most 128 characters without spaces", id));
+    }
+    catch_stop_signals();
+    const dist::RunKeys keys = dist::RunKeys::of(run_name);
+
+    // The run's spec, once the cloud has published it.
+    dist::RunSpec spec;
+    {
+      dist::Redis redis(address);
+      dist::Backoff backoff;
+      bool said = false;
+      while (true) {
+        if (g_stop.load()) return;
+        try {
+          dist::Reply r = redis.checked({"GET", keys.spec});
+          if (!r.is_nil()) {
+            spec = dist::decode_spec(r.str(), run_name);
+            break;
+          }
+          if (!said) fmt::print(stderr, "edge {}: waiting for the cloud to publish run {}\n", id, run_name);
+          said = true;
+          std::this_thread::sleep_for(std::chrono::milliseconds(500));
+        } catch (const dist::BrokerError& e) {
+          if (!said) fmt::print(stderr, "edge {}: broker not reachable ({}); retrying\n", id, e.what());
+          said = true;
+          backoff.failed();
+          std::this_thread::sleep_for(std::chrono::milliseconds(backoff.delay_ms()));
+        }
+      }
+    }
+    // The world: names as they are, YAML texts through private files.
+    const fs::path tmp = fs::temp_directory_path() / fmt::format("coadm-edge-{}", ::getpid());
+    ensure_directory(tmp);
+    auto materialize = [&](const std::string& text, bool yaml, const char* name) {
+      if (!yaml) return text;
+      const fs::path p = tmp / name;
+      write_text_atomic(p, text);
+      return p.string();
+    };
+    sim::WorldConfig world;
+    try {
+      world = sim::resolve_world_config(materialize(spec.uav, spec.uav_is_yaml, "airframe.yaml"),
+                                        materialize(spec.scenario, spec.scenario_is_yaml, "scenario.yaml"),
+                                        spec.obstacles);
+    } catch (...) {
+      fs::remove_all(tmp);
+      throw;
+    }
+    fs::remove_all(tmp);
+
+    rl::CollectorConfig cc = rl::for_worlds(spec.collection, o->worlds, 0);
+    cc.threads = o->threads;
+    cc.follow_learner_clock = true;
+    cc.seed = o->seed != 0 ? o->seed
+                           : spec.seed * 1000003ull + std::hash<std::string>{}(id) +
+                                 static_cast<uint64_t>(std::chrono::system_clock::now().time_since_epoch().count());
+    if (spec.expert != "none") {
+      const eval::MethodRegistry& registry = eval::methods();
+      registry.find(spec.expert);
+      eval::MethodArgs args;
+      args.airframe = world.airframe.type;
+      cc.make_expert = [&registry, name = spec.expert, args] { return registry.make(name, args); };
+    }
+    dist::EdgeLink::Options lo;
+    lo.broker = address;
+    lo.run = run_name;
+    lo.edge = id;
+    lo.buffer_messages = o->buffer;
+    lo.stream_maxlen = spec.stream_maxlen;
+    lo.backlog_limit = spec.backlog_limit;
+    lo.worlds = o->worlds;
+    lo.interrupt = &g_stop;
+    dist::EdgeLink link(lo);
+    rl::Collector collector(world, cc, link, link);
+    if (collector.layout().size() != spec.item_size || collector.layout().key_dim() != spec.key_dim) {
+      throw UserError(fmt::format("edge {}: this edge's items ({} floats, {} keys) differ from run {}'s ({}, {}): "
+                                  "another coadm version or scenario files",
+                                  id, collector.layout().size(), collector.layout().key_dim(), run_name,
+                                  spec.item_size, spec.key_dim));
+    }
+    fmt::print("edge {}: run {} ({}, {} worlds of {} UAVs) at {}\n", id, run_name, spec.algo, o->worlds,
+               collector.layout().n, address.url());
+    std::fflush(stdout);
+    const auto start = Clock::now();
+    auto last_report = start;
+    int64_t report_steps = 0;
+    Progress progress(fmt::format("edge {}", id), static_cast<uint64_t>(std::max(1.0, o->minutes * 60)), "s",
+                      o->quiet ? nullptr : stderr);
+    std::string why = "interrupted";
+    double paused_s = 0;
+    while (!g_stop.load()) {
+      if (link.backlogged() && !collector.finished()) {
+        // The cloud has enough unread: wait for it rather than collect experience the stream would trim.
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        paused_s += 0.01;
+        if (Clock::now() - last_report < std::chrono::seconds(1)) continue;
+      } else if (!collector.step()) {
+        why = collector.finished() ? "the cloud finished the run" : "stopped";
+        break;
+      }
+      const auto now = Clock::now();
+      const double elapsed = std::chrono::duration<double>(now - start).count();
+      if (now - last_report >= std::chrono::seconds(1)) {
+        const int64_t decisions = collector.steps() * o->worlds;
+        const double rate = static_cast<double>(decisions - report_steps) /
+                            std::chrono::duration<double>(now - last_report).count();
+        link.report(decisions, rate, collector.policy_version());
+        const dist::EdgeLink::Counters c = link.counters();
+        progress.update(static_cast<uint64_t>(elapsed),
+                        fmt::format("steps {} ({:.0f}/s)  actor v{}  sent {}  buffered {}  dropped {}  paused {:.0f} s{}",
+                                    decisions, rate, collector.policy_version(), c.sent, c.buffered, c.dropped,
+                                    paused_s, c.connected ? "" : "  (broker away)"));
+        last_report = now;
+        report_steps = decisions;
+      }
+      if (o->minutes > 0 && elapsed >= o->minutes * 60) {
+        why = "time budget";
+        break;
+      }
+    }
+    link.close();
+    const dist::EdgeLink::Counters c = link.counters();
+    const std::string summary =
+        fmt::format("{}: {} world decisions, {} messages sent, {} dropped, {} reconnects, paused {:.0f} s for the cloud",
+                    why, collector.steps() * o->worlds, c.sent, c.dropped, c.reconnects, paused_s);
+    progress.finish(summary);
+    if (o->quiet) fmt::print("edge {}: {}\n", id, summary);
+  });
+}
+
+}  // namespace coadm::cli

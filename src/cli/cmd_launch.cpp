@@ -1,0 +1,362 @@
+// coadm launch: a whole distributed run on this machine, for trying the
+// end-edge-cloud split and for its tests. It starts a private redis-server
+// (127.0.0.1, a free port, ACL users coadm-cloud and coadm-edge with
+// generated passwords, the default user off, AOF persistence, everything in
+// a private temporary directory), one `coadm cloud` and K `coadm edge`
+// processes, and supervises them: a child killed by a signal is started
+// again (the cloud with --resume, redis-server on its own data), a child that
+// fails with an error stops the run. Ctrl-C (or SIGTERM) stops the cloud
+// first (checkpoint, final actor), then the edges, then redis-server, and
+// removes the temporary directory. OUT/launch.json names the processes.
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <netinet/in.h>
+#include <sys/prctl.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "cli/commands.hpp"
+#include "core/error.hpp"
+#include "core/files.hpp"
+#include "dist/redis.hpp"
+
+namespace coadm::cli {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+
+namespace {
+
+std::atomic<bool> g_launch_stop{false};
+extern "C" void on_launch_signal(int) { g_launch_stop.store(true); }
+
+int free_loopback_port() {
+  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
+  if (s < 0) throw UserError("launch: cannot open a socket to find a free port");
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  a.sin_port = 0;
+  socklen_t len = sizeof(a);
+  if (::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof(a)) != 0 ||
+      ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
+    ::close(s);
+    throw UserError("launch: no free port on 127.0.0.1");
+  }
+  const int port = ntohs(a.sin_port);
+  ::close(s);
+  return port;
+}
+
+std::string random_password() {
+  std::ifstream f("/dev/urandom", std::ios::binary);
+  unsigned char b[24];
+  if (!f.read(reinterpret_cast<char*>(b), sizeof(b))) throw UserError("launch: cannot read /dev/urandom");
+  std::string s;
+  for (unsigned char c : b) s += fmt::format("{:02x}", c);
+  return s;
+}
+
+// A file only its owner may read (created with mode 0600 before anything is written).
+void write_private(const fs::path& p, const std::string& text) {
+  const int fd = ::open(p.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+  if (fd < 0) throw UserError(fmt::format("launch: cannot write {}", p.string()));
+  const ssize_t n = ::write(fd, text.data(), text.size());
+  ::close(fd);
+  if (n != static_cast<ssize_t>(text.size())) throw UserError(fmt::format("launch: cannot write {}", p.string()));
+}
+
+struct Child {
+  std::string name;
+  std::vector<std::string> argv;
+  std::string log;  // empty: this process's stdout/stderr
+  pid_t pid = -1;
+  int restarts = 0;
+  bool done = false;  // exited and not to be restarted
+  Clock::time_point restart_at{};
+};
+
+pid_t spawn(const Child& c) {
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid < 0) throw UserError(fmt::format("launch: cannot start {}", c.name));
+  if (pid == 0) {
+    ::setpgid(0, 0);                    // the terminal's Ctrl-C reaches launch only
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);  // no orphans if launch itself is killed
+    if (::getppid() != parent) ::_exit(127);
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    if (!c.log.empty()) {
+      const int fd = ::open(c.log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+      if (fd >= 0) {
+        ::dup2(fd, 1);
+        ::dup2(fd, 2);
+        ::close(fd);
+      }
+    }
+    std::vector<char*> argv;
+    for (const std::string& a : c.argv) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execvp(argv[0], argv.data());
+    std::fprintf(stderr, "launch: cannot run %s\n", argv[0]);
+    ::_exit(127);
+  }
+  return pid;
+}
+
+std::string describe(int status) {
+  if (WIFSIGNALED(status)) return fmt::format("killed by signal {}", WTERMSIG(status));
+  return fmt::format("exited with code {}", WEXITSTATUS(status));
+}
+
+// Waits up to `limit` for pid to end; true when it did (status set).
+bool wait_for(pid_t pid, milliseconds limit, int* status) {
+  const auto until = Clock::now() + limit;
+  while (Clock::now() < until) {
+    const pid_t r = ::waitpid(pid, status, WNOHANG);
+    if (r == pid || r < 0) return true;
+    std::this_thread::sleep_for(milliseconds(50));
+  }
+  return false;
+}
+
+void stop_child(Child& c, int sig, milliseconds grace) {
+  if (c.pid <= 0) return;
+  int status = 0;
+  ::kill(c.pid, sig);
+  if (!wait_for(c.pid, grace, &status)) {
+    ::kill(c.pid, SIGKILL);
+    wait_for(c.pid, milliseconds(5000), &status);
+  }
+  c.pid = -1;
+}
+
+}  // namespace
+
+void add_launch_command(CLI::App& app) {
+  struct LaunchOptions {
+    int edges = 2, worlds = 4, threads = 1;
+    std::string out, run, redis = "redis-server";
+    bool no_restart = false;
+  };
+  auto o = std::make_shared<LaunchOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "launch",
+      "a distributed run on this machine: a private redis-server, one cloud and K edges, supervised; "
+      "the options it does not know go to the cloud (those of coadm train)");
+  cmd->allow_extras();
+  cmd->add_option("--edges", o->edges, "edge processes")->check(CLI::Range(1, 64))->capture_default_str();
+  cmd->add_option("--worlds", o->worlds, "worlds per edge")->check(CLI::Range(1, 4096))->capture_default_str();
+  cmd->add_option("--edge-threads", o->threads, "world-stepping threads per edge")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  cmd->add_option("--out", o->out, "run directory (the cloud's --out)")->required();
+  cmd->add_option("--run", o->run, "run name on the broker (default: the name of --out)");
+  cmd->add_option("--redis-server", o->redis, "the redis-server program")->capture_default_str();
+  cmd->add_flag("--no-restart", o->no_restart, "do not start a child killed by a signal again");
+  cmd->callback([o, cmd] {
+    const std::vector<std::string> extras = cmd->remaining();
+    for (const std::string& e : extras) {
+      for (const char* own : {"--broker", "--password-file", "--run", "--worlds"}) {
+        if (e == own) throw UserError(fmt::format("launch: {} is launch's to set", e));
+      }
+    }
+    const fs::path out = fs::absolute(o->out);
+    std::string run = o->run.empty() ? out.filename().string() : o->run;
+    ensure_directory(out);
+
+    char tmpl[] = "/tmp/coadm-launch-XXXXXX";
+    if (!::mkdtemp(tmpl)) throw UserError("launch: cannot create a temporary directory");
+    const fs::path tmp = tmpl;  // mode 0700
+    const int port = free_loopback_port();
+    const std::string cloud_pw = random_password(), edge_pw = random_password();
+    write_private(tmp / "cloud.pass", cloud_pw + "\n");
+    write_private(tmp / "edge.pass", edge_pw + "\n");
+    // The roles' rights (README "Several hosts"): edges append experience,
+    // read the spec and the actor and write their status; the cloud reads,
+    // acknowledges and resets experience and writes the spec and the actor.
+    write_private(tmp / "users.acl",
+                  fmt::format("user default off\n"
+                              "user coadm-cloud on >{} ~coadm:* &coadm:* -@all +ping +info +multi +exec +discard "
+                              "+get +set +del +publish +xgroup +xreadgroup +xack +xlen +xinfo +xpending "
+                              "+hexists +hget +hgetall\n"
+                              "user coadm-edge on >{} %W~coadm:*:experience %R~coadm:*:spec %R~coadm:*:actor "
+                              "%R~coadm:*:actor:version %R~coadm:*:read ~coadm:*:edges -@all +ping +xadd +get +hset\n",
+                              cloud_pw, edge_pw));
+    write_private(tmp / "redis.conf",
+                  fmt::format("bind 127.0.0.1\nport {}\nprotected-mode yes\ndaemonize no\ndir {}\n"
+                              "aclfile {}/users.acl\nappendonly yes\nappendfsync everysec\nsave \"\"\n"
+                              "logfile {}/redis.log\n",
+                              port, tmp.string(), tmp.string(), tmp.string()));
+    const std::string self = fs::read_symlink("/proc/self/exe").string();
+    const std::string cloud_url = fmt::format("redis://coadm-cloud@127.0.0.1:{}", port);
+    const std::string edge_url = fmt::format("redis://coadm-edge@127.0.0.1:{}", port);
+
+    Child redis{"redis-server", {o->redis, (tmp / "redis.conf").string()}, "/dev/null"};
+    Child cloud{"cloud", {self, "cloud", "--broker", cloud_url, "--password-file", (tmp / "cloud.pass").string(),
+                          "--run", run, "--out", out.string()}, ""};
+    cloud.argv.insert(cloud.argv.end(), extras.begin(), extras.end());
+    std::vector<Child> edges;
+    for (int k = 0; k < o->edges; ++k) {
+      const std::string id = fmt::format("edge-{}", k + 1);
+      edges.push_back(Child{id,
+                            {self, "edge", "--broker", edge_url, "--password-file", (tmp / "edge.pass").string(),
+                             "--run", run, "--worlds", std::to_string(o->worlds), "--threads",
+                             std::to_string(o->threads), "--id", id, "--quiet"},
+                            (out / (id + ".log")).string()});
+    }
+    auto write_state = [&] {
+      nlohmann::json j = {{"run", run}, {"port", port}, {"broker", cloud_url}, {"tmp", tmp.string()},
+                          {"redis", redis.pid}, {"cloud", cloud.pid}, {"launch", ::getpid()},
+                          {"restarts", {{"redis", redis.restarts}, {"cloud", cloud.restarts}}}};
+      for (const Child& e : edges) {
+        j["edges"].push_back(e.pid);
+        j["restarts"][e.name] = e.restarts;
+      }
+      write_text_atomic(out / "launch.json", j.dump(2) + "\n");
+    };
+    auto cleanup = [&] {
+      stop_child(cloud, SIGINT, milliseconds(120000));
+      for (Child& e : edges) stop_child(e, SIGTERM, milliseconds(10000));
+      stop_child(redis, SIGTERM, milliseconds(10000));
+      std::error_code ec;
+      fs::remove_all(tmp, ec);
+    };
+
+    g_launch_stop = false;
+    std::signal(SIGINT, on_launch_signal);
+    std::signal(SIGTERM, on_launch_signal);
+    int rc = 0;
+    try {
+      redis.pid = spawn(redis);
+      // Wait for the broker (as the cloud user: the ACL file is in force).
+      {
+        dist::BrokerAddress a = dist::BrokerAddress::parse(cloud_url);
+        a.password = cloud_pw;
+        dist::Redis probe(a, milliseconds(500));
+        const auto until = Clock::now() + std::chrono::seconds(15);
+        while (true) {
+          try {
+            if (probe.checked({"PING"}).str() == "PONG") break;
+          } catch (const dist::BrokerError&) {
+          }
+          int st = 0;
+          if (::waitpid(redis.pid, &st, WNOHANG) == redis.pid) {
+            redis.pid = -1;
+            throw UserError(fmt::format("launch: {} {} at start (its log: {}/redis.log)", o->redis, describe(st),
+                                        tmp.string()));
+          }
+          if (Clock::now() > until) throw UserError("launch: redis-server did not answer within 15 s");
+          std::this_thread::sleep_for(milliseconds(100));
+        }
+      }
+      fmt::print("launch: broker 127.0.0.1:{} (private, ACL users coadm-cloud and coadm-edge), run {}, {} edges x "
+                 "{} worlds -> {}\n",
+                 port, run, o->edges, o->worlds, out.string());
+      std::fflush(stdout);
+      cloud.pid = spawn(cloud);
+      for (Child& e : edges) e.pid = spawn(e);
+      write_state();
+
+      bool finished = false;
+      while (!g_launch_stop.load() && !finished) {
+        std::this_thread::sleep_for(milliseconds(100));
+        bool changed = false;
+        auto reap = [&](Child& c) -> std::optional<int> {
+          if (c.pid <= 0) return std::nullopt;
+          int st = 0;
+          if (::waitpid(c.pid, &st, WNOHANG) != c.pid) return std::nullopt;
+          c.pid = -1;
+          changed = true;
+          return st;
+        };
+        auto restartable = [&](int st) { return WIFSIGNALED(st) && !o->no_restart; };
+        if (auto st = reap(redis)) {
+          if (!restartable(*st)) throw UserError(fmt::format("launch: redis-server {}", describe(*st)));
+          fmt::print(stderr, "launch: redis-server {}; starting it again on its data\n", describe(*st));
+          redis.restart_at = Clock::now() + milliseconds(500);
+        }
+        if (auto st = reap(cloud)) {
+          if (!restartable(*st)) {
+            rc = WIFEXITED(*st) ? WEXITSTATUS(*st) : 1;
+            if (rc != 0) fmt::print(stderr, "launch: the cloud {}\n", describe(*st));
+            finished = true;
+            continue;
+          }
+          fmt::print(stderr, "launch: the cloud {}; starting it again with --resume\n", describe(*st));
+          cloud.restart_at = Clock::now() + milliseconds(500);
+        }
+        for (Child& e : edges) {
+          if (auto st = reap(e)) {
+            if (restartable(*st)) {
+              fmt::print(stderr, "launch: {} {}; starting it again\n", e.name, describe(*st));
+              e.restart_at = Clock::now() + milliseconds(1000);
+            } else {
+              e.done = true;
+              if (WEXITSTATUS(*st) != 0) {
+                throw UserError(fmt::format("launch: {} {} (its log: {})", e.name, describe(*st), e.log));
+              }
+            }
+          }
+        }
+        const auto now = Clock::now();
+        if (redis.pid < 0 && now >= redis.restart_at) {
+          redis.pid = spawn(redis);
+          ++redis.restarts;
+          changed = true;
+        }
+        if (cloud.pid < 0 && now >= cloud.restart_at) {
+          Child again = cloud;
+          if (fs::exists(out / "checkpoint.bin") &&
+              std::find(again.argv.begin(), again.argv.end(), "--resume") == again.argv.end()) {
+            again.argv.push_back("--resume");
+          }
+          cloud.pid = spawn(again);
+          ++cloud.restarts;
+          changed = true;
+        }
+        for (Child& e : edges) {
+          if (!e.done && e.pid < 0 && now >= e.restart_at) {
+            e.pid = spawn(e);
+            ++e.restarts;
+            changed = true;
+          }
+        }
+        if (changed) write_state();
+      }
+      if (g_launch_stop.load()) fmt::print(stderr, "launch: stopping (cloud, then edges, then the broker)\n");
+      // The cloud published its final actor: the edges stop by themselves.
+      for (Child& e : edges) {
+        int st = 0;
+        if (e.pid > 0 && wait_for(e.pid, milliseconds(g_launch_stop.load() ? 0 : 10000), &st)) e.pid = -1;
+      }
+      cleanup();
+      write_state();
+    } catch (...) {
+      cleanup();
+      std::signal(SIGINT, SIG_DFL);
+      std::signal(SIGTERM, SIG_DFL);
+      throw;
+    }
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    if (rc != 0) throw UserError(fmt::format("launch: the cloud failed (exit code {})", rc));
+    fmt::print("launch: done; logs in {}\n", out.string());
+  });
+}
+
+}  // namespace coadm::cli

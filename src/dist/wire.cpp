@@ -1,0 +1,367 @@
+#include "dist/wire.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.hpp"
+#include "wire.pb.h"  // generated from dist/wire.proto
+
+namespace coadm::dist {
+
+namespace {
+
+template <class Range>
+bool all_finite(const Range& r) {
+  return std::all_of(r.begin(), r.end(), [](auto x) { return std::isfinite(x); });
+}
+
+template <class Field>
+void put_floats(Field* f, const std::vector<float>& v) {
+  f->Reserve(static_cast<int>(v.size()));
+  f->Add(v.begin(), v.end());
+}
+
+Refused refuse(Refusal r, std::string detail) { return Refused{r, std::move(detail)}; }
+
+}  // namespace
+
+const char* to_string(Refusal r) {
+  switch (r) {
+    case Refusal::kOversized: return "oversized";
+    case Refusal::kMalformed: return "malformed";
+    case Refusal::kProtocol: return "protocol";
+    case Refusal::kRun: return "run";
+    case Refusal::kEdge: return "edge";
+    case Refusal::kShape: return "shape";
+    case Refusal::kNonFinite: return "non-finite";
+  }
+  return "?";
+}
+
+std::string encode_experience(const rl::ExperienceChunk& c, const std::string& run, uint64_t seq) {
+  wire::Experience m;
+  m.set_protocol(kProtocolVersion);
+  m.set_run(run);
+  m.set_edge(c.edge);
+  m.set_seq(seq);
+  m.set_policy_version(c.policy_version);
+  m.set_env_steps(c.env_steps);
+  m.set_uav_decisions(c.uav_decisions);
+  m.set_item_count(static_cast<uint32_t>(c.items.count));
+  m.set_item_size(static_cast<uint32_t>(c.items.count ? c.items.payload.size() / c.items.count : 0));
+  m.set_key_dim(static_cast<uint32_t>(c.items.count ? c.items.keys.size() / c.items.count : 0));
+  put_floats(m.mutable_payload(), c.items.payload);
+  put_floats(m.mutable_keys(), c.items.keys);
+  m.set_danger(std::string(c.items.danger.begin(), c.items.danger.end()));
+  m.set_loss_frames(c.items.loss_frames);
+  for (size_t j = 0; j < c.episodes.size(); ++j) {
+    const sim::EpisodeSummary& e = c.episodes[j];
+    wire::Episode* w = m.add_episodes();
+    w->set_env(e.env);
+    w->set_scenario_seed(e.scenario_seed);
+    w->set_end(static_cast<int32_t>(e.end));
+    w->set_time_s(e.time_s);
+    w->set_return_mean(e.return_mean);
+    w->set_uavs_done(e.uavs_done);
+    w->set_uavs_crashed(e.uavs_crashed);
+    for (int x : e.crashes) w->add_crashes(x);
+    w->set_numerical_failures(e.numerical_failures);
+    w->set_by_expert(j < c.by_expert.size() && c.by_expert[j]);
+  }
+  for (const rl::GraphSegment& g : c.graph_segments) {
+    wire::GraphSegment* ws = m.add_graph_segments();
+    ws->set_first(g.first);
+    for (const rl::predict::GraphFrame& f : g.frames) {
+      wire::GraphFrame* wf = ws->add_frames();
+      put_floats(wf->mutable_x(), f.x);
+      put_floats(wf->mutable_mask(), f.mask);
+      put_floats(wf->mutable_adj(), f.adj);
+      wf->mutable_ids()->Add(f.ids.begin(), f.ids.end());
+      for (const Eigen::Vector3d& p : f.pos) {
+        for (int k = 0; k < 3; ++k) wf->add_pos(p[k]);
+      }
+      for (const Eigen::Vector3d& v : f.vel) {
+        for (int k = 0; k < 3; ++k) wf->add_vel(v[k]);
+      }
+      wf->set_time_s(f.time_s);
+    }
+  }
+  m.set_dropped_messages(c.dropped_messages);
+  return m.SerializeAsString();
+}
+
+Decoded decode_experience(std::string_view bytes, const ExperienceShape& shape,
+                          const std::function<bool(const std::string&)>& known_edge) {
+  if (bytes.size() > kMaxMessageBytes) {
+    return refuse(Refusal::kOversized, fmt::format("{} bytes, at most {}", bytes.size(), kMaxMessageBytes));
+  }
+  wire::Experience m;
+  if (!m.ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) {
+    return refuse(Refusal::kMalformed, fmt::format("{} bytes that are no Experience message", bytes.size()));
+  }
+  if (m.protocol() != kProtocolVersion) {
+    return refuse(Refusal::kProtocol, fmt::format("protocol {}, this cloud speaks {}", m.protocol(), kProtocolVersion));
+  }
+  if (m.run() != shape.run) return refuse(Refusal::kRun, fmt::format("run '{}', this cloud learns '{}'", m.run(), shape.run));
+  if (m.edge().empty() || !known_edge(m.edge())) {
+    return refuse(Refusal::kEdge, fmt::format("edge '{}' has not registered with the broker", m.edge()));
+  }
+  const size_t n = m.item_count();
+  if (m.item_size() != shape.item_size || m.key_dim() != shape.key_dim ||
+      static_cast<size_t>(m.payload_size()) != n * shape.item_size ||
+      static_cast<size_t>(m.keys_size()) != n * shape.key_dim || m.danger().size() != n) {
+    return refuse(Refusal::kShape,
+                  fmt::format("{} items of {} floats ({} keys), payload {}, keys {}, danger {}; this run's "
+                              "items have {} floats and {} keys",
+                              n, m.item_size(), m.key_dim(), m.payload_size(), m.keys_size(), m.danger().size(),
+                              shape.item_size, shape.key_dim));
+  }
+  if (m.env_steps() < 0 || m.uav_decisions() < 0 || m.loss_frames() < 0) {
+    return refuse(Refusal::kShape, "negative step counts");
+  }
+  for (const wire::Episode& e : m.episodes()) {
+    if (e.crashes_size() != sim::kNumCrashCauses || e.end() < 0 ||
+        e.end() > static_cast<int>(sim::EpisodeEnd::kStopped)) {
+      return refuse(Refusal::kShape, "an episode summary of another layout");
+    }
+  }
+  const size_t N = static_cast<size_t>(shape.graph_nodes);
+  if (N == 0 && m.graph_segments_size() > 0) return refuse(Refusal::kShape, "graph frames for a run without a predictor");
+  for (const wire::GraphSegment& g : m.graph_segments()) {
+    if (g.first() < 0 || g.first() > g.frames_size()) return refuse(Refusal::kShape, "a graph segment's first frame out of range");
+    for (const wire::GraphFrame& f : g.frames()) {
+      if (static_cast<size_t>(f.x_size()) != N * rl::predict::NodeFeature::kSize ||
+          static_cast<size_t>(f.mask_size()) != N || static_cast<size_t>(f.adj_size()) != N * N ||
+          static_cast<size_t>(f.ids_size()) != N || static_cast<size_t>(f.pos_size()) != 3 * N ||
+          static_cast<size_t>(f.vel_size()) != 3 * N) {
+        return refuse(Refusal::kShape, fmt::format("a graph frame of another size (this run's has {} nodes)", N));
+      }
+    }
+  }
+  if (!all_finite(m.payload()) || !all_finite(m.keys())) return refuse(Refusal::kNonFinite, "NaN or Inf in the items");
+  for (const wire::Episode& e : m.episodes()) {
+    if (!std::isfinite(e.time_s()) || !std::isfinite(e.return_mean())) {
+      return refuse(Refusal::kNonFinite, "NaN or Inf in an episode summary");
+    }
+  }
+  for (const wire::GraphSegment& g : m.graph_segments()) {
+    for (const wire::GraphFrame& f : g.frames()) {
+      if (!all_finite(f.x()) || !all_finite(f.mask()) || !all_finite(f.adj()) || !all_finite(f.pos()) ||
+          !all_finite(f.vel()) || !std::isfinite(f.time_s())) {
+        return refuse(Refusal::kNonFinite, "NaN or Inf in a graph frame");
+      }
+    }
+  }
+
+  rl::ExperienceChunk c;
+  c.edge = m.edge();
+  c.policy_version = m.policy_version();
+  c.env_steps = m.env_steps();
+  c.uav_decisions = m.uav_decisions();
+  c.items.count = n;
+  c.items.payload.assign(m.payload().begin(), m.payload().end());
+  c.items.keys.assign(m.keys().begin(), m.keys().end());
+  c.items.danger.assign(m.danger().begin(), m.danger().end());
+  for (uint8_t& d : c.items.danger) d = d != 0;
+  c.items.loss_frames = m.loss_frames();
+  for (const wire::Episode& w : m.episodes()) {
+    sim::EpisodeSummary e;
+    e.env = w.env();
+    e.scenario_seed = w.scenario_seed();
+    e.end = static_cast<sim::EpisodeEnd>(w.end());
+    e.time_s = w.time_s();
+    e.return_mean = w.return_mean();
+    e.uavs_done = w.uavs_done();
+    e.uavs_crashed = w.uavs_crashed();
+    std::copy(w.crashes().begin(), w.crashes().end(), e.crashes.begin());
+    e.numerical_failures = w.numerical_failures();
+    c.episodes.push_back(e);
+    c.by_expert.push_back(w.by_expert() ? 1 : 0);
+  }
+  for (const wire::GraphSegment& ws : m.graph_segments()) {
+    rl::GraphSegment g;
+    g.first = ws.first();
+    for (const wire::GraphFrame& wf : ws.frames()) {
+      rl::predict::GraphFrame f;
+      f.x.assign(wf.x().begin(), wf.x().end());
+      f.mask.assign(wf.mask().begin(), wf.mask().end());
+      f.adj.assign(wf.adj().begin(), wf.adj().end());
+      f.ids.assign(wf.ids().begin(), wf.ids().end());
+      for (size_t i = 0; i < N; ++i) {
+        f.pos.emplace_back(wf.pos(static_cast<int>(3 * i)), wf.pos(static_cast<int>(3 * i + 1)), wf.pos(static_cast<int>(3 * i + 2)));
+        f.vel.emplace_back(wf.vel(static_cast<int>(3 * i)), wf.vel(static_cast<int>(3 * i + 1)), wf.vel(static_cast<int>(3 * i + 2)));
+      }
+      f.time_s = wf.time_s();
+      g.frames.push_back(std::move(f));
+    }
+    c.graph_segments.push_back(std::move(g));
+  }
+  c.dropped_messages = m.dropped_messages();
+  return c;
+}
+
+std::string encode_policy(const rl::PolicySnapshot& snap, const std::string& run) {
+  wire::Policy m;
+  m.set_protocol(kProtocolVersion);
+  m.set_run(run);
+  m.set_version(snap.version);
+  m.set_env_steps(snap.env_steps);
+  m.set_actor(snap.actor_bytes);
+  m.set_final(snap.final);
+  return m.SerializeAsString();
+}
+
+rl::PolicySnapshot decode_policy(std::string_view bytes, const std::string& run) {
+  wire::Policy m;
+  if (bytes.size() > kMaxMessageBytes || !m.ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) {
+    throw UserError(fmt::format("run {}: the broker's actor is no Policy message ({} bytes)", run, bytes.size()));
+  }
+  if (m.protocol() != kProtocolVersion) {
+    throw UserError(fmt::format("run {}: the cloud speaks protocol {}, this edge {} (run the same coadm "
+                                "version on both)", run, m.protocol(), kProtocolVersion));
+  }
+  if (m.run() != run) throw UserError(fmt::format("the broker's actor is for run '{}', not '{}'", m.run(), run));
+  rl::PolicySnapshot s;
+  s.version = m.version();
+  s.env_steps = m.env_steps();
+  s.actor_bytes = m.actor();
+  s.final = m.final();
+  return s;
+}
+
+std::string encode_spec(const RunSpec& r) {
+  wire::RunSpec m;
+  m.set_protocol(kProtocolVersion);
+  m.set_run(r.run);
+  m.set_algo(r.algo);
+  m.set_uav(r.uav);
+  m.set_uav_is_yaml(r.uav_is_yaml);
+  m.set_scenario(r.scenario);
+  m.set_scenario_is_yaml(r.scenario_is_yaml);
+  m.set_obstacles(r.obstacles);
+  m.set_seed(r.seed);
+  const rl::CollectorConfig& c = r.collection;
+  wire::Collection* w = m.mutable_collection();
+  w->set_random_steps(c.random_steps);
+  w->set_demo_steps(c.demo_steps);
+  w->set_expert_share(c.expert_share);
+  w->set_expert_share_decay_steps(c.expert_share_decay_steps);
+  w->set_noise(c.noise);
+  w->set_sample(c.sample);
+  w->set_noise_decay_steps(c.noise_decay_steps);
+  w->set_epsilon_start(c.epsilon_start);
+  w->set_epsilon_final(c.epsilon_final);
+  w->set_epsilon_decay_steps(c.epsilon_decay_steps);
+  w->set_expert(r.expert);
+  w->set_hidden(c.hidden);
+  w->set_burn_in(c.burn_in);
+  w->set_length(c.length);
+  w->set_predictor(c.predictor.on);
+  w->set_predictor_window(c.predictor.window);
+  w->set_predictor_horizon(c.predictor.horizon);
+  w->set_predictor_embedding_dim(c.predictor.embedding_dim);
+  w->set_predictor_reward_blend(c.predictor.reward_blend);
+  w->set_chunk_steps(c.chunk_steps);
+  w->set_poll_every(c.poll_every);
+  m.set_item_size(static_cast<uint32_t>(r.item_size));
+  m.set_key_dim(static_cast<uint32_t>(r.key_dim));
+  m.set_n_uav(r.n_uav);
+  m.set_obs_dim(r.obs_dim);
+  m.set_stream_maxlen(static_cast<uint32_t>(r.stream_maxlen));
+  m.set_backlog_limit(static_cast<uint32_t>(r.backlog_limit));
+  return m.SerializeAsString();
+}
+
+RunSpec decode_spec(std::string_view bytes, const std::string& run) {
+  wire::RunSpec m;
+  if (bytes.size() > kMaxMessageBytes || !m.ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) {
+    throw UserError(fmt::format("run {}: the broker's run spec is no RunSpec message", run));
+  }
+  if (m.protocol() != kProtocolVersion) {
+    throw UserError(fmt::format("run {}: the cloud speaks protocol {}, this edge {} (run the same coadm "
+                                "version on both)", run, m.protocol(), kProtocolVersion));
+  }
+  if (m.run() != run) throw UserError(fmt::format("the broker's run spec is for run '{}', not '{}'", m.run(), run));
+  RunSpec r;
+  r.run = m.run();
+  r.algo = m.algo();
+  r.uav = m.uav();
+  r.uav_is_yaml = m.uav_is_yaml();
+  r.scenario = m.scenario();
+  r.scenario_is_yaml = m.scenario_is_yaml();
+  r.obstacles = m.obstacles();
+  r.seed = m.seed();
+  const wire::Collection& w = m.collection();
+  rl::CollectorConfig& c = r.collection;
+  c.num_envs = 1;
+  c.random_steps = w.random_steps();
+  c.demo_steps = w.demo_steps();
+  c.expert_share = w.expert_share();
+  c.expert_share_decay_steps = w.expert_share_decay_steps();
+  c.noise = w.noise();
+  c.sample = w.sample();
+  c.noise_decay_steps = w.noise_decay_steps();
+  c.epsilon_start = w.epsilon_start();
+  c.epsilon_final = w.epsilon_final();
+  c.epsilon_decay_steps = w.epsilon_decay_steps();
+  r.expert = w.expert();
+  c.hidden = w.hidden();
+  c.burn_in = w.burn_in();
+  c.length = w.length();
+  c.predictor.on = w.predictor();
+  c.predictor.window = w.predictor_window();
+  c.predictor.horizon = w.predictor_horizon();
+  c.predictor.embedding_dim = w.predictor_embedding_dim();
+  c.predictor.reward_blend = w.predictor_reward_blend();
+  c.chunk_steps = w.chunk_steps();
+  c.poll_every = w.poll_every();
+  if (c.hidden <= 0 || c.length <= 0 || c.burn_in < 0 || c.chunk_steps <= 0 || c.poll_every <= 0) {
+    throw UserError(fmt::format("run {}: the broker's run spec has invalid collection sizes", run));
+  }
+  r.item_size = m.item_size();
+  r.key_dim = m.key_dim();
+  r.n_uav = m.n_uav();
+  r.obs_dim = m.obs_dim();
+  r.stream_maxlen = std::max<uint32_t>(1, m.stream_maxlen());
+  r.backlog_limit = std::max<uint32_t>(1, m.backlog_limit());
+  return r;
+}
+
+std::string encode_status(const EdgeStatus& s) {
+  wire::EdgeStatus m;
+  m.set_protocol(kProtocolVersion);
+  m.set_edge(s.edge);
+  m.set_worlds(s.worlds);
+  m.set_env_steps(s.env_steps);
+  m.set_steps_per_s(s.steps_per_s);
+  m.set_policy_version(s.policy_version);
+  m.set_sent(s.sent);
+  m.set_buffered(s.buffered);
+  m.set_dropped(s.dropped);
+  m.set_reconnects(s.reconnects);
+  m.set_unix_time_s(s.unix_time_s);
+  return m.SerializeAsString();
+}
+
+EdgeStatus decode_status(std::string_view bytes) {
+  wire::EdgeStatus m;
+  if (!m.ParseFromArray(bytes.data(), static_cast<int>(bytes.size())) || m.protocol() != kProtocolVersion) {
+    throw UserError("an edge status that is no EdgeStatus message of this protocol");
+  }
+  EdgeStatus s;
+  s.edge = m.edge();
+  s.worlds = m.worlds();
+  s.env_steps = m.env_steps();
+  s.steps_per_s = m.steps_per_s();
+  s.policy_version = m.policy_version();
+  s.sent = m.sent();
+  s.buffered = m.buffered();
+  s.dropped = m.dropped();
+  s.reconnects = m.reconnects();
+  s.unix_time_s = m.unix_time_s();
+  return s;
+}
+
+}  // namespace coadm::dist

@@ -1,0 +1,87 @@
+// The distributed protocol's messages (schema: src/dist/wire.proto) to and
+// from the transport's C++ types. Decoding is where the cloud's validation
+// lives: nothing that fails it reaches the replay. Protobuf stays in wire.cpp.
+//
+// An experience message is refused, with a reason, when it is
+//   oversized    more than kMaxMessageBytes
+//   malformed    not a parseable Experience
+//   protocol     protocol != kProtocolVersion
+//   run          for another run
+//   edge         from an edge id the broker does not know (no status yet)
+//   shape        item count, item size, key size, danger flags, episodes or
+//                graph frames of other sizes than this run's
+//   non-finite   a NaN or Inf in a payload, key, graph frame or episode
+// The checks run in that order; the first one failed is the reason.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <variant>
+
+#include "dist/collector.hpp"
+#include "dist/transport.hpp"
+
+namespace coadm::dist {
+
+inline constexpr uint32_t kProtocolVersion = 1;
+inline constexpr size_t kMaxMessageBytes = size_t{64} << 20;
+
+enum class Refusal { kOversized, kMalformed, kProtocol, kRun, kEdge, kShape, kNonFinite };
+inline constexpr int kNumRefusals = 7;
+const char* to_string(Refusal r);
+
+struct Refused {
+  Refusal reason;
+  std::string detail;  // what was wrong, for the log
+};
+
+// The sizes every experience message of a run must have.
+struct ExperienceShape {
+  std::string run;
+  size_t item_size = 0, key_dim = 0;
+  int graph_nodes = 0;  // nodes of a graph frame (0: the run has no prediction network)
+};
+
+std::string encode_experience(const rl::ExperienceChunk& chunk, const std::string& run, uint64_t seq);
+using Decoded = std::variant<rl::ExperienceChunk, Refused>;
+Decoded decode_experience(std::string_view bytes, const ExperienceShape& shape,
+                          const std::function<bool(const std::string&)>& known_edge);
+
+// Policy messages; decode throws UserError (named origin) on anything invalid.
+std::string encode_policy(const rl::PolicySnapshot& snap, const std::string& run);
+rl::PolicySnapshot decode_policy(std::string_view bytes, const std::string& run);
+
+// What an edge needs to collect for a run (published by the cloud).
+struct RunSpec {
+  std::string run, algo = "coadm";
+  std::string uav = "multirotor";   // name or YAML text (uav_is_yaml)
+  bool uav_is_yaml = false;
+  std::string scenario = "forest";  // name or YAML text (scenario_is_yaml)
+  bool scenario_is_yaml = false;
+  int obstacles = -1;
+  uint64_t seed = 1;
+  rl::CollectorConfig collection;   // one world, schedules in world decisions (collection_config)
+  std::string expert = "none";
+  size_t item_size = 0, key_dim = 0;
+  int n_uav = 0, obs_dim = 0;
+  size_t stream_maxlen = 256;  // messages the experience stream keeps (XADD MAXLEN ~)
+  size_t backlog_limit = 16;   // an edge pauses collecting while this many of its messages wait unread
+};
+std::string encode_spec(const RunSpec& spec);
+RunSpec decode_spec(std::string_view bytes, const std::string& run);
+
+struct EdgeStatus {
+  std::string edge;
+  int worlds = 0;
+  int64_t env_steps = 0;
+  double steps_per_s = 0;
+  uint64_t policy_version = 0;
+  int64_t sent = 0, buffered = 0, dropped = 0, reconnects = 0;
+  double unix_time_s = 0;
+};
+std::string encode_status(const EdgeStatus& s);
+EdgeStatus decode_status(std::string_view bytes);  // throws UserError
+
+}  // namespace coadm::dist
