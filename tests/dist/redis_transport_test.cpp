@@ -1,0 +1,286 @@
+// The Redis transport against a private redis-server on 127.0.0.1 (started
+// and stopped by each test): delivery and acknowledgement, a restarted
+// cloud's pending entries, the cloud's refusals through the broker, the ACL
+// users' rights and wrong passwords, an edge through a broker crash, and the
+// edges' flow control. Every wait is bounded.
+#include "dist/redis_transport.hpp"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <functional>
+#include <thread>
+
+#include "support/dist_messages.hpp"
+#include "support/redis_server.hpp"
+#include "wire.pb.h"
+
+namespace coadm::dist {
+
+namespace {
+
+using namespace std::chrono_literals;
+using testing::sample_chunk;
+using testing::RedisServer;
+
+const std::string kRun = "t";
+
+ExperienceShape shape() { return ExperienceShape{kRun, testing::kItem, testing::kKey, testing::kNodes}; }
+
+RunSpec spec() {
+  RunSpec s;
+  s.run = kRun;
+  s.backlog_limit = 1000;
+  return s;
+}
+
+CloudLink::Options cloud_options(const RedisServer& r, bool resume = false) {
+  CloudLink::Options o;
+  o.broker = r.cloud();
+  o.run = kRun;
+  o.shape = shape();
+  o.resume = resume;
+  return o;
+}
+
+EdgeLink::Options edge_options(const RedisServer& r, const std::string& id = "edge-1") {
+  EdgeLink::Options o;
+  o.broker = r.edge();
+  o.run = kRun;
+  o.edge = id;
+  o.poll = 50ms;
+  o.backlog_limit = 1000;
+  return o;
+}
+
+bool eventually(const std::function<bool()>& ok, std::chrono::milliseconds limit = 10s) {
+  const auto until = std::chrono::steady_clock::now() + limit;
+  while (std::chrono::steady_clock::now() < until) {
+    if (ok()) return true;
+    std::this_thread::sleep_for(20ms);
+  }
+  return ok();
+}
+
+// Pops until n chunks came or the limit passed.
+std::vector<rl::ExperienceChunk> pop_n(CloudLink& cloud, size_t n, std::chrono::milliseconds limit = 10s) {
+  std::vector<rl::ExperienceChunk> got;
+  eventually(
+      [&] {
+        if (auto c = cloud.pop(20ms)) got.push_back(std::move(*c));
+        return got.size() >= n;
+      },
+      limit);
+  return got;
+}
+
+long long pending(const RedisServer& r) {
+  Redis admin(r.admin());
+  return admin.checked({"XPENDING", "coadm:t:experience", RunKeys::kGroup}).at(0).integer();
+}
+
+void register_edge(const RedisServer& r, const std::string& id) {
+  Redis admin(r.admin());
+  EdgeStatus s;
+  s.edge = id;
+  admin.checked({"HSET", "coadm:t:edges", id, encode_status(s)});
+}
+
+}  // namespace
+
+TEST(RedisTransport, DeliversValidatedChunksAndAcknowledgesAfterCommit) {
+  RedisServer server;
+  CloudLink cloud(cloud_options(server));
+  cloud.start(spec());
+  EdgeLink edge(edge_options(server));
+  for (int k = 0; k < 5; ++k) {
+    rl::ExperienceChunk c = sample_chunk();
+    c.env_steps = k + 1;
+    ASSERT_TRUE(edge.push(std::move(c)));
+  }
+  const std::vector<rl::ExperienceChunk> got = pop_n(cloud, 5);
+  ASSERT_EQ(got.size(), 5u);
+  for (int k = 0; k < 5; ++k) {
+    EXPECT_EQ(got[static_cast<size_t>(k)].env_steps, k + 1);  // in order
+    EXPECT_EQ(got[static_cast<size_t>(k)].edge, "edge-1");
+    EXPECT_EQ(got[static_cast<size_t>(k)].items.payload, sample_chunk().items.payload);
+  }
+  EXPECT_EQ(cloud.counters().accepted, 5);
+  EXPECT_EQ(pending(server), 5);  // in the replay, not yet in a checkpoint
+  cloud.commit();
+  EXPECT_EQ(pending(server), 0);
+
+  // Actors: the first, a newer one, and the final one.
+  rl::PolicySnapshot p;
+  p.version = 3;
+  p.actor_bytes = "actor-v3";
+  cloud.publish(p);
+  const auto first = edge.wait_first();
+  ASSERT_TRUE(first);
+  EXPECT_EQ(first->version, 3u);
+  EXPECT_EQ(first->actor_bytes, "actor-v3");
+  EXPECT_FALSE(edge.latest(3));
+  p.version = 4;
+  p.actor_bytes = "actor-v4";
+  cloud.publish(p);
+  EXPECT_TRUE(eventually([&] { return edge.latest(3).has_value(); }));
+  EXPECT_EQ(edge.latest(3)->actor_bytes, "actor-v4");
+  p.final = true;
+  cloud.publish(p);
+  EXPECT_TRUE(eventually([&] { auto s = edge.latest(4); return s && s->final; }));
+}
+
+TEST(RedisTransport, ARestartedCloudIsHandedWhatItsCheckpointDoesNotHold) {
+  RedisServer server;
+  EdgeLink edge(edge_options(server));
+  {
+    CloudLink cloud(cloud_options(server));
+    cloud.start(spec());
+    for (int k = 0; k < 4; ++k) {
+      rl::ExperienceChunk c = sample_chunk();
+      c.env_steps = k + 1;
+      edge.push(std::move(c));
+    }
+    ASSERT_EQ(pop_n(cloud, 2).size(), 2u);
+    cloud.commit();  // chunks 1, 2 are in a checkpoint
+    ASSERT_EQ(pop_n(cloud, 2).size(), 2u);
+    // killed here: chunks 3, 4 were ingested but never checkpointed
+  }
+  CloudLink again(cloud_options(server, /*resume=*/true));
+  again.start(spec());
+  rl::ExperienceChunk c = sample_chunk();
+  c.env_steps = 5;
+  edge.push(std::move(c));
+  const std::vector<rl::ExperienceChunk> got = pop_n(again, 3);
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_EQ(got[0].env_steps, 3);
+  EXPECT_EQ(got[1].env_steps, 4);
+  EXPECT_EQ(got[2].env_steps, 5);
+  EXPECT_EQ(again.counters().redelivered, 2);
+  EXPECT_FALSE(again.pop(100ms));  // nothing twice
+}
+
+TEST(RedisTransport, RefusesBadMessagesWithACountedReasonAndKeepsThemFromTheLearner) {
+  RedisServer server;
+  CloudLink cloud(cloud_options(server));
+  cloud.start(spec());
+  register_edge(server, "edge-1");
+  Redis admin(server.admin());
+  auto add = [&](const std::string& bytes) { admin.checked({"XADD", "coadm:t:experience", "*", "m", bytes}); };
+  auto with = [](const std::function<void(wire::Experience&)>& change) {
+    wire::Experience m;
+    m.ParseFromString(encode_experience(sample_chunk(), kRun, 1));
+    change(m);
+    return m.SerializeAsString();
+  };
+  add("not a protobuf \xff\xff\xff");                                               // malformed
+  add(with([](wire::Experience& m) { m.set_protocol(99); }));                       // protocol
+  add(encode_experience(sample_chunk(), "another-run", 1));                         // run
+  add(with([](wire::Experience& m) { m.set_edge("intruder"); }));                   // edge
+  add(with([](wire::Experience& m) { m.set_item_size(11); }));                      // shape
+  add(with([](wire::Experience& m) { m.set_payload(0, std::nanf("")); }));          // non-finite
+  rl::ExperienceChunk good = sample_chunk();
+  good.env_steps = 99;
+  add(encode_experience(good, kRun, 2));
+  const std::vector<rl::ExperienceChunk> got = pop_n(cloud, 1);
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0].env_steps, 99);
+  EXPECT_FALSE(cloud.pop(200ms));
+  const CloudLink::Counters& c = cloud.counters();
+  for (Refusal r : {Refusal::kMalformed, Refusal::kProtocol, Refusal::kRun, Refusal::kEdge, Refusal::kShape,
+                    Refusal::kNonFinite}) {
+    EXPECT_EQ(c.refused[static_cast<size_t>(r)], 1) << to_string(r);
+  }
+  EXPECT_EQ(c.refused_total(), 6);
+  EXPECT_EQ(c.accepted, 1);
+  EXPECT_EQ(pending(server), 1);  // the refused ones are acknowledged at once, the good one waits
+}
+
+TEST(RedisTransport, TheBrokerRefusesWrongPasswordsAndEnforcesTheRoles) {
+  RedisServer server;
+  {
+    Redis wrong(server.address("coadm-edge", "not-the-password"));
+    EXPECT_THROW(wrong.connect(), BrokerAuthError);
+    Redis nobody(server.address("", ""));  // the default user is off
+    EXPECT_THROW(nobody.checked({"PING"}), BrokerAuthError);
+  }
+  EdgeLink::Options o = edge_options(server);
+  o.broker.password = "not-the-password";
+  EdgeLink refused(o);
+  EXPECT_THROW(refused.wait_first(), UserError);
+
+  Redis edge(server.edge());
+  EXPECT_NO_THROW(edge.checked({"XADD", "coadm:t:experience", "*", "m", "x"}));
+  EXPECT_NO_THROW(edge.checked({"GET", "coadm:t:actor"}));
+  EXPECT_THROW(edge.checked({"SET", "coadm:t:actor", "forged"}), BrokerAuthError);       // only the cloud writes actors
+  EXPECT_THROW(edge.checked({"GET", "coadm:t:experience"}), BrokerAuthError);            // write-only for edges
+  EXPECT_THROW(edge.checked({"XREADGROUP", "GROUP", "learners", "x", "STREAMS", "coadm:t:experience", ">"}),
+               BrokerAuthError);
+  EXPECT_THROW(edge.checked({"DEL", "coadm:t:experience"}), BrokerAuthError);
+  EXPECT_THROW(edge.checked({"FLUSHALL"}), BrokerAuthError);
+  EXPECT_THROW(edge.checked({"GET", "other:key"}), BrokerAuthError);
+  Redis cloud(server.cloud());
+  EXPECT_NO_THROW(cloud.checked({"SET", "coadm:t:actor", "ok"}));
+  EXPECT_THROW(cloud.checked({"FLUSHALL"}), BrokerAuthError);
+  EXPECT_THROW(cloud.checked({"CONFIG", "SET", "requirepass", "x"}), BrokerAuthError);
+}
+
+TEST(RedisTransport, AnEdgeCollectsOnThroughABrokerCrashWithBoundedMemoryAndReconnects) {
+  RedisServer server;
+  CloudLink cloud(cloud_options(server));
+  cloud.start(spec());
+  EdgeLink::Options o = edge_options(server);
+  o.buffer_messages = 4;
+  EdgeLink edge(o);
+  rl::PolicySnapshot p;
+  p.version = 1;
+  p.actor_bytes = "actor";
+  cloud.publish(p);
+  ASSERT_TRUE(edge.wait_first());
+  ASSERT_TRUE(eventually([&] { return edge.counters().connected; }));
+
+  server.kill9();
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < 12; ++k) {
+    rl::ExperienceChunk c = sample_chunk();
+    c.env_steps = 100 + k;
+    ASSERT_TRUE(edge.push(std::move(c)));
+    EXPECT_LE(edge.counters().buffered, 5);  // the buffer, plus at most one message in flight
+  }
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 5s);  // never waits for the broker
+  EXPECT_GE(edge.counters().dropped, 7);
+  EXPECT_FALSE(edge.latest(1));  // keeps the actor it flies; nothing newer
+  EXPECT_FALSE(cloud.pop(50ms));  // the cloud trains on
+
+  server.start();  // same port, same data (AOF)
+  EXPECT_TRUE(eventually([&] { return edge.counters().connected && edge.counters().reconnects >= 1; }));
+  const std::vector<rl::ExperienceChunk> got = pop_n(cloud, 4);
+  ASSERT_GE(got.size(), 4u);
+  EXPECT_EQ(got.back().env_steps, 111);  // the newest were kept
+  EXPECT_GE(got.back().dropped_messages, 7);
+  EXPECT_GE(cloud.counters().reconnects, 1);
+  p.version = 2;
+  cloud.publish(p);
+  EXPECT_TRUE(eventually([&] { return edge.latest(1).has_value(); }));
+}
+
+TEST(RedisTransport, AnEdgePausesWhileItsMessagesAreUnread) {
+  RedisServer server;
+  RunSpec s = spec();
+  CloudLink cloud(cloud_options(server));
+  cloud.start(s);
+  EdgeLink::Options o = edge_options(server);
+  o.backlog_limit = 3;
+  EdgeLink edge(o);
+  EXPECT_FALSE(edge.backlogged());
+  for (int k = 0; k < 3; ++k) edge.push(sample_chunk());
+  EXPECT_TRUE(eventually([&] { return edge.backlogged(); }));
+  EXPECT_EQ(pop_n(cloud, 3).size(), 3u);
+  // The cloud's read position reaches the edge: it collects again.
+  EXPECT_TRUE(eventually([&] {
+    cloud.pop(20ms);
+    return !edge.backlogged();
+  }));
+}
+
+}  // namespace coadm::dist

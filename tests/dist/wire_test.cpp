@@ -1,0 +1,237 @@
+// The distributed protocol's messages: round trips of every message, and the
+// cloud's validation, one test per refusal reason (each would otherwise let
+// the message through: the same message without the defect is accepted).
+// Also the broker address, password files and the loopback rule.
+#include "dist/wire.hpp"
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+#include "dist/redis.hpp"
+#include "support/dist_messages.hpp"
+#include "wire.pb.h"
+
+namespace coadm::dist {
+
+namespace {
+
+using testing::kItem;
+using testing::kKey;
+using testing::kNodes;
+using testing::sample_chunk;
+
+ExperienceShape shape() { return ExperienceShape{"run-a", kItem, kKey, kNodes}; }
+
+bool any_edge(const std::string&) { return true; }
+
+Decoded decode(const std::string& bytes) { return decode_experience(bytes, shape(), any_edge); }
+
+Refusal refusal_of(const Decoded& d) {
+  EXPECT_TRUE(std::holds_alternative<Refused>(d));
+  return std::holds_alternative<Refused>(d) ? std::get<Refused>(d).reason : Refusal::kMalformed;
+}
+
+// The encoded sample with one field changed through the generated message.
+template <class F>
+std::string mutated(F&& change) {
+  wire::Experience m;
+  EXPECT_TRUE(m.ParseFromString(encode_experience(sample_chunk(), "run-a", 1)));
+  change(m);
+  return m.SerializeAsString();
+}
+
+}  // namespace
+
+TEST(Wire, ExperienceRoundTripsEveryField) {
+  const rl::ExperienceChunk a = sample_chunk();
+  const Decoded d = decode(encode_experience(a, "run-a", 7));
+  ASSERT_TRUE(std::holds_alternative<rl::ExperienceChunk>(d));
+  const rl::ExperienceChunk& b = std::get<rl::ExperienceChunk>(d);
+  EXPECT_EQ(b.edge, a.edge);
+  EXPECT_EQ(b.policy_version, a.policy_version);
+  EXPECT_EQ(b.env_steps, a.env_steps);
+  EXPECT_EQ(b.uav_decisions, a.uav_decisions);
+  EXPECT_EQ(b.items.count, a.items.count);
+  EXPECT_EQ(b.items.payload, a.items.payload);
+  EXPECT_EQ(b.items.keys, a.items.keys);
+  EXPECT_EQ(b.items.danger, a.items.danger);
+  EXPECT_EQ(b.items.loss_frames, a.items.loss_frames);
+  ASSERT_EQ(b.episodes.size(), 2u);
+  EXPECT_EQ(b.episodes[0].scenario_seed, 77u);
+  EXPECT_EQ(b.episodes[0].end, sim::EpisodeEnd::kCrash);
+  EXPECT_EQ(b.episodes[0].return_mean, -3.25);
+  EXPECT_EQ(b.episodes[0].crashes, a.episodes[0].crashes);
+  EXPECT_EQ(b.by_expert, a.by_expert);
+  ASSERT_EQ(b.graph_segments.size(), 1u);
+  EXPECT_EQ(b.graph_segments[0].first, 1);
+  ASSERT_EQ(b.graph_segments[0].frames.size(), 2u);
+  const auto& fa = a.graph_segments[0].frames[1];
+  const auto& fb = b.graph_segments[0].frames[1];
+  EXPECT_EQ(fb.x, fa.x);
+  EXPECT_EQ(fb.mask, fa.mask);
+  EXPECT_EQ(fb.adj, fa.adj);
+  EXPECT_EQ(fb.ids, fa.ids);
+  EXPECT_EQ(fb.pos, fa.pos);
+  EXPECT_EQ(fb.vel, fa.vel);
+  EXPECT_EQ(fb.time_s, fa.time_s);
+  EXPECT_EQ(b.dropped_messages, 5);
+}
+
+TEST(Wire, RefusesOversizedMessages) {
+  const std::string big(kMaxMessageBytes + 1, '\0');
+  EXPECT_EQ(refusal_of(decode(big)), Refusal::kOversized);
+}
+
+TEST(Wire, RefusesMalformedProtobuf) {
+  std::string bytes = encode_experience(sample_chunk(), "run-a", 1);
+  EXPECT_EQ(refusal_of(decode(bytes.substr(0, bytes.size() / 2))), Refusal::kMalformed);
+  EXPECT_EQ(refusal_of(decode(std::string("\xff\xff\xff\xff garbage", 12))), Refusal::kMalformed);
+}
+
+TEST(Wire, RefusesAnotherProtocolVersion) {
+  EXPECT_EQ(refusal_of(decode(mutated([](wire::Experience& m) { m.set_protocol(kProtocolVersion + 1); }))),
+            Refusal::kProtocol);
+  EXPECT_EQ(refusal_of(decode(mutated([](wire::Experience& m) { m.clear_protocol(); }))), Refusal::kProtocol);
+}
+
+TEST(Wire, RefusesAnotherRun) {
+  EXPECT_EQ(refusal_of(decode(encode_experience(sample_chunk(), "run-b", 1))), Refusal::kRun);
+}
+
+TEST(Wire, RefusesUnknownEdges) {
+  const std::string bytes = encode_experience(sample_chunk(), "run-a", 1);
+  auto only_edge2 = [](const std::string& e) { return e == "edge-2"; };
+  EXPECT_EQ(refusal_of(decode_experience(bytes, shape(), only_edge2)), Refusal::kEdge);
+  EXPECT_EQ(refusal_of(decode(mutated([](wire::Experience& m) { m.clear_edge(); }))), Refusal::kEdge);
+}
+
+TEST(Wire, RefusesWrongShapes) {
+  auto shape_refused = [](auto change) { return refusal_of(decode(mutated(change))) == Refusal::kShape; };
+  EXPECT_TRUE(shape_refused([](wire::Experience& m) { m.set_item_size(kItem + 1); }));
+  EXPECT_TRUE(shape_refused([](wire::Experience& m) { m.set_key_dim(kKey + 1); }));
+  EXPECT_TRUE(shape_refused([](wire::Experience& m) { m.add_payload(1.0f); }));
+  EXPECT_TRUE(shape_refused([](wire::Experience& m) { m.mutable_keys()->RemoveLast(); }));
+  EXPECT_TRUE(shape_refused([](wire::Experience& m) { m.set_item_count(4); }));
+  EXPECT_TRUE(shape_refused([](wire::Experience& m) { m.set_danger("\x01"); }));
+  EXPECT_TRUE(shape_refused([](wire::Experience& m) { m.set_env_steps(-1); }));
+  EXPECT_TRUE(shape_refused([](wire::Experience& m) { m.mutable_episodes(0)->add_crashes(0); }));
+  EXPECT_TRUE(shape_refused([](wire::Experience& m) { m.mutable_episodes(0)->set_end(99); }));
+  EXPECT_TRUE(shape_refused([](wire::Experience& m) { m.mutable_graph_segments(0)->mutable_frames(0)->add_mask(1); }));
+  EXPECT_TRUE(shape_refused([](wire::Experience& m) { m.mutable_graph_segments(0)->set_first(5); }));
+  // A run without the prediction network takes no graph frames.
+  const std::string bytes = encode_experience(sample_chunk(), "run-a", 1);
+  ExperienceShape no_graphs = shape();
+  no_graphs.graph_nodes = 0;
+  EXPECT_EQ(refusal_of(decode_experience(bytes, no_graphs, any_edge)), Refusal::kShape);
+  EXPECT_TRUE(std::holds_alternative<rl::ExperienceChunk>(
+      decode_experience(encode_experience(sample_chunk(false), "run-a", 1), no_graphs, any_edge)));
+}
+
+TEST(Wire, RefusesNonFiniteValues) {
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  auto non_finite = [](auto change) { return refusal_of(decode(mutated(change))) == Refusal::kNonFinite; };
+  EXPECT_TRUE(non_finite([&](wire::Experience& m) { m.set_payload(4, nan); }));
+  EXPECT_TRUE(non_finite([&](wire::Experience& m) { m.set_keys(0, -inf); }));
+  EXPECT_TRUE(non_finite([&](wire::Experience& m) { m.mutable_episodes(1)->set_return_mean(inf); }));
+  EXPECT_TRUE(non_finite([&](wire::Experience& m) { m.mutable_graph_segments(0)->mutable_frames(1)->set_x(3, nan); }));
+  EXPECT_TRUE(non_finite([&](wire::Experience& m) { m.mutable_graph_segments(0)->mutable_frames(0)->set_pos(2, inf); }));
+}
+
+TEST(Wire, PolicyAndSpecRoundTripAndRefuseOthers) {
+  rl::PolicySnapshot p;
+  p.version = 9;
+  p.actor_bytes = std::string("actor\0bytes", 11);
+  p.env_steps = 1234;
+  p.final = true;
+  const rl::PolicySnapshot q = decode_policy(encode_policy(p, "run-a"), "run-a");
+  EXPECT_EQ(q.version, 9u);
+  EXPECT_EQ(q.actor_bytes, p.actor_bytes);
+  EXPECT_EQ(q.env_steps, 1234);
+  EXPECT_TRUE(q.final);
+  EXPECT_THROW(decode_policy(encode_policy(p, "run-a"), "run-b"), UserError);
+  EXPECT_THROW(decode_policy("\xff\xff garbage", "run-a"), UserError);
+
+  RunSpec s;
+  s.run = "run-a";
+  s.algo = "qmix";
+  s.uav = "fixedwing";
+  s.scenario = "episode:\n  n_uav: 3\n";
+  s.scenario_is_yaml = true;
+  s.obstacles = 12;
+  s.seed = 5;
+  s.collection.random_steps = 4000;
+  s.collection.epsilon_decay_steps = 999;
+  s.collection.predictor.on = true;
+  s.collection.predictor.embedding_dim = 16;
+  s.expert = "pico";
+  s.item_size = 1000;
+  s.key_dim = 21;
+  s.stream_maxlen = 64;
+  s.backlog_limit = 4;
+  const RunSpec t = decode_spec(encode_spec(s), "run-a");
+  EXPECT_EQ(t.algo, "qmix");
+  EXPECT_EQ(t.uav, "fixedwing");
+  EXPECT_EQ(t.scenario, s.scenario);
+  EXPECT_TRUE(t.scenario_is_yaml);
+  EXPECT_EQ(t.obstacles, 12);
+  EXPECT_EQ(t.collection.random_steps, 4000);
+  EXPECT_EQ(t.collection.epsilon_decay_steps, 999);
+  EXPECT_TRUE(t.collection.predictor.on);
+  EXPECT_EQ(t.collection.predictor.embedding_dim, 16);
+  EXPECT_EQ(t.expert, "pico");
+  EXPECT_EQ(t.item_size, 1000u);
+  EXPECT_EQ(t.stream_maxlen, 64u);
+  EXPECT_EQ(t.backlog_limit, 4u);
+  EXPECT_THROW(decode_spec(encode_spec(s), "run-b"), UserError);
+
+  EdgeStatus e;
+  e.edge = "edge-3";
+  e.env_steps = 50;
+  e.dropped = 2;
+  const EdgeStatus f = decode_status(encode_status(e));
+  EXPECT_EQ(f.edge, "edge-3");
+  EXPECT_EQ(f.env_steps, 50);
+  EXPECT_EQ(f.dropped, 2);
+}
+
+TEST(Broker, ParsesAddressesAndRefusesBadOnes) {
+  const BrokerAddress a = BrokerAddress::parse("redis://coadm-edge@10.0.0.5:6380");
+  EXPECT_EQ(a.user, "coadm-edge");
+  EXPECT_EQ(a.host, "10.0.0.5");
+  EXPECT_EQ(a.port, 6380);
+  EXPECT_FALSE(a.loopback());
+  EXPECT_TRUE(BrokerAddress::parse("redis://127.0.0.1:6379").loopback());
+  EXPECT_TRUE(BrokerAddress::parse("redis://localhost:6379/").loopback());
+  EXPECT_EQ(BrokerAddress::parse("redis://[::1]:7000").host, "::1");
+  for (const char* bad : {"127.0.0.1:6379", "redis://host", "redis://u:pw@host:1", "redis://h:99999", "http://h:1"}) {
+    EXPECT_THROW(BrokerAddress::parse(bad), UserError) << bad;
+  }
+}
+
+TEST(Broker, RefusesANonLoopbackBrokerWithoutPassword) {
+  BrokerAddress a = BrokerAddress::parse("redis://coadm-edge@10.0.0.5:6380");
+  EXPECT_THROW(check_broker_security(a), UserError);
+  a.password = "secret";
+  EXPECT_NO_THROW(check_broker_security(a));
+  EXPECT_NO_THROW(check_broker_security(BrokerAddress::parse("redis://127.0.0.1:6379")));
+}
+
+TEST(Broker, PasswordFilesMustBePrivate) {
+  const std::filesystem::path p = std::filesystem::temp_directory_path() / "coadm_wire_test.pass";
+  std::ofstream(p) << "s3cret\n";
+  ::chmod(p.c_str(), 0644);
+  EXPECT_THROW(read_password_file(p.string()), UserError);
+  ::chmod(p.c_str(), 0600);
+  EXPECT_EQ(read_password_file(p.string()), "s3cret");
+  std::ofstream(p, std::ios::trunc) << "\n";
+  EXPECT_THROW(read_password_file(p.string()), UserError);
+  std::filesystem::remove(p);
+  EXPECT_THROW(read_password_file(p.string()), UserError);
+}
+
+}  // namespace coadm::dist
