@@ -38,4 +38,12 @@ endif()
 if(NOT COADM_ONLY_GEOMETRY)
   coadm_add_bench(credit_bench.cpp coadm_rl GLPK::GLPK)
   target_include_directories(credit_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # rl/credit/credit_lp_glpk.hpp
+  # The onboard module through its C interface, with the shipped actor (models/).
+  coadm_add_bench(onboard_bench.cpp coadm_onboard coadm_sim)
+  target_compile_definitions(onboard_bench PRIVATE COADM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
+if(NOT COADM_ONLY_GEOMETRY)
+  # Edge/cloud through a private redis-server (tests/support/redis_server.hpp).
+  coadm_add_bench(dist_bench.cpp coadm_dist)
+  target_include_directories(dist_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 endif()

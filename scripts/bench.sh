@@ -3,7 +3,7 @@
 # Results also go to build/bench/results/*.json.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-benches=(geometry_bench sim_bench metrics_bench rl_bench baselines_bench predict_bench credit_bench)
+benches=(geometry_bench sim_bench metrics_bench rl_bench baselines_bench predict_bench credit_bench onboard_bench dist_bench)
 for f in bench/planner_*_bench.cpp; do benches+=("$(basename "$f" .cpp)"); done
 bash scripts/build.sh "${benches[@]}"
 mkdir -p build/bench/results

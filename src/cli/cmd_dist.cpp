@@ -1,6 +1,7 @@
 // coadm cloud and coadm edge: the two roles of a distributed training run
 // through a Redis broker (DESIGN.md section 6; src/dist/redis_transport.hpp).
 #include <fmt/format.h>
+#include <malloc.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
@@ -80,7 +81,7 @@ void add_cloud_command(CLI::App& app) {
   auto o = std::make_shared<TrainOptions>();
   auto b = std::make_shared<BrokerOptions>();
   auto maxlen = std::make_shared<size_t>(256);
-  auto backlog = std::make_shared<size_t>(16);
+  auto backlog = std::make_shared<size_t>(4);
   CLI::App* cmd = app.add_subcommand(
       "cloud",
       "the learner of a distributed run: reads the edges' experience from a Redis broker, trains, "
@@ -193,6 +194,10 @@ void add_edge_command(CLI::App& app) {
       throw UserError(fmt::format("--id '{}': an edge id is at most 128 characters without spaces", id));
     }
     catch_stop_signals();
+    // Experience messages are hundreds of kB: keep them on the heap rather
+    // than in fresh mmaps (page faults on every copy otherwise), as the trainer does.
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_TRIM_THRESHOLD, 256 << 20);
     const dist::RunKeys keys = dist::RunKeys::of(run_name);
 
     // The run's spec, once the cloud has published it.

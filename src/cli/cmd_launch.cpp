@@ -1,10 +1,11 @@
 // coadm launch: a whole distributed run on this machine, for trying the
 // end-edge-cloud split and for its tests. It starts a private redis-server
 // (127.0.0.1, a free port, ACL users coadm-cloud and coadm-edge with
-// generated passwords, the default user off, AOF persistence, everything in
-// a private temporary directory), one `coadm cloud` and K `coadm edge`
-// processes, and supervises them: a child killed by a signal is started
-// again (the cloud with --resume, redis-server on its own data), a child that
+// generated passwords, the default user off, no persistence (dist/redis.hpp),
+// everything in a private temporary directory), one `coadm cloud` and K
+// `coadm edge` processes, and supervises them: a child killed by a signal is
+// started again (the cloud with --resume; redis-server empty, which the cloud
+// and edges fill again), a child that
 // fails with an error stops the run. Ctrl-C (or SIGTERM) stops the cloud
 // first (checkpoint, final actor), then the edges, then redis-server, and
 // removes the temporary directory. OUT/launch.json names the processes.
@@ -189,19 +190,11 @@ void add_launch_command(CLI::App& app) {
     // The roles' rights (README "Several hosts"): edges append experience,
     // read the spec and the actor and write their status; the cloud reads,
     // acknowledges and resets experience and writes the spec and the actor.
-    write_private(tmp / "users.acl",
-                  fmt::format("user default off\n"
-                              "user coadm-cloud on >{} ~coadm:* &coadm:* -@all +ping +info +multi +exec +discard "
-                              "+get +set +del +publish +xgroup +xreadgroup +xack +xlen +xinfo +xpending "
-                              "+hexists +hget +hgetall\n"
-                              "user coadm-edge on >{} %W~coadm:*:experience %R~coadm:*:spec %R~coadm:*:actor "
-                              "%R~coadm:*:actor:version %R~coadm:*:read ~coadm:*:edges -@all +ping +xadd +get +hset\n",
-                              cloud_pw, edge_pw));
+    write_private(tmp / "users.acl", dist::acl_rules(cloud_pw, edge_pw));
     write_private(tmp / "redis.conf",
                   fmt::format("bind 127.0.0.1\nport {}\nprotected-mode yes\ndaemonize no\ndir {}\n"
-                              "aclfile {}/users.acl\nappendonly yes\nappendfsync everysec\nsave \"\"\n"
-                              "logfile {}/redis.log\n",
-                              port, tmp.string(), tmp.string(), tmp.string()));
+                              "aclfile {}/users.acl\n{}save \"\"\nlogfile {}/redis.log\n",
+                              port, tmp.string(), tmp.string(), dist::kLaunchPersistence, tmp.string()));
     const std::string self = fs::read_symlink("/proc/self/exe").string();
     const std::string cloud_url = fmt::format("redis://coadm-cloud@127.0.0.1:{}", port);
     const std::string edge_url = fmt::format("redis://coadm-edge@127.0.0.1:{}", port);
@@ -287,7 +280,7 @@ void add_launch_command(CLI::App& app) {
         auto restartable = [&](int st) { return WIFSIGNALED(st) && !o->no_restart; };
         if (auto st = reap(redis)) {
           if (!restartable(*st)) throw UserError(fmt::format("launch: redis-server {}", describe(*st)));
-          fmt::print(stderr, "launch: redis-server {}; starting it again on its data\n", describe(*st));
+          fmt::print(stderr, "launch: redis-server {}; starting it again\n", describe(*st));
           redis.restart_at = Clock::now() + milliseconds(500);
         }
         if (auto st = reap(cloud)) {

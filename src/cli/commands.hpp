@@ -17,6 +17,12 @@ void add_traj_command(CLI::App& app);
 void add_metrics_command(CLI::App& app);
 void add_train_command(CLI::App& app);
 void add_experiment_command(CLI::App& app);
+// The distributed roles (cmd_dist.cpp, cmd_launch.cpp).
+void add_cloud_command(CLI::App& app);
+void add_edge_command(CLI::App& app);
+void add_launch_command(CLI::App& app);
+// Flies a swarm with one onboard module instance per UAV (cmd_fly.cpp).
+void add_fly_command(CLI::App& app);
 // command_line is recorded in the report.
 void add_eval_command(CLI::App& app, const std::string& command_line);
 

@@ -26,6 +26,10 @@ int main(int argc, char** argv) {
   coadm::cli::add_metrics_command(app);
   coadm::cli::add_train_command(app);
   coadm::cli::add_experiment_command(app);
+  coadm::cli::add_cloud_command(app);
+  coadm::cli::add_edge_command(app);
+  coadm::cli::add_launch_command(app);
+  coadm::cli::add_fly_command(app);
   std::string command_line = "coadm";
   for (int i = 1; i < argc; ++i) command_line += std::string(" ") + argv[i];
   coadm::cli::add_eval_command(app, command_line);

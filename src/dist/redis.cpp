@@ -28,6 +28,18 @@ bool refusal(std::string_view err) {
 
 }  // namespace
 
+std::string acl_rules(const std::string& cloud_password, const std::string& edge_password) {
+  return fmt::format(
+      "user default off\n"
+      "user coadm-cloud on >{} ~coadm:* &coadm:* -@all +ping +info +multi +exec +discard +get +set +del "
+      "+publish +xgroup +xreadgroup +xack +xlen +xinfo +xpending +hexists +hget +hgetall\n"
+      "user coadm-edge on >{} %W~coadm:*:experience %R~coadm:*:spec %R~coadm:*:actor %R~coadm:*:actor:version "
+      "%R~coadm:*:read ~coadm:*:edges -@all +ping +xadd +get +hset\n",
+      cloud_password, edge_password);
+}
+
+const char* const kLaunchPersistence = "appendonly no\n";
+
 bool BrokerAddress::loopback() const {
   return host == "localhost" || host == "::1" || starts_with(host, "127.");
 }

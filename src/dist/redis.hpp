@@ -89,6 +89,20 @@ class Backoff {
   std::chrono::steady_clock::time_point next_{};
 };
 
+// The broker settings of the roles (coadm launch writes them; README
+// "Several hosts" shows them):
+// ACL lines of the two users. Edges may append experience, read the spec,
+// the actor and the cloud's read position, and write their status; the
+// cloud reads, acknowledges and resets experience and writes the spec and
+// the actor; neither may run administrative commands; the default user is off.
+std::string acl_rules(const std::string& cloud_password, const std::string& edge_password);
+// redis.conf lines of coadm launch's persistence: none. The stream is
+// transient (bounded, trimmed), and after a broker restart the cloud writes
+// the spec and its newest actor again (CloudLink); AOF (appendonly yes,
+// appendfsync everysec) keeps the pending entries across a broker crash at a
+// cost measured in bench/README.md.
+extern const char* const kLaunchPersistence;
+
 class Redis {
  public:
   explicit Redis(BrokerAddress address, std::chrono::milliseconds timeout = std::chrono::milliseconds(2000));

@@ -210,7 +210,9 @@ void EdgeLink::loop() {
       if (!inflight) {
         std::unique_lock<std::mutex> lock(mu_);
         if (buffer_.empty()) {
-          if (!closing_) cv_.wait_for(lock, milliseconds(20), [&] { return closing_ || !buffer_.empty(); });
+          // Idle: wake for the next message, the next poll or 20 ms, whichever comes first.
+          const auto until = std::min(Clock::now() + milliseconds(20), last_poll + o_.poll);
+          if (!closing_) cv_.wait_until(lock, until, [&] { return closing_ || !buffer_.empty(); });
           if (buffer_.empty()) continue;
         }
         rl::ExperienceChunk c = std::move(buffer_.front());
@@ -282,13 +284,16 @@ void CloudLink::start(const RunSpec& spec, const std::atomic<bool>* interrupt) {
   backoff_.succeeded();
   was_connected_ = true;
   if (!o_.resume) {
-    redis_.checked({"DEL", keys_.experience, keys_.actor, keys_.actor_version, keys_.edges});
+    // A fresh run forgets the experience and actors of an earlier one of the
+    // same name; edge registrations stay (edges may already be waiting).
+    redis_.checked({"DEL", keys_.experience, keys_.actor, keys_.actor_version, keys_.read});
   }
   Reply g = redis_.command({"XGROUP", "CREATE", keys_.experience, RunKeys::kGroup, "0", "MKSTREAM"});
   if (g.is_error() && g.str().substr(0, 9) != "BUSYGROUP") {
     throw BrokerError(fmt::format("XGROUP CREATE {}: {}", keys_.experience, std::string(g.str())));
   }
-  redis_.checked({"SET", keys_.spec, encode_spec(spec)});
+  spec_bytes_ = encode_spec(spec);
+  redis_.checked({"SET", keys_.spec, spec_bytes_});
 }
 
 bool CloudLink::ensure_connected() {
@@ -304,6 +309,8 @@ bool CloudLink::ensure_connected() {
     if (was_connected_) {
       ++counters_.reconnects;
       spdlog::info("cloud: broker {} reachable again", o_.broker.url());
+      if (!spec_bytes_.empty()) redis_.checked({"SET", keys_.spec, spec_bytes_});
+      if (!unpublished_ && published_) unpublished_ = published_;
     }
     was_connected_ = true;
     return true;
@@ -471,6 +478,7 @@ void CloudLink::flush_publish() {
   for (size_t i = 0; i < r.size(); ++i) {
     if (r.at(i).is_error()) throw BrokerError(fmt::format("publishing the actor: {}", std::string(r.at(i).str())));
   }
+  published_ = std::move(unpublished_);
   unpublished_.reset();
 }
 

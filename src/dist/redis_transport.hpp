@@ -37,7 +37,9 @@
 // checkpoint does not hold (its pending entries first, then new ones). Entries
 // trimmed by MAXLEN before they were read are lost to the run: the stream is
 // a FIFO of bounded memory, like Reverb's tables (the edges' counters and the
-// cloud's "missing" count show it).
+// cloud's "missing" count show it). After every reconnection the cloud writes
+// the spec and its newest actor again and recreates the group when it is
+// gone, so a broker restarted without its data serves the run again.
 #pragma once
 
 #include <array>
@@ -73,7 +75,7 @@ class EdgeLink final : public rl::ExperienceSink, public rl::PolicySource {
     std::string run, edge;
     size_t buffer_messages = 32;  // chunks held while the broker is slow or away
     size_t stream_maxlen = 256;
-    size_t backlog_limit = 16;
+    size_t backlog_limit = 4;
     int worlds = 0;
     std::chrono::milliseconds poll{200};
     const std::atomic<bool>* interrupt = nullptr;  // wait_first gives up when set
@@ -128,8 +130,9 @@ class CloudLink final : public rl::ExperienceSource, public rl::PolicyPublisher 
   };
   explicit CloudLink(Options o);
 
-  // Prepares the broker for the run (a fresh run: the run's keys are removed
-  // and the group created; a resumed one: the group is kept) and publishes
+  // Prepares the broker for the run (a fresh run: the run's experience,
+  // actor and read position are removed and the group created; a resumed
+  // one: the group is kept; edge registrations stay either way) and publishes
   // the spec. Retries with backoff until the broker answers or interrupt is
   // set; throws BrokerAuthError when it refuses the credentials.
   void start(const RunSpec& spec, const std::atomic<bool>* interrupt = nullptr);
@@ -166,7 +169,8 @@ class CloudLink final : public rl::ExperienceSource, public rl::PolicyPublisher 
   std::vector<std::string> popped_, refused_ids_;
   std::set<std::string> edges_;
   std::chrono::steady_clock::time_point edges_checked_{};
-  std::optional<rl::PolicySnapshot> unpublished_;
+  std::optional<rl::PolicySnapshot> unpublished_, published_;
+  std::string spec_bytes_;  // set again after a reconnection (a broker that lost its data)
   Clock::time_point read_at_{};
   std::string last_read_;  // the id of the newest entry read
   Counters counters_;

@@ -67,7 +67,7 @@ struct RunSpec {
   size_t item_size = 0, key_dim = 0;
   int n_uav = 0, obs_dim = 0;
   size_t stream_maxlen = 256;  // messages the experience stream keeps (XADD MAXLEN ~)
-  size_t backlog_limit = 16;   // an edge pauses collecting while this many of its messages wait unread
+  size_t backlog_limit = 4;    // an edge pauses collecting while this many of its messages wait unread
 };
 std::string encode_spec(const RunSpec& spec);
 RunSpec decode_spec(std::string_view bytes, const std::string& run);

@@ -182,10 +182,10 @@ TEST(LaunchFaults, KilledEdgesCloudAndBrokerRecover) {
     int64_t ckpt = -1;
     ASSERT_NO_THROW(ckpt = checkpoint_steps(out / "checkpoint.bin")) << "cycle " << k << ": corrupt checkpoint";
     ASSERT_TRUE(launch.restarted("cloud", cloud)) << "cycle " << k;
-    EXPECT_LE(ckpt, logged);
     // Resumed from the checkpoint (its log cut back to it): the log goes on
-    // past what the killed cloud had written.
-    EXPECT_TRUE(eventually([&] { return launch.steps() > logged; }, 90s)) << "cycle " << k << ": no progress after resume";
+    // past what the killed cloud had logged and checkpointed.
+    const int64_t mark = std::max(logged, ckpt);
+    EXPECT_TRUE(eventually([&] { return launch.steps() > mark; }, 90s)) << "cycle " << k << ": no progress after resume";
     const pid_t e1 = launch.child("edges", 0), e2 = launch.child("edges", 1);
     EXPECT_TRUE(alive(e1) && alive(e2)) << "cycle " << k << ": the edges did not carry on";
   }

@@ -254,10 +254,18 @@ TEST(RedisTransport, AnEdgeCollectsOnThroughABrokerCrashWithBoundedMemoryAndReco
 
   server.start();  // same port, same data (AOF)
   EXPECT_TRUE(eventually([&] { return edge.counters().connected && edge.counters().reconnects >= 1; }));
-  const std::vector<rl::ExperienceChunk> got = pop_n(cloud, 4);
+  // What reaches the cloud: the buffer's newest 4 (and at most the one
+  // message that was in flight when the broker died), the newest last.
+  std::vector<rl::ExperienceChunk> got;
+  EXPECT_TRUE(eventually([&] {
+    if (auto c = cloud.pop(20ms)) got.push_back(std::move(*c));
+    return !got.empty() && got.back().env_steps == 111;
+  }));
   ASSERT_GE(got.size(), 4u);
-  EXPECT_EQ(got.back().env_steps, 111);  // the newest were kept
+  EXPECT_LE(got.size(), 5u);
+  EXPECT_EQ(got[got.size() - 4].env_steps, 108);
   EXPECT_GE(got.back().dropped_messages, 7);
+  EXPECT_FALSE(cloud.pop(200ms));
   EXPECT_GE(cloud.counters().reconnects, 1);
   p.version = 2;
   cloud.publish(p);

@@ -1,7 +1,10 @@
 // A private redis-server for tests: 127.0.0.1, a free port, a temporary
 // directory, ACL users of the roles (the same rights `coadm launch` gives)
 // plus "admin" (everything, for tests that write raw messages), the default
-// user off, AOF on. stop() (and the destructor) kills it and removes the
+// user off. Persistence: kAlways (AOF, fsync on every write: a kill9 loses
+// nothing, for crash tests), kEverySec (AOF, fsync every second), kLaunch
+// (what `coadm launch` configures: none).
+// stop() (and the destructor) kills it and removes the
 // directory; kill9() and restart() simulate a crash and its recovery on the
 // same port and data.
 #pragma once
@@ -27,22 +30,21 @@ namespace coadm::testing {
 
 class RedisServer {
  public:
-  RedisServer() {
+  enum class Persistence { kAlways, kEverySec, kLaunch };
+  explicit RedisServer(Persistence persistence = Persistence::kAlways) {
     char tmpl[] = "/tmp/coadm-redis-test-XXXXXX";
     if (!::mkdtemp(tmpl)) throw std::runtime_error("mkdtemp");
     dir_ = tmpl;
     port_ = free_port();
-    write(dir_ / "users.acl",
-          "user default off\n"
-          "user admin on >admin-pw ~* &* +@all\n"
-          "user coadm-cloud on >cloud-pw ~coadm:* &coadm:* -@all +ping +info +multi +exec +discard +get +set "
-          "+del +publish +xgroup +xreadgroup +xack +xlen +xinfo +xpending +hexists +hget +hgetall\n"
-          "user coadm-edge on >edge-pw %W~coadm:*:experience %R~coadm:*:spec %R~coadm:*:actor "
-          "%R~coadm:*:actor:version %R~coadm:*:read ~coadm:*:edges -@all +ping +xadd +get +hset\n");
+    write(dir_ / "users.acl", "user admin on >admin-pw ~* &* +@all\n" + dist::acl_rules("cloud-pw", "edge-pw"));
     write(dir_ / "redis.conf",
-          fmt::format("bind 127.0.0.1\nport {}\ndaemonize no\ndir {}\naclfile {}/users.acl\nappendonly yes\n"
-                      "appendfsync always\nsave \"\"\nlogfile {}/redis.log\n",
-                      port_, dir_.string(), dir_.string(), dir_.string()));
+          fmt::format("bind 127.0.0.1\nport {}\ndaemonize no\ndir {}\naclfile {}/users.acl\n{}save \"\"\n"
+                      "logfile {}/redis.log\n",
+                      port_, dir_.string(), dir_.string(),
+                      persistence == Persistence::kAlways     ? std::string("appendonly yes\nappendfsync always\n")
+                      : persistence == Persistence::kEverySec ? std::string("appendonly yes\nappendfsync everysec\n")
+                                                              : std::string(dist::kLaunchPersistence),
+                      dir_.string()));
     start();
   }
   ~RedisServer() {

@@ -122,7 +122,9 @@ void PredictorModel::forward(std::span<const float> x, std::span<const float> ad
 
   // Temporal: input gates of every frame at once, then the recurrence.
   gates_.noalias() = h2_ * Map(p + o.wih, 4 * L, G).transpose();
-  gates_.rowwise() += Vec(p + o.bih, 4 * L) + Vec(p + o.bhh, 4 * L);
+  // Row by row: the bias sum is evaluated per coefficient (the same
+  // arithmetic as rowwise() +=, which would allocate a temporary row).
+  for (Eigen::Index r = 0; r < rows; ++r) gates_.row(r) += Vec(p + o.bih, 4 * L) + Vec(p + o.bhh, 4 * L);
   h_.setZero(B * N, L);
   c_.setZero(B * N, L);
   RowMatrix& z = zt_;
