@@ -127,9 +127,13 @@ void add_cloud_command(CLI::App& app) {
     lo.shape.run = b->run;
     lo.shape.item_size = layout.size();
     lo.shape.key_dim = layout.key_dim();
+    lo.shape.n_uav = layout.n;
+    lo.shape.length = layout.length;
+    lo.shape.max_env_steps = int64_t{4096} * spec.collection.chunk_steps;  // coadm edge's --worlds at most 4096
     lo.shape.graph_nodes =
         run.cfg.predictor ? rl::predict::graph_shape(run.world, run.cfg.predictor_window).nodes() : 0;
     lo.resume = o->resume;
+    lo.stream_maxlen = *maxlen;
     dist::CloudLink link(lo);
     run.source = &link;
     run.publisher = &link;
@@ -139,6 +143,10 @@ void add_cloud_command(CLI::App& app) {
     std::fflush(stdout);
     link.start(spec, &g_stop);
     const rl::TrainSummary s = rl::train(run, &g_stop);
+    if (!link.flush(std::chrono::seconds(10))) {
+      fmt::print(stderr, "cloud: the broker is away; the final actor was not published (edges stop by "
+                         "themselves only with --minutes or Ctrl-C)\n");
+    }
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
     const dist::CloudLink::Counters& c = link.counters();
@@ -226,8 +234,9 @@ void add_edge_command(CLI::App& app) {
       }
     }
     // The world: names as they are, YAML texts through private files.
-    const fs::path tmp = fs::temp_directory_path() / fmt::format("coadm-edge-{}", ::getpid());
-    ensure_directory(tmp);
+    std::string tmpl = (fs::temp_directory_path() / "coadm-edge-XXXXXX").string();
+    if (!::mkdtemp(tmpl.data())) throw UserError("edge: cannot create a temporary directory");
+    const fs::path tmp = tmpl;
     auto materialize = [&](const std::string& text, bool yaml, const char* name) {
       if (!yaml) return text;
       const fs::path p = tmp / name;

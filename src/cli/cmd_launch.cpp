@@ -33,6 +33,7 @@
 #include "core/error.hpp"
 #include "core/files.hpp"
 #include "dist/redis.hpp"
+#include "dist/redis_transport.hpp"
 
 namespace coadm::cli {
 
@@ -172,12 +173,14 @@ void add_launch_command(CLI::App& app) {
   cmd->callback([o, cmd] {
     const std::vector<std::string> extras = cmd->remaining();
     for (const std::string& e : extras) {
-      for (const char* own : {"--broker", "--password-file", "--run", "--worlds"}) {
-        if (e == own) throw UserError(fmt::format("launch: {} is launch's to set", e));
+      for (const std::string own : {"--broker", "--password-file", "--run", "--worlds"}) {
+        if (e == own || e.starts_with(own + "=")) throw UserError(fmt::format("launch: {} is launch's to set", own));
       }
     }
-    const fs::path out = fs::absolute(o->out);
+    fs::path out = fs::absolute(o->out).lexically_normal();
+    if (out.filename().empty()) out = out.parent_path();  // a trailing separator
     std::string run = o->run.empty() ? out.filename().string() : o->run;
+    dist::RunKeys::of(run);  // a valid run name before anything starts
     ensure_directory(out);
 
     char tmpl[] = "/tmp/coadm-launch-XXXXXX";
@@ -223,6 +226,8 @@ void add_launch_command(CLI::App& app) {
       write_text_atomic(out / "launch.json", j.dump(2) + "\n");
     };
     auto cleanup = [&] {
+      std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C while stopping ends launch at once
+      std::signal(SIGTERM, SIG_DFL);
       stop_child(cloud, SIGINT, milliseconds(120000));
       for (Child& e : edges) stop_child(e, SIGTERM, milliseconds(10000));
       stop_child(redis, SIGTERM, milliseconds(10000));

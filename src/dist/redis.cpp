@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 #include <hiredis/hiredis.h>
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -41,7 +43,11 @@ std::string acl_rules(const std::string& cloud_password, const std::string& edge
 const char* const kLaunchPersistence = "appendonly no\n";
 
 bool BrokerAddress::loopback() const {
-  return host == "localhost" || host == "::1" || starts_with(host, "127.");
+  if (host == "localhost") return true;
+  in_addr v4;
+  if (::inet_pton(AF_INET, host.c_str(), &v4) == 1) return (ntohl(v4.s_addr) >> 24) == 127;  // 127.0.0.0/8
+  in6_addr v6;
+  return ::inet_pton(AF_INET6, host.c_str(), &v6) == 1 && IN6_IS_ADDR_LOOPBACK(&v6);
 }
 
 std::string BrokerAddress::url() const {

@@ -87,7 +87,9 @@ bool EdgeLink::push(rl::ExperienceChunk&& chunk) {
 std::optional<rl::PolicySnapshot> EdgeLink::latest(uint64_t have) {
   std::lock_guard<std::mutex> lock(mu_);
   rethrow_fatal();
-  if (policy_ && (policy_->version > have || policy_->final)) return policy_;
+  // Any other version: a resumed cloud may publish a lower one than the
+  // actor flown (its checkpoint's), and its actor is the one to fly.
+  if (policy_ && (policy_->version != have || policy_->final)) return policy_;
   return std::nullopt;
 }
 
@@ -131,6 +133,7 @@ void EdgeLink::loop() {
   Clock::time_point last_status{}, last_poll{};
   std::string seen_version;  // the actor version key's value last fetched
   std::deque<std::pair<uint64_t, uint64_t>> unread;  // ids of this edge's messages above the cloud's read position
+  bool finished = false;                             // the run's final actor arrived
   bool ever = false, warned = false;
   std::optional<std::string> inflight;  // encoded, not yet accepted by the broker
   const std::string maxlen = std::to_string(std::max<size_t>(1, o_.stream_maxlen));
@@ -193,6 +196,7 @@ void EdgeLink::loop() {
           if (!a.is_nil()) {
             rl::PolicySnapshot snap = decode_policy(a.str(), o_.run);
             seen_version = std::string(v.str());
+            if (snap.final) finished = true;
             std::lock_guard<std::mutex> lock(mu_);
             policy_ = std::move(snap);
             cv_.notify_all();
@@ -205,7 +209,7 @@ void EdgeLink::loop() {
         } else if (const auto pos = parse_stream_id(rd.str())) {
           while (!unread.empty() && unread.front() <= *pos) unread.pop_front();
         }
-        backlogged_.store(unread.size() >= o_.backlog_limit, std::memory_order_relaxed);
+        backlogged_.store(!finished && unread.size() >= o_.backlog_limit, std::memory_order_relaxed);
       }
       if (!inflight) {
         std::unique_lock<std::mutex> lock(mu_);
@@ -227,7 +231,7 @@ void EdgeLink::loop() {
       if (const auto sid = parse_stream_id(id.str())) {
         unread.push_back(*sid);
         if (unread.size() > 4 * o_.backlog_limit + 64) unread.pop_front();
-        if (unread.size() >= o_.backlog_limit) backlogged_.store(true, std::memory_order_relaxed);
+        if (!finished && unread.size() >= o_.backlog_limit) backlogged_.store(true, std::memory_order_relaxed);
       }
       std::lock_guard<std::mutex> lock(mu_);
       ++counters_.sent;
@@ -251,6 +255,11 @@ void EdgeLink::loop() {
       cv_.notify_all();
       if (!warned) spdlog::warn("edge {}: broker away ({}); collecting on, retrying", o_.edge, e.what());
       warned = true;
+    } catch (const std::exception& e) {  // anything else ends the edge with its message, not std::terminate
+      std::lock_guard<std::mutex> lock(mu_);
+      fatal_ = fmt::format("edge {}: {}", o_.edge, e.what());
+      cv_.notify_all();
+      return;
     }
   }
 }
@@ -268,14 +277,27 @@ CloudLink::CloudLink(Options o)
       pending_phase_(o_.resume) {}
 
 void CloudLink::start(const RunSpec& spec, const std::atomic<bool>* interrupt) {
+  spec_bytes_ = encode_spec(spec);
   bool warned = false;
   while (true) {
     try {
       redis_.connect();
+      if (!o_.resume) {
+        // A fresh run forgets the experience and actors of an earlier one of
+        // the same name; edge registrations stay (edges may already be waiting).
+        redis_.checked({"DEL", keys_.experience, keys_.actor, keys_.actor_version, keys_.read});
+      }
+      create_group();
+      redis_.checked({"SET", keys_.spec, spec_bytes_});
+      // Edges count their unread messages from the start (the read key
+      // exists before the first read).
+      last_read_ = "0-0";
+      publish_read(/*force=*/true);
       break;
-    } catch (const BrokerError& e) {
+    } catch (const BrokerError& e) {  // away, or still loading its data (-LOADING)
+      redis_.disconnect();
       if (interrupt && interrupt->load()) throw UserError("interrupted while waiting for the broker");
-      if (!warned) spdlog::warn("cloud: broker {} not reachable ({}); retrying", o_.broker.url(), e.what());
+      if (!warned) spdlog::warn("cloud: broker {} not ready ({}); retrying", o_.broker.url(), e.what());
       warned = true;
       backoff_.failed();
       std::this_thread::sleep_for(milliseconds(backoff_.delay_ms()));
@@ -283,17 +305,24 @@ void CloudLink::start(const RunSpec& spec, const std::atomic<bool>* interrupt) {
   }
   backoff_.succeeded();
   was_connected_ = true;
-  if (!o_.resume) {
-    // A fresh run forgets the experience and actors of an earlier one of the
-    // same name; edge registrations stay (edges may already be waiting).
-    redis_.checked({"DEL", keys_.experience, keys_.actor, keys_.actor_version, keys_.read});
-  }
+}
+
+void CloudLink::create_group() {
   Reply g = redis_.command({"XGROUP", "CREATE", keys_.experience, RunKeys::kGroup, "0", "MKSTREAM"});
   if (g.is_error() && g.str().substr(0, 9) != "BUSYGROUP") {
     throw BrokerError(fmt::format("XGROUP CREATE {}: {}", keys_.experience, std::string(g.str())));
   }
-  spec_bytes_ = encode_spec(spec);
-  redis_.checked({"SET", keys_.spec, spec_bytes_});
+}
+
+void CloudLink::lost_connection(const BrokerError& e) {
+  redis_.disconnect();
+  backoff_.failed();
+  // Entries the broker delivered in a reply that never arrived whole are in
+  // this consumer's pending list: read it again from the start (those
+  // already held are skipped).
+  pending_phase_ = true;
+  pending_from_ = "0";
+  spdlog::warn("cloud: broker away ({}); training on, retrying", e.what());
 }
 
 bool CloudLink::ensure_connected() {
@@ -301,10 +330,7 @@ bool CloudLink::ensure_connected() {
   if (!backoff_.ready()) return false;
   try {
     redis_.connect();
-    Reply g = redis_.command({"XGROUP", "CREATE", keys_.experience, RunKeys::kGroup, "0", "MKSTREAM"});
-    if (g.is_error() && g.str().substr(0, 9) != "BUSYGROUP") {
-      throw BrokerError(fmt::format("XGROUP CREATE: {}", std::string(g.str())));
-    }
+    create_group();
     backoff_.succeeded();
     if (was_connected_) {
       ++counters_.reconnects;
@@ -333,6 +359,7 @@ bool CloudLink::known_edge(const std::string& edge) {
 }
 
 void CloudLink::take(const std::string& id, std::string_view bytes, bool pending) {
+  if (pending && held_.count(id)) return;  // read before the connection broke, not yet acknowledged
   Decoded d = decode_experience(bytes, o_.shape, [this](const std::string& e) { return known_edge(e); });
   if (auto* r = std::get_if<Refused>(&d)) {
     const int64_t n = ++counters_.refused[static_cast<size_t>(r->reason)];
@@ -344,6 +371,7 @@ void CloudLink::take(const std::string& id, std::string_view bytes, bool pending
   }
   ++counters_.accepted;
   if (pending) ++counters_.redelivered;
+  held_.insert(id);
   ready_.emplace_back(id, std::move(std::get<rl::ExperienceChunk>(d)));
 }
 
@@ -372,6 +400,7 @@ void CloudLink::read(milliseconds block) {
       take(pending_from_, fields.at(1).str(), true);
     }
   } else {
+    redis_.set_timeout(std::max(milliseconds(3000), block + milliseconds(1000)));
     Reply r = redis_.command({"XREADGROUP", "GROUP", RunKeys::kGroup, o_.consumer, "COUNT", "8", "BLOCK",
                               std::to_string(std::max<int64_t>(1, block.count())), "STREAMS", keys_.experience, ">"});
     if (r.is_error()) {
@@ -399,9 +428,9 @@ void CloudLink::read(milliseconds block) {
   ack(refused_ids_);
 }
 
-void CloudLink::publish_read() {
+void CloudLink::publish_read(bool force) {
   const auto now = Clock::now();
-  if (last_read_.empty() || now - read_at_ < milliseconds(250)) return;
+  if (last_read_.empty() || (!force && now - read_at_ < milliseconds(250))) return;
   read_at_ = now;
   redis_.checked({"SET", keys_.read, last_read_, "PX", "5000"});
 }
@@ -413,6 +442,7 @@ void CloudLink::ack(std::vector<std::string>& ids) {
     for (size_t i = 0; i < n; ++i) args.push_back(ids[i]);
     redis_.checked(args);
     counters_.acked += static_cast<int64_t>(n);
+    for (size_t i = 0; i < n; ++i) held_.erase(ids[i]);
     ids.erase(ids.begin(), ids.begin() + static_cast<std::ptrdiff_t>(n));
   }
 }
@@ -428,9 +458,7 @@ std::optional<rl::ExperienceChunk> CloudLink::pop(milliseconds timeout) {
       publish_read();
       read(timeout);
     } catch (const BrokerError& e) {
-      redis_.disconnect();
-      spdlog::warn("cloud: broker away ({}); training on, retrying", e.what());
-      backoff_.failed();
+      lost_connection(e);
     }
   }
   if (ready_.empty()) return std::nullopt;
@@ -444,10 +472,9 @@ void CloudLink::commit() {
   if (popped_.empty() || !ensure_connected()) return;
   try {
     ack(popped_);
+    publish_read();
   } catch (const BrokerError& e) {
-    redis_.disconnect();
-    backoff_.failed();
-    spdlog::warn("cloud: could not acknowledge ({}); will again after the next checkpoint", e.what());
+    lost_connection(e);
   }
 }
 
@@ -456,11 +483,26 @@ void CloudLink::publish(rl::PolicySnapshot snapshot) {
   if (!ensure_connected()) return;
   try {
     flush_publish();
+    publish_read();
   } catch (const BrokerError& e) {
-    redis_.disconnect();
-    backoff_.failed();
-    spdlog::warn("cloud: could not publish the actor ({}); will retry", e.what());
+    lost_connection(e);
   }
+}
+
+bool CloudLink::flush(milliseconds limit) {
+  const auto until = Clock::now() + limit;
+  while (unpublished_) {
+    if (ensure_connected()) {
+      try {
+        flush_publish();
+      } catch (const BrokerError& e) {
+        lost_connection(e);
+      }
+    }
+    if (!unpublished_ || Clock::now() >= until) break;
+    std::this_thread::sleep_for(milliseconds(100));
+  }
+  return !unpublished_;
 }
 
 void CloudLink::flush_publish() {
@@ -473,11 +515,14 @@ void CloudLink::flush_publish() {
   redis_.checked({"SET", keys_.actor, bytes});
   redis_.checked({"SET", keys_.actor_version, version});
   redis_.checked({"PUBLISH", keys_.actor_notify, version});
+  // The run is over: no edge waits for the cloud to read any more.
+  if (unpublished_->final) redis_.checked({"DEL", keys_.read});
   Reply r = redis_.checked({"EXEC"});
   if (r.is_nil()) throw BrokerError("EXEC of the actor's publication was aborted");
   for (size_t i = 0; i < r.size(); ++i) {
     if (r.at(i).is_error()) throw BrokerError(fmt::format("publishing the actor: {}", std::string(r.at(i).str())));
   }
+  if (unpublished_->final) last_read_.clear();  // and it stays deleted
   published_ = std::move(unpublished_);
   unpublished_.reset();
 }

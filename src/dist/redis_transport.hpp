@@ -18,8 +18,10 @@
 // while the broker is connected, and drops the oldest (counted) while the
 // broker is away or after that second; one background thread
 // sends the buffer (XADD), refreshes the edge's status every second, and
-// polls the actor's version every poll_ms, fetching the actor when it is
-// newer; the collector takes the newest with latest(). While the broker is
+// polls the actor's version every poll_ms, fetching the actor when the key
+// changes; latest(have) returns it whenever its version differs from `have`
+// (a resumed cloud publishes its checkpoint's version, lower than the one
+// flown, and its actor is the one to fly). While the broker is
 // away the thread reconnects with backoff (100 ms doubling to 5 s) and the
 // collector keeps flying the actor it has.
 // Flow control (Reverb's rate limiter, on the broker): an edge remembers the
@@ -34,7 +36,11 @@
 // counted by reason and acknowledged at once; an accepted one stays pending
 // until commit(), which the learner calls after each checkpoint, so a cloud
 // killed between checkpoints is handed, when it resumes, every entry its last
-// checkpoint does not hold (its pending entries first, then new ones). Entries
+// checkpoint does not hold (its pending entries first, then new ones; at
+// least once). MAXLEN trims pending entries too, so the cloud asks for a
+// checkpoint whenever half the stream's length is unacknowledged
+// (wants_commit). After a broken connection the cloud reads its pending list
+// again, so a reply lost on the way is not lost to the run. Entries
 // trimmed by MAXLEN before they were read are lost to the run: the stream is
 // a FIFO of bounded memory, like Reverb's tables (the edges' counters and the
 // cloud's "missing" count show it). After every reconnection the cloud writes
@@ -42,6 +48,7 @@
 // gone, so a broker restarted without its data serves the run again.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <chrono>
@@ -127,6 +134,7 @@ class CloudLink final : public rl::ExperienceSource, public rl::PolicyPublisher 
     ExperienceShape shape;
     bool resume = false;  // continue from the group's pending entries
     std::string consumer = "cloud";
+    size_t stream_maxlen = 256;  // the spec's (wants_commit)
   };
   explicit CloudLink(Options o);
 
@@ -139,7 +147,16 @@ class CloudLink final : public rl::ExperienceSource, public rl::PolicyPublisher 
 
   std::optional<rl::ExperienceChunk> pop(std::chrono::milliseconds timeout) override;
   void commit() override;
+  // True when half the stream's length has been read since the last commit:
+  // a checkpoint now keeps MAXLEN from trimming what a restarted cloud would
+  // be handed (the trainer checkpoints early).
+  bool wants_commit() const override {
+    return redis_.connected() && popped_.size() >= std::max<size_t>(1, o_.stream_maxlen / 2);
+  }
   void publish(rl::PolicySnapshot snapshot) override;
+  // Retries an actor not yet published (the final one, when the broker is
+  // away at the end) for up to `limit`; false when it still is not.
+  bool flush(std::chrono::milliseconds limit);
 
   struct Counters {
     int64_t accepted = 0, redelivered = 0, missing = 0, acked = 0, reconnects = 0;
@@ -150,12 +167,14 @@ class CloudLink final : public rl::ExperienceSource, public rl::PolicyPublisher 
 
  private:
   bool ensure_connected();  // false while the broker is away (backoff)
+  void create_group();
+  void lost_connection(const BrokerError& e);
   void read(std::chrono::milliseconds block);
   void take(const std::string& id, std::string_view bytes, bool pending);
   bool known_edge(const std::string& edge);
   void flush_publish();
   void ack(std::vector<std::string>& ids);
-  void publish_read();  // the read position, at most every 250 ms
+  void publish_read(bool force = false);  // the read position, at most every 250 ms
   using Clock = std::chrono::steady_clock;
 
   Options o_;
@@ -167,6 +186,7 @@ class CloudLink final : public rl::ExperienceSource, public rl::PolicyPublisher 
   std::string pending_from_ = "0";
   std::deque<std::pair<std::string, rl::ExperienceChunk>> ready_;
   std::vector<std::string> popped_, refused_ids_;
+  std::set<std::string> held_;  // accepted, not yet acknowledged (in ready_ or popped_)
   std::set<std::string> edges_;
   std::chrono::steady_clock::time_point edges_checked_{};
   std::optional<rl::PolicySnapshot> unpublished_, published_;

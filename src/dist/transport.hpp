@@ -79,6 +79,8 @@ class ExperienceSource {
   // learner calls it after each checkpoint): a durable transport acknowledges
   // it, so a restarted learner is handed only what came after.
   virtual void commit() {}
+  // The transport would like a checkpoint soon (so that it can commit).
+  virtual bool wants_commit() const { return false; }
 };
 
 class PolicySource {

@@ -118,14 +118,27 @@ Decoded decode_experience(std::string_view bytes, const ExperienceShape& shape,
                               n, m.item_size(), m.key_dim(), m.payload_size(), m.keys_size(), m.danger().size(),
                               shape.item_size, shape.key_dim));
   }
-  if (m.env_steps() < 0 || m.uav_decisions() < 0 || m.loss_frames() < 0) {
-    return refuse(Refusal::kShape, "negative step counts");
+  if (m.env_steps() < 0 || m.uav_decisions() < 0 || m.loss_frames() < 0 || m.dropped_messages() < 0) {
+    return refuse(Refusal::kShape, "negative counts");
   }
+  const int64_t uavs = shape.n_uav;
+  if ((shape.length > 0 && m.loss_frames() > static_cast<int64_t>(n) * shape.length) ||
+      (shape.max_env_steps > 0 && m.env_steps() > shape.max_env_steps) ||
+      (uavs > 0 && m.uav_decisions() > m.env_steps() * uavs) || m.episodes_size() > m.env_steps()) {
+    return refuse(Refusal::kShape, fmt::format("counts out of bounds: {} world decisions, {} UAV decisions, {} loss "
+                                               "frames, {} episodes for {} items",
+                                               m.env_steps(), m.uav_decisions(), m.loss_frames(), m.episodes_size(), n));
+  }
+  auto uav_count = [&](int64_t x) { return x >= 0 && (uavs == 0 || x <= uavs); };
   for (const wire::Episode& e : m.episodes()) {
     if (e.crashes_size() != sim::kNumCrashCauses || e.end() < 0 ||
         e.end() > static_cast<int>(sim::EpisodeEnd::kStopped)) {
       return refuse(Refusal::kShape, "an episode summary of another layout");
     }
+    bool ok = uav_count(e.uavs_done()) && uav_count(e.uavs_crashed()) && uav_count(e.numerical_failures()) &&
+              uav_count(static_cast<int64_t>(e.uavs_done()) + e.uavs_crashed());
+    for (int c : e.crashes()) ok = ok && uav_count(c);
+    if (!ok) return refuse(Refusal::kShape, "an episode summary with UAV counts out of bounds");
   }
   const size_t N = static_cast<size_t>(shape.graph_nodes);
   if (N == 0 && m.graph_segments_size() > 0) return refuse(Refusal::kShape, "graph frames for a run without a predictor");

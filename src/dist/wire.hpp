@@ -9,7 +9,11 @@
 //   run          for another run
 //   edge         from an edge id the broker does not know (no status yet)
 //   shape        item count, item size, key size, danger flags, episodes or
-//                graph frames of other sizes than this run's
+//                graph frames of other sizes than this run's; counts out of
+//                their bounds (negative; loss frames above items x length;
+//                world decisions above max_env_steps; UAV decisions above
+//                world decisions x UAVs; episodes above world decisions; an
+//                episode's UAV counts outside [0, UAVs])
 //   non-finite   a NaN or Inf in a payload, key, graph frame or episode
 // The checks run in that order; the first one failed is the reason.
 #pragma once
@@ -42,6 +46,10 @@ struct ExperienceShape {
   std::string run;
   size_t item_size = 0, key_dim = 0;
   int graph_nodes = 0;  // nodes of a graph frame (0: the run has no prediction network)
+  // Bounds of the counts (0: not checked): UAVs per world, loss frames per
+  // item, world decisions per message.
+  int n_uav = 0, length = 0;
+  int64_t max_env_steps = 0;
 };
 
 std::string encode_experience(const rl::ExperienceChunk& chunk, const std::string& run, uint64_t seq);

@@ -358,3 +358,61 @@ TEST(Collector, PredictorFlightsAndPredictedRewards) {
 }
 
 }  // namespace coadm::rl
+
+namespace coadm::rl {
+
+// An edge of a distributed run: its schedules follow the whole run's world
+// decisions as the learner reports them, never going back; the final
+// snapshot stops it; for_worlds converts the run's schedules to VecEnv steps.
+TEST(Collector, AnEdgesSchedulesFollowTheLearnersClockAndTheFinalActorStopsIt) {
+  const sim::WorldConfig world = short_world();
+  InProcessTransport transport(1 << 20);
+  CollectorConfig cc = small_config(5);
+  cc.follow_learner_clock = true;
+  cc.poll_every = 1;
+  Collector collector(world, cc, transport, transport);
+  const std::string actor = random_actor(collector.layout().obs_dim).to_bundle().serialize();
+  PolicySnapshot p{1, actor};
+  p.env_steps = 0;
+  transport.publish(p);
+  ASSERT_TRUE(collector.step());
+  EXPECT_EQ(collector.schedule_step(), 1);
+  p.version = 2;
+  p.env_steps = 8000;  // other edges took 8000 world decisions: 4000 VecEnv steps of 2 worlds
+  transport.publish(p);
+  ASSERT_TRUE(collector.step());  // polls, then steps
+  EXPECT_EQ(collector.schedule_step(), 4001);
+  p.version = 3;
+  p.env_steps = 10;  // an older count never moves the clock back
+  transport.publish(p);
+  ASSERT_TRUE(collector.step());
+  EXPECT_EQ(collector.schedule_step(), 4002);
+  p.version = 4;
+  p.final = true;
+  transport.publish(p);
+  EXPECT_FALSE(collector.step());
+  EXPECT_TRUE(collector.finished());
+  EXPECT_FALSE(collector.step());
+
+  // The in-process collector keeps its own clock.
+  InProcessTransport local(1 << 20);
+  Collector own(world, small_config(6), local, local);
+  PolicySnapshot q{1, actor};
+  q.env_steps = 8000;
+  local.publish(q);
+  ASSERT_TRUE(own.step());
+  EXPECT_EQ(own.schedule_step(), 1);
+
+  CollectorConfig run;
+  run.random_steps = 4000;
+  run.demo_steps = 800;
+  run.epsilon_decay_steps = 1000;
+  const CollectorConfig four = for_worlds(run, 4, 1203);
+  EXPECT_EQ(four.num_envs, 4);
+  EXPECT_EQ(four.step0, 300);
+  EXPECT_EQ(four.random_steps, 1000);
+  EXPECT_EQ(four.demo_steps, 200);
+  EXPECT_EQ(four.epsilon_decay_steps, 250);
+}
+
+}  // namespace coadm::rl

@@ -5,8 +5,10 @@
 // short run of `coadm launch` to its step budget with the cloud's message
 // counters and per-edge log.
 #include <gtest/gtest.h>
+#include <fmt/format.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
@@ -39,7 +41,7 @@ Result run_coadm(const std::string& args) {
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 fs::path password_file(const std::string& name, const std::string& pw, mode_t mode) {
-  const fs::path p = fs::temp_directory_path() / ("coadm_dist_cli_" + name);
+  const fs::path p = fs::temp_directory_path() / fmt::format("coadm_dist_cli_{}_{}", name, ::getpid());
   std::ofstream(p) << pw << "\n";
   ::chmod(p.c_str(), mode);
   return p;
@@ -71,6 +73,13 @@ TEST(DistCli, RefusesBadBrokersPasswordsAndRunNames) {
   r = run_coadm("launch --edges 1 --out /tmp/coadm_dist_cli_x --broker redis://127.0.0.1:1");
   EXPECT_EQ(r.code, 2);
   EXPECT_TRUE(contains(r.output, "--broker is launch's to set")) << r.output;
+  r = run_coadm("launch --edges 1 --out /tmp/coadm_dist_cli_x --password-file=/tmp/x");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(contains(r.output, "--password-file is launch's to set")) << r.output;
+  r = run_coadm("launch --edges 1 --out '/tmp/coadm dist cli/'");  // not a run name
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(contains(r.output, "a run name is")) << r.output;
+  EXPECT_FALSE(fs::exists("/tmp/coadm dist cli"));
   fs::remove(open_file);
 }
 
@@ -85,7 +94,7 @@ TEST(DistCli, AnEdgeWithTheWrongPasswordIsRefusedByTheBroker) {
 }
 
 TEST(DistCli, LaunchRunsToItsBudgetAndLogsEveryEdge) {
-  const fs::path out = fs::temp_directory_path() / "coadm_dist_cli_launch";
+  const fs::path out = fs::temp_directory_path() / fmt::format("coadm_dist_cli_launch_{}", ::getpid());
   fs::remove_all(out);
   const Result r = run_coadm("launch --edges 2 --worlds 2 --out " + out.string() + " --config " + kConfig +
                          " --steps 3000 --no-plots --quiet");

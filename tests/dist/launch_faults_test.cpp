@@ -83,6 +83,15 @@ int64_t checkpoint_steps(const fs::path& p) {
 
 bool alive(pid_t pid) { return pid > 0 && ::kill(pid, 0) == 0; }
 
+// Kills pid only while it is still one of the run's programs (a reaped
+// child's pid may belong to another process by now).
+void kill_if_ours(pid_t pid) {
+  if (pid <= 0) return;
+  std::ifstream f(fmt::format("/proc/{}/cmdline", pid));
+  std::string cmd((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  if (cmd.find("coadm") != std::string::npos || cmd.find("redis-server") != std::string::npos) ::kill(pid, SIGKILL);
+}
+
 class Launch {
  public:
   explicit Launch(const fs::path& out) : out_(out) {
@@ -109,10 +118,10 @@ class Launch {
     // Children die with launch (PR_SET_PDEATHSIG); make sure of it.
     const nlohmann::json j = state();
     for (const char* k : {"cloud", "redis"}) {
-      if (j.contains(k) && j[k].is_number()) ::kill(j[k].get<pid_t>(), SIGKILL);
+      if (j.contains(k) && j[k].is_number()) kill_if_ours(j[k].get<pid_t>());
     }
     if (j.contains("edges")) {
-      for (const auto& e : j["edges"]) ::kill(e.get<pid_t>(), SIGKILL);
+      for (const auto& e : j["edges"]) kill_if_ours(e.get<pid_t>());
     }
   }
   nlohmann::json state() const { return read_json(out_ / "launch.json"); }
@@ -166,7 +175,8 @@ TEST(LaunchFaults, KilledEdgesCloudAndBrokerRecover) {
   ASSERT_TRUE(launch.restarted("edges", edge1, 0));
   EXPECT_TRUE(eventually([&] { return launch.updates() > updates_at_kill; }, 30s)) << "the cloud stopped training";
   const int64_t msgs = launch.edge_messages("edge-1");
-  EXPECT_TRUE(eventually([&] { return launch.edge_messages("edge-1") > msgs + 2; }, 60s))
+  // More than the killed edge could have left unread (its backlog limit, 4).
+  EXPECT_TRUE(eventually([&] { return launch.edge_messages("edge-1") > msgs + 10; }, 60s))
       << "the restarted edge did not rejoin";
   EXPECT_EQ(launch.child("edges", 1), edge2);
 

@@ -95,13 +95,13 @@ TEST(RedisTransport, DeliversValidatedChunksAndAcknowledgesAfterCommit) {
   EdgeLink edge(edge_options(server));
   for (int k = 0; k < 5; ++k) {
     rl::ExperienceChunk c = sample_chunk();
-    c.env_steps = k + 1;
+    c.env_steps = 10 + k;
     ASSERT_TRUE(edge.push(std::move(c)));
   }
   const std::vector<rl::ExperienceChunk> got = pop_n(cloud, 5);
   ASSERT_EQ(got.size(), 5u);
   for (int k = 0; k < 5; ++k) {
-    EXPECT_EQ(got[static_cast<size_t>(k)].env_steps, k + 1);  // in order
+    EXPECT_EQ(got[static_cast<size_t>(k)].env_steps, 10 + k);  // in order
     EXPECT_EQ(got[static_cast<size_t>(k)].edge, "edge-1");
     EXPECT_EQ(got[static_cast<size_t>(k)].items.payload, sample_chunk().items.payload);
   }
@@ -138,7 +138,7 @@ TEST(RedisTransport, ARestartedCloudIsHandedWhatItsCheckpointDoesNotHold) {
     cloud.start(spec());
     for (int k = 0; k < 4; ++k) {
       rl::ExperienceChunk c = sample_chunk();
-      c.env_steps = k + 1;
+      c.env_steps = 10 + k;
       edge.push(std::move(c));
     }
     ASSERT_EQ(pop_n(cloud, 2).size(), 2u);
@@ -149,13 +149,13 @@ TEST(RedisTransport, ARestartedCloudIsHandedWhatItsCheckpointDoesNotHold) {
   CloudLink again(cloud_options(server, /*resume=*/true));
   again.start(spec());
   rl::ExperienceChunk c = sample_chunk();
-  c.env_steps = 5;
+  c.env_steps = 14;
   edge.push(std::move(c));
   const std::vector<rl::ExperienceChunk> got = pop_n(again, 3);
   ASSERT_EQ(got.size(), 3u);
-  EXPECT_EQ(got[0].env_steps, 3);
-  EXPECT_EQ(got[1].env_steps, 4);
-  EXPECT_EQ(got[2].env_steps, 5);
+  EXPECT_EQ(got[0].env_steps, 12);
+  EXPECT_EQ(got[1].env_steps, 13);
+  EXPECT_EQ(got[2].env_steps, 14);
   EXPECT_EQ(again.counters().redelivered, 2);
   EXPECT_FALSE(again.pop(100ms));  // nothing twice
 }
@@ -272,6 +272,46 @@ TEST(RedisTransport, AnEdgeCollectsOnThroughABrokerCrashWithBoundedMemoryAndReco
   EXPECT_TRUE(eventually([&] { return edge.latest(1).has_value(); }));
 }
 
+TEST(RedisTransport, AResumedCloudsLowerVersionReplacesTheActorFlown) {
+  RedisServer server;
+  EdgeLink edge(edge_options(server));
+  {
+    CloudLink cloud(cloud_options(server));
+    cloud.start(spec());
+    rl::PolicySnapshot p;
+    p.version = 120;
+    p.actor_bytes = "killed cloud's";
+    cloud.publish(p);
+    ASSERT_TRUE(edge.wait_first());
+  }
+  CloudLink again(cloud_options(server, /*resume=*/true));
+  again.start(spec());
+  rl::PolicySnapshot p;
+  p.version = 100;  // its checkpoint's
+  p.actor_bytes = "resumed cloud's";
+  again.publish(p);
+  EXPECT_TRUE(eventually([&] { auto s = edge.latest(120); return s && s->actor_bytes == "resumed cloud's"; }));
+  EXPECT_FALSE(edge.latest(100));
+}
+
+TEST(RedisTransport, TheFinalActorReleasesPausedEdges) {
+  RedisServer server;
+  CloudLink cloud(cloud_options(server));
+  cloud.start(spec());
+  EdgeLink::Options o = edge_options(server);
+  o.backlog_limit = 2;
+  EdgeLink edge(o);
+  for (int k = 0; k < 2; ++k) edge.push(sample_chunk());
+  ASSERT_TRUE(eventually([&] { return edge.backlogged(); }));
+  rl::PolicySnapshot p;
+  p.version = 7;
+  p.final = true;
+  cloud.publish(p);
+  EXPECT_TRUE(cloud.flush(2s));
+  EXPECT_TRUE(eventually([&] { return !edge.backlogged(); }, 3s));
+  EXPECT_TRUE(edge.latest(7)->final);
+}
+
 TEST(RedisTransport, AnEdgePausesWhileItsMessagesAreUnread) {
   RedisServer server;
   RunSpec s = spec();
@@ -283,6 +323,9 @@ TEST(RedisTransport, AnEdgePausesWhileItsMessagesAreUnread) {
   EXPECT_FALSE(edge.backlogged());
   for (int k = 0; k < 3; ++k) edge.push(sample_chunk());
   EXPECT_TRUE(eventually([&] { return edge.backlogged(); }));
+  // It stays paused while the cloud reads nothing (several of its polls).
+  std::this_thread::sleep_for(300ms);
+  EXPECT_TRUE(edge.backlogged());
   EXPECT_EQ(pop_n(cloud, 3).size(), 3u);
   // The cloud's read position reaches the edge: it collects again.
   EXPECT_TRUE(eventually([&] {

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -132,6 +133,29 @@ TEST(Wire, RefusesWrongShapes) {
       decode_experience(encode_experience(sample_chunk(false), "run-a", 1), no_graphs, any_edge)));
 }
 
+TEST(Wire, RefusesCountsOutOfBounds) {
+  ExperienceShape bounded = shape();
+  bounded.n_uav = 3;
+  bounded.length = 8;
+  bounded.max_env_steps = 1000;
+  auto refused = [&](auto change) {
+    return refusal_of(decode_experience(mutated(change), bounded, any_edge)) == Refusal::kShape;
+  };
+  EXPECT_TRUE(std::holds_alternative<rl::ExperienceChunk>(
+      decode_experience(encode_experience(sample_chunk(), "run-a", 1), bounded, any_edge)));
+  EXPECT_TRUE(refused([](wire::Experience& m) { m.set_env_steps(1001); }));  // would end or overflow the budget
+  EXPECT_TRUE(refused([](wire::Experience& m) { m.set_loss_frames(25); }));  // 3 items x 8
+  EXPECT_TRUE(refused([](wire::Experience& m) { m.set_uav_decisions(97); }));  // 32 x 3
+  EXPECT_TRUE(refused([](wire::Experience& m) { m.set_dropped_messages(-1); }));
+  EXPECT_TRUE(refused([](wire::Experience& m) { m.mutable_episodes(0)->set_uavs_crashed(2); }));  // 2 + 2 > 3
+  EXPECT_TRUE(refused([](wire::Experience& m) { m.mutable_episodes(0)->set_numerical_failures(-1); }));
+  EXPECT_TRUE(refused([](wire::Experience& m) { m.mutable_episodes(0)->set_crashes(1, 4); }));
+  EXPECT_TRUE(refused([](wire::Experience& m) {
+    m.set_env_steps(1);
+    m.set_uav_decisions(1);
+  }));  // two episodes cannot end in one world decision
+}
+
 TEST(Wire, RefusesNonFiniteValues) {
   const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
   auto non_finite = [](auto change) { return refusal_of(decode(mutated(change))) == Refusal::kNonFinite; };
@@ -207,6 +231,9 @@ TEST(Broker, ParsesAddressesAndRefusesBadOnes) {
   EXPECT_FALSE(a.loopback());
   EXPECT_TRUE(BrokerAddress::parse("redis://127.0.0.1:6379").loopback());
   EXPECT_TRUE(BrokerAddress::parse("redis://localhost:6379/").loopback());
+  EXPECT_TRUE(BrokerAddress::parse("redis://127.8.9.10:6379").loopback());
+  EXPECT_FALSE(BrokerAddress::parse("redis://127.example.com:6379").loopback());  // a name, not the loopback net
+  EXPECT_FALSE(BrokerAddress::parse("redis://1270.0.0.1:6379").loopback());
   EXPECT_EQ(BrokerAddress::parse("redis://[::1]:7000").host, "::1");
   for (const char* bad : {"127.0.0.1:6379", "redis://host", "redis://u:pw@host:1", "redis://h:99999", "http://h:1"}) {
     EXPECT_THROW(BrokerAddress::parse(bad), UserError) << bad;
@@ -222,7 +249,8 @@ TEST(Broker, RefusesANonLoopbackBrokerWithoutPassword) {
 }
 
 TEST(Broker, PasswordFilesMustBePrivate) {
-  const std::filesystem::path p = std::filesystem::temp_directory_path() / "coadm_wire_test.pass";
+  const std::filesystem::path p =
+      std::filesystem::temp_directory_path() / ("coadm_wire_test_" + std::to_string(::getpid()) + ".pass");
   std::ofstream(p) << "s3cret\n";
   ::chmod(p.c_str(), 0644);
   EXPECT_THROW(read_password_file(p.string()), UserError);

@@ -741,7 +741,8 @@ TrainSummary Job::run() {
         run_eval(w);
         c_.next_eval += cfg_.eval_every;
       }
-      if (std::chrono::duration<double>(now - last_ckpt).count() >= cfg_.checkpoint_every_s) {
+      const double since_ckpt = std::chrono::duration<double>(now - last_ckpt).count();
+      if (since_ckpt >= cfg_.checkpoint_every_s || (since_ckpt >= 1.0 && source_.wants_commit())) {
         write_checkpoint();
         last_ckpt = now;
       }
