@@ -16,6 +16,8 @@ using std::chrono::milliseconds;
 
 namespace {
 
+constexpr milliseconds kMaxPause{2000};  // an edge's longest pause for the cloud without sending
+
 // "MS-SEQ" -> (MS, SEQ).
 std::optional<std::pair<uint64_t, uint64_t>> parse_stream_id(std::string_view s) {
   const size_t dash = s.find('-');
@@ -134,6 +136,7 @@ void EdgeLink::loop() {
   std::string seen_version;  // the actor version key's value last fetched
   std::deque<std::pair<uint64_t, uint64_t>> unread;  // ids of this edge's messages above the cloud's read position
   bool finished = false;                             // the run's final actor arrived
+  Clock::time_point last_sent = Clock::now();
   bool ever = false, warned = false;
   std::optional<std::string> inflight;  // encoded, not yet accepted by the broker
   const std::string maxlen = std::to_string(std::max<size_t>(1, o_.stream_maxlen));
@@ -209,7 +212,11 @@ void EdgeLink::loop() {
         } else if (const auto pos = parse_stream_id(rd.str())) {
           while (!unread.empty() && unread.front() <= *pos) unread.pop_front();
         }
-        backlogged_.store(!finished && unread.size() >= o_.backlog_limit, std::memory_order_relaxed);
+        // Paused at most max_pause without sending: then one message goes
+        // out (a cloud whose read position lags, e.g. after a broker restart,
+        // reads it and moves on), so flow control can slow an edge, never stop it.
+        backlogged_.store(!finished && unread.size() >= o_.backlog_limit && Clock::now() - last_sent < kMaxPause,
+                          std::memory_order_relaxed);
       }
       if (!inflight) {
         std::unique_lock<std::mutex> lock(mu_);
@@ -228,6 +235,7 @@ void EdgeLink::loop() {
       }
       Reply id = redis.checked({"XADD", keys_.experience, "MAXLEN", "~", maxlen, "*", "m", *inflight});
       inflight.reset();
+      last_sent = Clock::now();
       if (const auto sid = parse_stream_id(id.str())) {
         unread.push_back(*sid);
         if (unread.size() > 4 * o_.backlog_limit + 64) unread.pop_front();
@@ -290,8 +298,9 @@ void CloudLink::start(const RunSpec& spec, const std::atomic<bool>* interrupt) {
       create_group();
       redis_.checked({"SET", keys_.spec, spec_bytes_});
       // Edges count their unread messages from the start (the read key
-      // exists before the first read).
-      last_read_ = "0-0";
+      // exists before the first read): from the group's position when
+      // resuming (what the killed cloud had read), the stream's start else.
+      last_read_ = o_.resume ? group_position() : "0-0";
       publish_read(/*force=*/true);
       break;
     } catch (const BrokerError& e) {  // away, or still loading its data (-LOADING)
@@ -305,6 +314,21 @@ void CloudLink::start(const RunSpec& spec, const std::atomic<bool>* interrupt) {
   }
   backoff_.succeeded();
   was_connected_ = true;
+}
+
+std::string CloudLink::group_position() {
+  // XINFO GROUPS: a flat [name, value, ...] list per group.
+  Reply groups = redis_.checked({"XINFO", "GROUPS", keys_.experience});
+  for (size_t g = 0; g < groups.size(); ++g) {
+    const Reply info = groups.at(g);
+    std::string name, last;
+    for (size_t i = 0; i + 1 < info.size(); i += 2) {
+      if (info.at(i).str() == "name") name = std::string(info.at(i + 1).str());
+      if (info.at(i).str() == "last-delivered-id") last = std::string(info.at(i + 1).str());
+    }
+    if (name == RunKeys::kGroup && !last.empty()) return last;
+  }
+  return "0-0";
 }
 
 void CloudLink::create_group() {

@@ -28,7 +28,9 @@
 // ids of the messages it added; those above the cloud's read position are
 // unread. While backlog_limit of them are, backlogged() is true and the edge
 // pauses collecting, so edges do not burn CPU on experience the stream would
-// trim unread, and each edge's share stays fair. The read key expires when
+// trim unread, and each edge's share stays fair. A pause lasts at most 2 s
+// without a message sent (then one goes out), so a read position that lags
+// (a resumed cloud, a restarted broker) slows an edge but cannot stop it. The read key expires when
 // the cloud is away: edges then collect on (MAXLEN bounds the stream).
 //
 // Cloud (CloudLink): pop() reads the group (XREADGROUP ... BLOCK), decodes
@@ -168,6 +170,7 @@ class CloudLink final : public rl::ExperienceSource, public rl::PolicyPublisher 
  private:
   bool ensure_connected();  // false while the broker is away (backoff)
   void create_group();
+  std::string group_position();  // the group's last delivered id ("0-0": none)
   void lost_connection(const BrokerError& e);
   void read(std::chrono::milliseconds block);
   void take(const std::string& id, std::string_view bytes, bool pending);

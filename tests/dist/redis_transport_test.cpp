@@ -312,6 +312,22 @@ TEST(RedisTransport, TheFinalActorReleasesPausedEdges) {
   EXPECT_TRUE(edge.latest(7)->final);
 }
 
+TEST(RedisTransport, APauseForTheCloudIsBoundedSoALaggingReadPositionCannotStopAnEdge) {
+  RedisServer server;
+  CloudLink cloud(cloud_options(server));
+  cloud.start(spec());  // the cloud never reads in this test
+  EdgeLink::Options o = edge_options(server);
+  o.backlog_limit = 2;
+  EdgeLink edge(o);
+  for (int k = 0; k < 2; ++k) edge.push(sample_chunk());
+  ASSERT_TRUE(eventually([&] { return edge.backlogged(); }));
+  const auto paused = std::chrono::steady_clock::now();
+  EXPECT_TRUE(eventually([&] { return !edge.backlogged(); }, 5s));  // about 2 s after the last message
+  EXPECT_GE(std::chrono::steady_clock::now() - paused, 1500ms);
+  edge.push(sample_chunk());  // the one message a pause lets out, then paused again
+  EXPECT_TRUE(eventually([&] { return edge.backlogged(); }));
+}
+
 TEST(RedisTransport, AnEdgePausesWhileItsMessagesAreUnread) {
   RedisServer server;
   RunSpec s = spec();
