@@ -65,10 +65,6 @@ struct BrokerOptions {
   }
 };
 
-bool is_yaml_path(const std::string& s) {
-  return s.ends_with(".yaml") || s.ends_with(".yml") || s.find('/') != std::string::npos;
-}
-
 std::string hostname() {
   char buf[256] = {0};
   if (::gethostname(buf, sizeof(buf) - 1) != 0) return "edge";
@@ -102,12 +98,12 @@ void add_cloud_command(CLI::App& app) {
     spec.run = b->run;
     spec.algo = run.cfg.algo;
     spec.uav = run.cfg.airframe;
-    if (is_yaml_path(spec.uav)) {
+    if (sim::is_yaml_path(spec.uav)) {
       spec.uav = read_file(spec.uav);
       spec.uav_is_yaml = true;
     }
     spec.scenario = run.cfg.scenario;
-    if (is_yaml_path(spec.scenario)) {
+    if (sim::is_yaml_path(spec.scenario)) {
       spec.scenario = read_file(spec.scenario);
       spec.scenario_is_yaml = true;
     }

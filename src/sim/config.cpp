@@ -247,11 +247,9 @@ WorldConfig load_world_config(const std::string& file, const AirframeParams& air
   return c;
 }
 
-namespace {
 bool is_yaml_path(const std::string& s) {
   return s.ends_with(".yaml") || s.ends_with(".yml") || s.find('/') != std::string::npos;
 }
-}  // namespace
 
 WorldConfig resolve_world_config(const std::string& uav, const std::string& scenario,
                                  int obstacles) {

@@ -136,6 +136,10 @@ WorldConfig load_world_config(const std::string& file, const AirframeParams& air
 // messages (a file or "command line").
 void validate(const WorldConfig& c, const std::string& source);
 
+// Whether a --uav / --scenario argument names a YAML file (ends in .yaml or
+// .yml, or has a '/') rather than a built-in preset.
+bool is_yaml_path(const std::string& s);
+
 // The world of a command line: uav is multirotor | fixedwing | airframe YAML,
 // scenario is forest | mine | ruins | open | world YAML; obstacles >= 0
 // overrides the generated obstacle count. Validated.

@@ -8,26 +8,15 @@
 #include <nlohmann/json.hpp>
 #include <sys/wait.h>
 
+#include "support/run_coadm.hpp"
 #include "sim/trajectory.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string output;
-};
-
-Result run(const std::string& args) {
-  const std::string cmd = std::string(COADM_BINARY_DIR) + "/src/cli/coadm " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using Result = coadm::testing::CommandResult;
+Result run(const std::string& args) { return coadm::testing::run_coadm(args); }
 
 fs::path tmpdir(const std::string& name) {
   const fs::path d = fs::temp_directory_path() / ("coadm_cli_test_" + name);

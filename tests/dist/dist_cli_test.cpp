@@ -16,6 +16,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "support/run_coadm.hpp"
 #include "core/files.hpp"
 #include "support/redis_server.hpp"
 
@@ -23,20 +24,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code;
-  std::string output;
-};
-
-Result run_coadm(const std::string& args) {
-  const std::string cmd = std::string(COADM_BINARY_DIR) + "/src/cli/coadm " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using Result = coadm::testing::CommandResult;
+using coadm::testing::run_coadm;
 
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
