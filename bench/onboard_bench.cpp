@@ -1,6 +1,6 @@
 // Onboard decision latency (issue 11: at most 50 us per UAV decision on one
 // core), through the C interface of libcoadm_onboard with the shipped
-// multi-rotor actor (models/coadm-multirotor-forest20/actor.pt: GRU 128,
+// multi-rotor actor (models/coadm-bc-multirotor-forest20/actor.pt: GRU 128,
 // 131-float observation, 7 agent ids), on observations recorded from the
 // forest world it was trained in (7 UAVs, 20 obstacles).
 //   BM_OnboardDecision/uavs/handles: one decision for each of `uavs` UAVs,
@@ -27,7 +27,7 @@
 namespace {
 
 const std::string kActor =
-    std::string(COADM_SOURCE_DIR) + "/models/coadm-multirotor-forest20/actor.pt";
+    std::string(COADM_SOURCE_DIR) + "/models/coadm-bc-multirotor-forest20/actor.pt";
 
 using Module = std::unique_ptr<coadm_onboard, decltype(&coadm_onboard_close)>;
 

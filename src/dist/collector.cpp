@@ -31,6 +31,11 @@ Collector::Collector(const sim::WorldConfig& world, const CollectorConfig& cfg,
   action_.assign(rows * sim::kActionDim, 0.0f);
   alive_.assign(rows, 1.0f);
   final_alive_.assign(static_cast<size_t>(layout_.n), 0.0f);
+  target_obstacles_ = obstacles_ = world.scenario.obstacles;
+  if (cfg.curriculum_start >= 0) {
+    obstacles_ = curriculum_obstacles_at(cfg, target_obstacles_, cfg.step0);
+    env_.set_obstacle_count(obstacles_);
+  }
   env_.reset();
   if (cfg.predictor.on) {
     COADM_CHECK(cfg.predictor.embedding_dim >= 0 && cfg.predictor.horizon >= 1, "collector predictor settings");
@@ -77,6 +82,14 @@ double epsilon_at(const CollectorConfig& c, int64_t k) {
   if (c.epsilon_decay_steps <= 0) return c.epsilon_final;
   const double f = std::min(1.0, static_cast<double>(k) / static_cast<double>(c.epsilon_decay_steps));
   return c.epsilon_start + (c.epsilon_final - c.epsilon_start) * f;
+}
+
+int curriculum_obstacles_at(const CollectorConfig& c, int target, int64_t k) {
+  if (c.curriculum_start < 0) return target;
+  const double f = c.curriculum_steps > 0
+                       ? std::min(1.0, static_cast<double>(k) / static_cast<double>(c.curriculum_steps))
+                       : 1.0;
+  return static_cast<int>(std::lround(c.curriculum_start + (target - c.curriculum_start) * f));
 }
 
 double Collector::expert_share_at(int64_t k) const {
@@ -302,6 +315,11 @@ bool Collector::step() {
       }
     }
   }
+  if (cfg_.curriculum_start >= 0) {
+    // Worlds that end during this step generate their next scenario at the curriculum's count.
+    const int count = curriculum_obstacles_at(cfg_, target_obstacles_, k + 1);
+    if (count != obstacles_) env_.set_obstacle_count(obstacles_ = count);
+  }
   env_.step(action_);
   ++env_steps_;
   ++steps_in_chunk_;
@@ -375,7 +393,7 @@ bool Collector::step() {
     // the episode with UAVs still flying: not terminal, it bootstraps.
     const bool terminal = all_stopped;
     for (int i = 0; i < n; ++i) final_alive_[static_cast<size_t>(i)] = done[mo * n + i] ? 0.0f : 1.0f;
-    builders_[mo].add_outcome(reward.subspan(mo * n, static_cast<size_t>(n)),
+    builders_[mo].add_outcome(reward.subspan(mo * n, static_cast<size_t>(n)), env_.team_reward()[mo],
                               env_.danger().subspan(mo * n, static_cast<size_t>(n)), terminal, ended,
                               ended ? final_obs.subspan(mo * n * od, n * od) : std::span<const float>(),
                               ended ? env_.final_state().subspan(mo * sd, sd) : std::span<const float>(),
@@ -430,6 +448,8 @@ CollectorConfig collection_config(const TrainConfig& cfg) {
   cc.hidden = cfg.rnn_hidden_dim;
   cc.burn_in = cfg.burn_in;
   cc.length = cfg.sequence_length;
+  cc.curriculum_start = cfg.curriculum_obstacles;
+  cc.curriculum_steps = cfg.curriculum_steps;
   if (cfg.predictor) {
     cc.predictor.on = true;
     cc.predictor.window = cfg.predictor_window;
@@ -450,6 +470,7 @@ CollectorConfig for_worlds(CollectorConfig c, int num_envs, int64_t env_steps) {
   c.expert_share_decay_steps /= M;
   c.noise_decay_steps /= M;
   c.epsilon_decay_steps /= M;
+  c.curriculum_steps /= M;
   return c;
 }
 

@@ -83,6 +83,11 @@ struct CollectorConfig {
   int hidden = 128;
   int burn_in = 4, length = 8;
   CollectorPredictor predictor;
+  // Curriculum over obstacle density: at VecEnv step k the worlds generate
+  //   round(start + (N - start) min(1, k / curriculum_steps))
+  // obstacles, N the world config's count (curriculum_start < 0: always N).
+  int curriculum_start = -1;
+  int64_t curriculum_steps = 0;  // VecEnv steps of the ramp
   // An edge of a distributed run: the schedules' step k is at least the
   // learner's count of world decisions (PolicySnapshot::env_steps, the whole
   // run's, all edges) / num_envs, so they advance with the run, not with this
@@ -99,6 +104,8 @@ CollectorConfig for_worlds(CollectorConfig c, int num_envs, int64_t env_steps);
 
 // Epsilon of the epsilon-greedy behaviour at VecEnv step k (Q-head actors, see above).
 double epsilon_at(const CollectorConfig& c, int64_t k);
+// Obstacle count of the curriculum at VecEnv step k for a world of `target` obstacles.
+int curriculum_obstacles_at(const CollectorConfig& c, int target, int64_t k);
 
 class Collector {
  public:
@@ -117,6 +124,7 @@ class Collector {
   // The schedules' VecEnv step (see CollectorConfig::follow_learner_clock).
   int64_t schedule_step() const { return cfg_.step0 + env_steps_ + clock_offset_; }
   int64_t steps() const { return env_steps_; }  // VecEnv steps taken by this collector
+  int obstacles() const { return obstacles_; }   // obstacle count of newly generated scenarios
   const SequenceLayout& layout() const { return layout_; }
   sim::VecEnv& env() { return env_; }
   // Exploration noise std at VecEnv step k (see above).
@@ -166,6 +174,7 @@ class Collector {
   bool predicted_ = false;             // batch_ holds the current frames' output
   ExperienceChunk chunk_;
   int64_t clock_offset_ = 0;  // follow_learner_clock: VecEnv steps other collectors took
+  int target_obstacles_ = 0, obstacles_ = 0;  // the world config's count; the curriculum's now
   bool finished_ = false;
   int64_t env_steps_ = 0,  // VecEnv steps (x num_envs world decisions)
           steps_in_chunk_ = 0, since_poll_ = 0;

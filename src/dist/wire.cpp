@@ -278,6 +278,8 @@ std::string encode_spec(const RunSpec& r) {
   w->set_predictor_reward_blend(c.predictor.reward_blend);
   w->set_chunk_steps(c.chunk_steps);
   w->set_poll_every(c.poll_every);
+  w->set_curriculum_start(c.curriculum_start);
+  w->set_curriculum_steps(c.curriculum_steps);
   m.set_item_size(static_cast<uint32_t>(r.item_size));
   m.set_key_dim(static_cast<uint32_t>(r.key_dim));
   m.set_n_uav(r.n_uav);
@@ -330,8 +332,14 @@ RunSpec decode_spec(std::string_view bytes, const std::string& run) {
   c.predictor.reward_blend = w.predictor_reward_blend();
   c.chunk_steps = w.chunk_steps();
   c.poll_every = w.poll_every();
+  c.curriculum_start = w.curriculum_start();
+  c.curriculum_steps = w.curriculum_steps();
   if (c.hidden <= 0 || c.length <= 0 || c.burn_in < 0 || c.chunk_steps <= 0 || c.poll_every <= 0) {
     throw UserError(fmt::format("run {}: the broker's run spec has invalid collection sizes", run));
+  }
+  if (c.curriculum_start < -1 || c.curriculum_start > 100000 || c.curriculum_steps < 0) {
+    throw UserError(fmt::format("run {}: the broker's run spec has an invalid curriculum ({} obstacles over {} steps)",
+                                run, c.curriculum_start, c.curriculum_steps));
   }
   r.item_size = m.item_size();
   r.key_dim = m.key_dim();

@@ -29,7 +29,7 @@
 
 namespace coadm::dist {
 
-inline constexpr uint32_t kProtocolVersion = 1;
+inline constexpr uint32_t kProtocolVersion = 2;  // 2: frames carry the team reward; curriculum
 inline constexpr size_t kMaxMessageBytes = size_t{64} << 20;
 
 enum class Refusal { kOversized, kMalformed, kProtocol, kRun, kEdge, kShape, kNonFinite };

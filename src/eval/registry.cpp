@@ -66,8 +66,13 @@ MethodRegistry& methods() {
            false, [](const MethodArgs& a) { return planners::make_pico(a.params_file); }});
     m.add({"orca", "ORCA-3D reciprocal velocity obstacles, one LP per UAV", false,
            [](const MethodArgs& a) { return planners::make_orca(a.params_file); }});
-    m.add({"coadm", "the learned COADM actor: --policy runs/NAME/actor.pt from coadm train", true,
+    m.add({"coadm", "COADM trained with no planner: --policy runs/NAME/actor.pt from coadm train", true,
            [](const MethodArgs& a) { return rl::load_actor_policy(a.policy_file, a.airframe, "coadm"); }});
+    m.add({"coadm-bc",
+           "COADM distilled from a planner (its demonstrations, labels and behaviour cloning, e.g. "
+           "PICO): --policy an actor of coadm train --config configs/train/coadm-bc-*.yaml",
+           true,
+           [](const MethodArgs& a) { return rl::load_actor_policy(a.policy_file, a.airframe, "coadm-bc"); }});
     // The learned baselines (rl/learn/baselines.hpp): actor files of coadm train --algo NAME.
     const std::pair<const char*, const char*> learned[] = {
         {"qmix", "QMIX: recurrent per-agent Q over the discrete actions, monotonic mixer"},

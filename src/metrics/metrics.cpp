@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "sim/formation.hpp"
+
 namespace coadm::metrics {
 
 using Eigen::Vector3d;
@@ -41,27 +43,7 @@ void pairwise_distances(const std::vector<Vector3d>& p, std::vector<double>& out
 }
 
 double ssim(const std::vector<double>& x, const std::vector<double>& y) {
-  const auto n = static_cast<double>(x.size());
-  double mx = 0, my = 0;
-  for (size_t k = 0; k < x.size(); ++k) {
-    mx += x[k];
-    my += y[k];
-  }
-  mx /= n;
-  my /= n;
-  double sx = 0, sy = 0, sxy = 0;
-  for (size_t k = 0; k < x.size(); ++k) {
-    sx += (x[k] - mx) * (x[k] - mx);
-    sy += (y[k] - my) * (y[k] - my);
-    sxy += (x[k] - mx) * (y[k] - my);
-  }
-  sx /= n;
-  sy /= n;
-  sxy /= n;
-  const auto [lo, hi] = std::minmax_element(y.begin(), y.end());
-  const double range = *hi - *lo;
-  const double c1 = 0.01 * range * 0.01 * range, c2 = 0.03 * range * 0.03 * range;
-  return ((2 * mx * my + c1) * (2 * sxy + c2)) / ((mx * mx + my * my + c1) * (sx + sy + c2));
+  return sim::distance_ssim(x, y);
 }
 
 EpisodeMetrics compute_episode(const sim::Trajectory& t) {

@@ -322,6 +322,7 @@ Bundle ActorModel::to_bundle() const {
                          {"head", shape_.q_actions > 0 ? "q" : "gaussian"},
                          {"q_actions", shape_.q_actions},
                          {"algo", algo},
+                         {"expert", expert},
                          {"airframe", airframe},
                          {"version", version},
                          {"normalizer", normalizer_.to_json()},
@@ -370,6 +371,7 @@ ActorModel ActorModel::from_bundle(const Bundle& b, const std::string& origin) {
     }
     ActorModel m(s);
     m.algo = meta.value("algo", std::string("coadm"));
+    m.expert = meta.value("expert", std::string());
     m.airframe = meta.at("airframe").get<std::string>();
     m.version = meta.value("version", uint64_t{0});
     m.info = meta.value("info", nlohmann::json::object());
@@ -463,12 +465,33 @@ void ActorPolicy::act(const sim::Observation& obs, std::span<float> recurrent,
   model_.act(input, std::span<const int>(&id, 1), recurrent, action, stochastic_ ? &rng_ : nullptr);
 }
 
+std::string ActorModel::method() const {
+  if (expert.empty() || expert == "none") return algo;
+  return algo + "-bc";
+}
+
 std::unique_ptr<sim::Policy> load_actor_policy(const std::string& path, sim::AirframeType airframe,
                                                const std::string& method) {
   ActorModel m = ActorModel::load(path);
-  if (m.algo != method) {
+  const bool bc_method = method.size() > 3 && method.ends_with("-bc");
+  const std::string algo = bc_method ? method.substr(0, method.size() - 3) : method;
+  if (m.algo != algo) {
     throw UserError(path + ": actor trained by " + m.algo + ", requested as --method " + method +
-                    " (use --method " + m.algo + ")");
+                    " (use --method " + m.method() + ")");
+  }
+  if (m.algo == "coadm" && m.expert.empty()) {
+    throw UserError(path + ": the actor file does not record whether a planner took part in its "
+                    "training (written before the field existed), so it is neither --method coadm "
+                    "(no planner) nor coadm-bc (distilled from a planner); retrain it");
+  }
+  if (bc_method && m.expert == "none") {
+    throw UserError(path + ": actor trained with no planner, requested as --method " + method +
+                    " (distilled from a planner); use --method " + m.method());
+  }
+  if (!bc_method && !m.expert.empty() && m.expert != "none") {
+    throw UserError(path + ": actor learned from the " + m.expert + " planner's actions "
+                    "(demonstrations, labels, behaviour cloning), requested as --method " + method +
+                    ", which means no planner in training; use --method " + m.method());
   }
   if (m.airframe != sim::to_string(airframe)) {
     throw UserError(path + ": actor trained for the " + m.airframe + ", requested for the " +

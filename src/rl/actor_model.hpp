@@ -127,6 +127,13 @@ class ActorModel {
 
   // Meta fields kept with the file.
   std::string algo = "coadm";  // the algorithm that trained it (coadm train --algo)
+  // The planner whose actions it learned from (demonstrations, labels,
+  // behaviour cloning): "none" for none, a planner name (pico, ...), or ""
+  // when the file does not say (written before the field existed).
+  std::string expert = "none";
+  // The method it is evaluated and reported as: algo when trained with no
+  // expert, algo + "-bc" (e.g. coadm-bc, "COADM distilled from PICO") with one.
+  std::string method() const;
   std::string airframe;        // "multirotor" | "fixedwing"
   uint64_t version = 0;        // policy version (learner updates)
   nlohmann::json info;         // training facts (run, steps, ...)
@@ -167,7 +174,7 @@ class ActorModel {
 class ActorPolicy : public sim::Policy {
  public:
   explicit ActorPolicy(ActorModel model, bool stochastic = false, uint64_t seed = 1);
-  std::string name() const override { return model_.algo; }
+  std::string name() const override { return model_.method(); }
   void configure(const sim::PolicySpec& spec) override;
   int recurrent_size() const override { return model_.shape().hidden; }
   void reset(int uav, std::span<float> recurrent) override;
@@ -184,9 +191,11 @@ class ActorPolicy : public sim::Policy {
   std::vector<float> input_;
 };
 
-// Loads an actor file for the given airframe and method (its algo); throws
-// UserError when the file is unreadable, was trained for another airframe or
-// by another algorithm.
+// Loads an actor file for the given airframe and method; throws UserError
+// when the file is unreadable, was trained for another airframe or by another
+// algorithm, or when the method and the file disagree on the expert: "coadm"
+// takes only an actor trained with no planner anywhere in its training,
+// "coadm-bc" only one trained with a planner's actions (the file records which).
 std::unique_ptr<sim::Policy> load_actor_policy(const std::string& path, sim::AirframeType airframe,
                                                const std::string& method = "coadm");
 

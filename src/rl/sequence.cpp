@@ -64,8 +64,8 @@ void SequenceBuilder::add_decision(std::span<const float> obs, std::span<const f
   }
 }
 
-void SequenceBuilder::add_outcome(std::span<const float> reward, std::span<const uint8_t> danger,
-                                  bool terminal, bool episode_end, std::span<const float> final_obs,
+void SequenceBuilder::add_outcome(std::span<const float> reward, float team_reward,
+                                  std::span<const uint8_t> danger, bool terminal, bool episode_end, std::span<const float> final_obs,
                                   std::span<const float> final_state,
                                   std::span<const float> final_alive, SequenceItems& out) {
   const SequenceLayout& L = layout_;
@@ -77,6 +77,7 @@ void SequenceBuilder::add_outcome(std::span<const float> reward, std::span<const
   std::copy(reward.begin(), reward.end(), f.data.begin() + static_cast<std::ptrdiff_t>(L.reward_off()));
   f.data[L.step_ok_off()] = 1.0f;
   f.data[L.terminal_off()] = terminal ? 1.0f : 0.0f;
+  f.data[L.team_off()] = team_reward;
   f.danger = std::any_of(danger.begin(), danger.end(), [](uint8_t d) { return d != 0; });
   if (!episode_end) return;
   // The final frame: where the episode ended (bootstrap target only).
@@ -109,6 +110,7 @@ void SequenceBuilder::emit(SequenceItems& out) {
   float* boot = p + L.frame_begin(L.frames() - 1);
   boot[L.step_ok_off()] = 0.0f;
   boot[L.terminal_off()] = 0.0f;
+  boot[L.team_off()] = 0.0f;
   std::fill(boot + L.reward_off(), boot + L.reward_off() + L.n, 0.0f);
 
   const size_t kbase = out.keys.size();

@@ -14,6 +14,9 @@
 //     step_ok    1             1 when action, reward and the next frame are known
 //     terminal   1             1 when no UAV flies after the decision (no bootstrap;
 //                              a time-out is not terminal and bootstraps)
+//     team       1             swarm-level reward of the decision (sim::TeamTerm:
+//                              formation shape, conflicts, arrival): the team
+//                              reward's surplus over the UAVs' own rewards
 //     expert     n x 4         only when layout.expert: the action a classical
 //                              planner (the expert) would take on the same local
 //                              observation (0 for UAVs not flying); the target of
@@ -46,7 +49,7 @@ struct SequenceLayout {
 
   int frames() const { return burn_in + length + 1; }
   size_t frame_size() const {
-    return static_cast<size_t>(n * obs_dim + state_dim + n * action_dim + 2 * n + 3 +
+    return static_cast<size_t>(n * obs_dim + state_dim + n * action_dim + 2 * n + 4 +
                                (expert ? n * action_dim : 0));
   }
   size_t h0_size() const { return static_cast<size_t>(n * hidden); }
@@ -61,7 +64,8 @@ struct SequenceLayout {
   size_t frame_ok_off() const { return alive_off() + static_cast<size_t>(n); }
   size_t step_ok_off() const { return frame_ok_off() + 1; }
   size_t terminal_off() const { return frame_ok_off() + 2; }
-  size_t expert_off() const { return frame_ok_off() + 3; }  // only when expert
+  size_t team_off() const { return frame_ok_off() + 3; }
+  size_t expert_off() const { return frame_ok_off() + 4; }  // only when expert
   size_t frame_begin(int f) const { return h0_size() + static_cast<size_t>(f) * frame_size(); }
 };
 
@@ -94,9 +98,11 @@ class SequenceBuilder {
                     std::span<const float> alive, std::span<const float> hidden,
                     std::span<const float> action, SequenceItems& out,
                     std::span<const float> expert = {});
-  // Its outcome. When the episode ended, final_obs/state/alive describe where
-  // it ended; the pending frames are emitted and a new episode begins.
-  void add_outcome(std::span<const float> reward, std::span<const uint8_t> danger, bool terminal,
+  // Its outcome: the UAVs' rewards and the swarm-level team reward. When the
+  // episode ended, final_obs/state/alive describe where it ended; the pending
+  // frames are emitted and a new episode begins.
+  void add_outcome(std::span<const float> reward, float team_reward, std::span<const uint8_t> danger,
+                   bool terminal,
                    bool episode_end, std::span<const float> final_obs,
                    std::span<const float> final_state, std::span<const float> final_alive,
                    SequenceItems& out);

@@ -62,6 +62,8 @@ void apply_preset(TrainConfig& c, Preset p) {
   }
 }
 
+std::string method_name(const TrainConfig& c) { return c.expert == "none" ? c.algo : c.algo + "-bc"; }
+
 const std::vector<std::string>& algorithms() {
   static const std::vector<std::string> a = {"coadm", "qmix", "ma2d3qn", "matd3", "maddpg"};
   return a;
@@ -141,6 +143,8 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
     v = static_cast<int64_t>(d);
   };
   get_count("noise_decay_steps", c.noise_decay_steps);
+  m.get("curriculum_obstacles", c.curriculum_obstacles, Range{-1, 100000});
+  get_count("curriculum_steps", c.curriculum_steps);
   get_count("demo_steps", c.demo_steps);
   get_count("expert_share_decay_steps", c.expert_share_decay_steps);
   m.get("expert_share", c.expert_share, Range{0.0, 1.0});

@@ -119,6 +119,13 @@ struct TrainConfig {
   bool save_replay = false;        // keep the experience pool in checkpoints (large:
                                    // capacity x sequence floats)
   double max_minutes = 0;          // wall-clock budget (0: none)
+  // Curriculum over obstacle density (a lever beyond the paper; no planner in
+  // it): the training worlds' obstacle count ramps linearly from
+  // curriculum_obstacles to the scenario's over curriculum_steps world
+  // decisions (-1: off, the scenario's count throughout). Validation and
+  // evaluation always fly the scenario's count.
+  int curriculum_obstacles = -1;
+  int64_t curriculum_steps = 0;
 
   // --- speed levers beyond the paper (all off by default: the paper-faithful
   // configuration). A classical planner of the evaluation registry labels every
@@ -144,6 +151,12 @@ struct TrainConfig {
   std::string source = "(defaults)";
   std::vector<std::string> ablated;  // parts turned off by apply_ablation (run.json)
 };
+
+// The method a configuration trains, as evaluations and reports name it: the
+// algorithm, or algorithm + "-bc" when a planner's actions take part in the
+// training (expert not "none": demonstrations, labels, behaviour cloning),
+// e.g. coadm-bc, "COADM distilled from PICO".
+std::string method_name(const TrainConfig& c);
 
 // Loads a training YAML; `preset` scales the budget (episodes, stepsize,
 // buffers) of the paper values down for demo and smoke runs.

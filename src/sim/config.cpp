@@ -215,6 +215,9 @@ void read_reward(YamlMap m, RewardConfig& r) {
   m.get("repulsion_gain", r.repulsion_gain, NonNegative{});
   m.get("influence_distance_m", r.influence_distance_m, Positive{});
   m.get("goal_exponent", r.goal_exponent, Range{0.0, 4.0});
+  m.get("w_team_formation", r.w_team_formation, NonNegative{});
+  m.get("w_team_conflict", r.w_team_conflict, NonNegative{});
+  m.get("team_arrival_bonus", r.team_arrival_bonus, NonNegative{});
   m.finish();
 }
 

@@ -99,7 +99,8 @@ struct RewardConfig {
   double w_speed = 0.1;        // R_v
   double w_angular = 0.05;     // R_w
   double w_obstacle = 0.2;     // R_o
-  double w_formation = 0.2;    // formation error term
+  double w_formation = 0.05;   // formation error term (small: a dispersed swarm's error must not
+                               // outweigh the progress a UAV can make on its own)
   double w_progress = 1.0;     // progress toward the goal slot
   double goal_bonus = 10.0;    // once, on reaching the goal slot
   double crash_penalty = 20.0; // once, on a crash (subtracted)
@@ -110,6 +111,12 @@ struct RewardConfig {
   double repulsion_gain = 1.0;      // beta
   double influence_distance_m = 4.0;  // d0
   double goal_exponent = 1.0;       // rho
+  // Swarm-level terms of the team reward (sim/reward.hpp team_reward_terms):
+  // what no single UAV's reward holds, so the team reward exceeds the UAVs'
+  // own and the credit allocation (Section 3.5) has a surplus to split.
+  double w_team_formation = 0.1;    // per decision: -w (1 - SSIM) of the swarm's pairwise distances
+  double w_team_conflict = 0.3;     // per decision: -w sum over UAV pairs of min(1, max(0, (c0 - gap) / c0))
+  double team_arrival_bonus = 10.0; // once, when the whole swarm has reached its goals
 };
 
 struct WorldConfig {

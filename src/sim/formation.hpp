@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -31,5 +32,13 @@ std::vector<Eigen::Vector3d> rotate_slots(const std::vector<Eigen::Vector3d>& sl
 
 // Radius of the smallest circle about the centre holding all slots [m].
 double formation_radius(const std::vector<Eigen::Vector3d>& slots);
+
+// SSIM of two equal-length vectors (Eq. 18's similarity of the actual and the
+// reference pairwise distances), with C1 = (0.01 L)^2, C2 = (0.03 L)^2 and L
+// the range of y (the reference):
+//   SSIM = (2 mx my + C1)(2 sxy + C2) / ((mx^2 + my^2 + C1)(sx + sy + C2))
+// 1 for x = y; the one definition behind the VSSIM metric and the swarm's
+// formation reward.
+double distance_ssim(std::span<const double> x, std::span<const double> y);
 
 }  // namespace coadm::sim

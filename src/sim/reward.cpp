@@ -100,4 +100,44 @@ float reward_total(std::span<const float> terms) {
   return r;
 }
 
+const char* team_term_name(int t) {
+  static const char* names[kNumTeamTerms] = {"formation", "conflict", "arrival"};
+  return t >= 0 && t < kNumTeamTerms ? names[t] : "?";
+}
+
+double team_reward_terms(const TeamRewardInput& in, const WorldConfig& cfg, std::span<float> terms,
+                         std::span<double> scratch_x, std::span<double> scratch_y) {
+  COADM_ASSERT(terms.size() == static_cast<size_t>(kNumTeamTerms));
+  const RewardConfig& rc = cfg.reward;
+  const size_t n = in.pos.size();
+  COADM_ASSERT(in.offsets.size() == n && in.present.size() == n && in.crashed.size() == n);
+  COADM_ASSERT(scratch_x.size() >= n * (n - 1) / 2 && scratch_y.size() >= n * (n - 1) / 2);
+  std::fill(terms.begin(), terms.end(), 0.0f);
+  const double c0 = rc.safe_distance_m, body = cfg.airframe.body_radius();
+  size_t k = 0, members = 0;
+  double conflict = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!in.present[i]) continue;
+    members += in.crashed[i] ? 0 : 1;
+    for (size_t j = i + 1; j < n; ++j) {
+      if (!in.present[j]) continue;
+      const double d = (in.pos[i] - in.pos[j]).norm();
+      conflict += std::clamp((c0 - (d - 2 * body)) / c0, 0.0, 1.0);
+      if (in.crashed[i] || in.crashed[j]) continue;
+      scratch_x[k] = d;
+      scratch_y[k] = (in.offsets[i] - in.offsets[j]).norm();
+      ++k;
+    }
+  }
+  if (members >= 3) {
+    const double s = distance_ssim(scratch_x.first(k), scratch_y.first(k));
+    terms[kTFormation] = static_cast<float>(-rc.w_team_formation * std::max(0.0, 1.0 - s));  // s <= 1 up to rounding
+  }
+  terms[kTConflict] = static_cast<float>(-rc.w_team_conflict * conflict);
+  if (in.swarm_arrived) terms[kTArrival] = static_cast<float>(rc.team_arrival_bonus);
+  double total = 0;
+  for (float t : terms) total += t;
+  return total;
+}
+
 }  // namespace coadm::sim

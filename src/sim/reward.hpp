@@ -29,6 +29,7 @@
 
 #include "geometry/geometry.hpp"
 #include "sim/config.hpp"
+#include "sim/formation.hpp"
 
 namespace coadm::sim {
 
@@ -81,5 +82,34 @@ double reward_terms(const RewardInput& in, const WorldConfig& cfg, std::span<flo
 
 // Sum of the terms, in RewardTerm order (the reward of Eq. 6 plus extras).
 float reward_total(std::span<const float> terms);
+
+// Swarm-level terms of one decision, in WorldState::team_terms order: the
+// part of the team reward r_tot that no UAV's own reward holds (Section 3.5:
+// the credit allocation splits it among the UAVs by their critics).
+enum TeamTerm { kTFormation = 0, kTConflict, kTArrival, kNumTeamTerms };
+const char* team_term_name(int term);
+
+// What the swarm-level terms are computed from: the swarm after the decision,
+// world frame, SI units.
+struct TeamRewardInput {
+  std::span<const Eigen::Vector3d> pos;      // (n) positions [m]
+  std::span<const Eigen::Vector3d> offsets;  // (n) formation offsets d_i [m]
+  std::span<const uint8_t> present;          // (n) 1: the UAV takes part (flying, holding at
+                                             //     its goal, or finished during this decision)
+  std::span<const uint8_t> crashed;          // (n) 1: crashed (never in the formation term)
+  bool swarm_arrived = false;                // every UAV reached its goal by this decision
+};
+
+// Writes the weighted team terms (kNumTeamTerms floats) and returns their sum:
+//   formation  -w_team_formation (1 - SSIM(x, y)), x the pairwise distances of
+//              the UAVs present and not crashed, y the reference distances
+//              |d_i - d_j| of the same pairs (VSSIM's quantity, Eq. 18); 0 with
+//              fewer than 3 such UAVs
+//   conflict   -w_team_conflict sum over present pairs i < j of
+//              min(1, max(0, (c0 - g_ij) / c0)), g_ij = |p_i - p_j| - 2 body radius
+//   arrival    team_arrival_bonus if swarm_arrived
+// scratch_x, scratch_y hold at least n(n-1)/2 doubles (nothing is allocated).
+double team_reward_terms(const TeamRewardInput& in, const WorldConfig& cfg, std::span<float> terms,
+                         std::span<double> scratch_x, std::span<double> scratch_y);
 
 }  // namespace coadm::sim

@@ -22,6 +22,7 @@ VecEnv::VecEnv(const WorldConfig& config, int num_envs, uint64_t seed, int num_t
   final_obs_.resize(obs_.size());
   final_state_.resize(state_.size());
   reward_.resize(M * n);
+  team_reward_.resize(M);
   returns_.resize(M * n);
   done_.resize(M * n);
   danger_.resize(M * n);
@@ -46,6 +47,10 @@ void VecEnv::reset() {
   finished_.clear();
 }
 
+void VecEnv::set_obstacle_count(int obstacles) {
+  for (auto& w : worlds_) w->set_obstacle_count(obstacles);
+}
+
 void VecEnv::step(std::span<const float> actions) {
   const auto n = static_cast<size_t>(n_);
   COADM_CHECK(actions.size() == worlds_.size() * n * kActionDim, "actions must be M x n x 4");
@@ -60,6 +65,7 @@ void VecEnv::step(std::span<const float> actions) {
       danger_[m * n + i] = (s.just_finished[i] && s.status[i] == UavStatus::kCrashed) ||
                            s.clearance_m[i] < safe_distance_;
     }
+    team_reward_[m] = s.team_reward;
     ended_[m] = w.episode_over();
     if (!ended_[m]) return;
     // Keep the terminal observation, summarize, then start the next episode.

@@ -59,6 +59,10 @@ class VecEnv {
   std::span<const float> obs() const { return obs_; }
   std::span<const float> state() const { return state_; }
   std::span<const float> reward() const { return reward_; }
+  // (M) swarm-level reward of each world's last decision (WorldState::team_reward).
+  std::span<const float> team_reward() const { return team_reward_; }
+  // Obstacle count of every world's next generated scenarios (World::set_obstacle_count).
+  void set_obstacle_count(int obstacles);
   std::span<const uint8_t> done() const { return done_; }
   std::span<const uint8_t> danger() const { return danger_; }
   std::span<const uint8_t> ended() const { return ended_; }
@@ -74,7 +78,7 @@ class VecEnv {
   int n_ = 0, obs_dim_ = 0, state_dim_ = 0;
   std::vector<std::unique_ptr<World>> worlds_;
   ThreadPool pool_;
-  std::vector<float> obs_, state_, reward_, final_obs_, final_state_, returns_;
+  std::vector<float> obs_, state_, reward_, team_reward_, final_obs_, final_state_, returns_;
   std::vector<uint8_t> done_, danger_, ended_;
   std::vector<EpisodeSummary> per_env_, finished_;
   int64_t total_steps_ = 0;

@@ -101,6 +101,10 @@ World::World(const WorldConfig& config, uint64_t seed) : cfg_(config), rng_(seed
   scratch_ids_.reserve(256);
   scratch_nbr_.reserve(un);
   scratch_others_.resize(un);
+  team_present_.resize(un);
+  team_crashed_.resize(un);
+  team_x_.resize(un * (un - 1) / 2 + 1);
+  team_y_.resize(un * (un - 1) / 2 + 1);
   global_in_.resize(un);
   reset();
 }
@@ -178,6 +182,8 @@ void World::start_episode(uint64_t seed) {
   std::fill(s.action.begin(), s.action.end(), 0.0f);
   std::fill(s.reward.begin(), s.reward.end(), 0.0f);
   std::fill(s.reward_terms.begin(), s.reward_terms.end(), 0.0f);
+  s.team_reward = 0.0f;
+  s.team_terms.fill(0.0f);
   std::fill(s.clearance_m.begin(), s.clearance_m.end(), std::numeric_limits<double>::infinity());
   for (auto& p : s.received) p = WorldState::Packet{Vector3d::Zero(), Vector3d::Zero(), -1e9};
   for (auto& h : s.history) {
@@ -276,7 +282,17 @@ int World::sanitize_outputs() {
   fix(gstate_);
   fix(state_.reward);
   fix(state_.reward_terms);
+  fix(state_.team_terms);
+  if (!std::isfinite(state_.team_reward)) {
+    state_.team_reward = 0.0f;
+    ++bad;
+  }
   return bad;
+}
+
+void World::set_obstacle_count(int obstacles) {
+  if (obstacles < 0) throw UserError("obstacle count must be >= 0, got " + std::to_string(obstacles));
+  cfg_.scenario.obstacles = obstacles;
 }
 
 void World::set_position_for_test(int uav, const Vector3d& pos) {
@@ -676,6 +692,22 @@ void World::compute_rewards() {
     s.goal_dist_m[ui] = dist;
     s.reward[ui] = reward_total(t);
   }
+  // Swarm-level terms: formation shape, UAV-UAV conflicts, the swarm's arrival.
+  bool any_finished = false, all_done = true;
+  for (int i = 0; i < n_; ++i) {
+    const auto ui = static_cast<size_t>(i);
+    team_present_[ui] = uav_present(i) || s.just_finished[ui] ? 1 : 0;
+    team_crashed_[ui] = s.status[ui] == UavStatus::kCrashed ? 1 : 0;
+    any_finished |= s.just_finished[ui] != 0;
+    all_done &= s.status[ui] == UavStatus::kDone;
+  }
+  TeamRewardInput team;
+  team.pos = s.pos;
+  team.offsets = offsets_;
+  team.present = team_present_;
+  team.crashed = team_crashed_;
+  team.swarm_arrived = all_done && any_finished;
+  s.team_reward = static_cast<float>(team_reward_terms(team, cfg_, s.team_terms, team_x_, team_y_));
 }
 
 void World::write_global_state() {

@@ -84,6 +84,9 @@ struct WorldState {
   std::vector<float> action;           // (n x 4) last applied, sanitized actions
   std::vector<float> reward;           // (n) reward of the last decision
   std::vector<float> reward_terms;     // (n x kNumRewardTerms) its weighted terms
+  float team_reward = 0.0f;            // swarm-level reward of the last decision: what the
+                                       // team reward r_tot holds beyond the UAVs' own rewards
+  std::array<float, kNumTeamTerms> team_terms{};  // its weighted terms (TeamTerm order)
   std::vector<uint8_t> just_finished;  // (n) status changed during the last decision
   std::vector<UavEvent> events;        // this episode, in time order
   int bad_actions = 0;                 // NaN/Inf actions replaced by 0 this episode
@@ -163,6 +166,12 @@ class World {
   // replaced by 0).
   int numerical_failures() const { return numerical_failures_; }
 
+  // Obstacle count of the scenarios generated from the next reset on (a
+  // curriculum over obstacle density; the episode under way keeps its own).
+  // Throws UserError below 0.
+  void set_obstacle_count(int obstacles);
+  int obstacle_count() const { return cfg_.scenario.obstacles; }
+
   // Test hooks, never called by the simulator itself.
   // Moves UAV uav to pos (world [m]), keeping its velocity and attitude; the
   // next decision senses and broadcasts it there.
@@ -221,6 +230,8 @@ class World {
   std::vector<LocalView::ObstaclePoint> scratch_obs_;
   std::vector<int> scratch_ids_;
   std::vector<Eigen::Vector3d> scratch_others_;  // (n) reward: other UAVs present
+  std::vector<uint8_t> team_present_, team_crashed_;  // (n) team reward inputs
+  std::vector<double> team_x_, team_y_;            // (n(n-1)/2) pairwise distances
   std::vector<GlobalUavState> global_in_;        // (n) global state: ground truth
   std::vector<std::pair<double, int>> scratch_nbr_;
 };

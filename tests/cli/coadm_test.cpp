@@ -165,6 +165,11 @@ TEST(Coadm, TrainSmokeThenEvalTheActorBesideTheBaselines) {
   EXPECT_NE(all.find("coadm,multirotor"), std::string::npos) << all;
   EXPECT_NE(all.find("apfcp,multirotor"), std::string::npos) << all;
 
+  // The planner-free actor is not COADM-BC: refused under that name, exit 2.
+  const Result as_bc = run("eval --method coadm-bc --policy " + (out / "actor.pt").string() +
+                           " --uav multirotor --obstacles 10 --episodes 1 --no-plots --out " + tmpdir("as_bc").string());
+  EXPECT_EQ(as_bc.code, 2) << as_bc.output;
+  EXPECT_NE(as_bc.output.find("trained with no planner"), std::string::npos) << as_bc.output;
   // A multi-rotor actor for the fixed-wing, no --policy, an unreadable one: exit 2.
   const Result fw = run("eval --method coadm --policy " + (out / "actor.pt").string() +
                         " --uav fixedwing --obstacles 10 --episodes 1 --no-plots --out " + tmpdir("fw").string());

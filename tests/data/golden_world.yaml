@@ -6,3 +6,5 @@ scenario:
   obstacles: 10
 episode:
   time_limit_s: 5
+reward:
+  w_formation: 0.2        # the weight the golden files were recorded with

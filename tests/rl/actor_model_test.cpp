@@ -254,6 +254,51 @@ TEST(ActorModel, PolicyRefusesOtherWorlds) {
   EXPECT_NO_THROW(load_actor_policy(tmp("fw.pt").string(), sim::AirframeType::kFixedWing));
 }
 
+// The file records how the actor was trained, and the method names it: coadm
+// takes only an actor with no planner in its training, coadm-bc only one
+// distilled from a planner; a file that does not say is neither.
+TEST(ActorModel, MethodFollowsTheRecordedExpert) {
+  const auto refusal = [](const std::string& path, const std::string& method) -> std::string {
+    try {
+      load_actor_policy(path, sim::AirframeType::kMultirotor, method);
+      return "";
+    } catch (const UserError& e) {
+      return e.what();
+    }
+  };
+  ActorModel m = random_model(ActorShape{20, 7, 8, 4}, 5);
+  m.airframe = "multirotor";
+  m.expert = "none";
+  m.save(tmp("free.pt"));
+  EXPECT_EQ(ActorModel::load(tmp("free.pt")).expert, "none");
+  EXPECT_EQ(ActorModel::load(tmp("free.pt")).method(), "coadm");
+  EXPECT_EQ(refusal(tmp("free.pt").string(), "coadm"), "");
+  EXPECT_NE(refusal(tmp("free.pt").string(), "coadm-bc").find("trained with no planner"), std::string::npos);
+  m.expert = "pico";
+  m.save(tmp("bc.pt"));
+  EXPECT_EQ(ActorModel::load(tmp("bc.pt")).method(), "coadm-bc");
+  EXPECT_EQ(refusal(tmp("bc.pt").string(), "coadm-bc"), "");
+  const std::string as_coadm = refusal(tmp("bc.pt").string(), "coadm");
+  EXPECT_NE(as_coadm.find("pico planner"), std::string::npos) << as_coadm;
+  EXPECT_NE(as_coadm.find("--method coadm-bc"), std::string::npos) << as_coadm;
+  EXPECT_EQ(load_actor_policy(tmp("bc.pt").string(), sim::AirframeType::kMultirotor, "coadm-bc")->name(),
+            "coadm-bc");
+  // A file from before the field: the bundle's meta without "expert".
+  Bundle b = Bundle::read(tmp("bc.pt"), "actor");
+  nlohmann::json meta = nlohmann::json::parse(b.sections.at("meta"));
+  meta.erase("expert");
+  b.sections["meta"] = meta.dump();
+  b.write(tmp("old.pt"));
+  EXPECT_EQ(ActorModel::load(tmp("old.pt")).expert, "");
+  EXPECT_NE(refusal(tmp("old.pt").string(), "coadm").find("does not record"), std::string::npos);
+  EXPECT_NE(refusal(tmp("old.pt").string(), "coadm-bc").find("does not record"), std::string::npos);
+  // Another algorithm's actor is refused by both.
+  m.algo = "matd3";
+  m.expert = "none";
+  m.save(tmp("matd3.pt"));
+  EXPECT_NE(refusal(tmp("matd3.pt").string(), "coadm-bc").find("trained by matd3"), std::string::npos);
+}
+
 TEST(ActorModel, CopiesAndMovesOutliveTheirSource) {
   const ActorShape s{9, 3, 16, 4};
   // Every source is built in place (random_model is deterministic), so it

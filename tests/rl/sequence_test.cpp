@@ -44,7 +44,7 @@ void outcome(SequenceBuilder& b, const SequenceLayout& L, int d, bool terminal, 
   std::vector<float> fo(static_cast<size_t>(L.n * L.obs_dim), 1.0f), fs(static_cast<size_t>(L.state_dim), -1.0f),
       fa(static_cast<size_t>(L.n), 0.0f);
   fo[0] = 1000.0f;  // marks the final observation
-  b.add_outcome(reward, dg, terminal, end, fo, fs, fa, out);
+  b.add_outcome(reward, 0.0f, dg, terminal, end, fo, fs, fa, out);
 }
 
 float frame_value(const SequenceLayout& L, const SequenceItems& it, size_t item, int f, size_t off) {

@@ -10,12 +10,15 @@
 namespace coadm::rl {
 
 TEST(TrainConfig, RepositoryFilesCarryTable4) {
-  // The paper-faithful files carry Table 4 as it is; the full ones differ in
-  // the exploration noise only (their speed levers are not in the table).
-  for (const char* file : {"multirotor-paper", "fixedwing-paper", "multirotor", "fixedwing"}) {
+  // The paper-faithful files carry Table 4 as it is; the planner-free COADM
+  // files (coadm-*) and the ones distilled from PICO (coadm-bc-*) differ in
+  // the exploration noise only (their other levers are not in the table).
+  for (const char* file : {"multirotor-paper", "fixedwing-paper", "multirotor", "fixedwing", "bc-multirotor",
+                           "bc-fixedwing"}) {
     const std::string f = std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-" + file + ".yaml";
     const TrainConfig c = load_train_config(f);
     const bool paper = std::string(file).ends_with("-paper");
+    const bool bc = std::string(file).starts_with("bc-");
     SCOPED_TRACE(f);
     EXPECT_DOUBLE_EQ(c.actor_learning_rate, 3e-4);
     EXPECT_DOUBLE_EQ(c.critic_learning_rate, 3e-4);
@@ -23,9 +26,12 @@ TEST(TrainConfig, RepositoryFilesCarryTable4) {
     EXPECT_EQ(c.agent_num, 7);
     EXPECT_EQ(c.safety_buffer, 50000);
     EXPECT_EQ(c.danger_buffer, 50000);
-    EXPECT_DOUBLE_EQ(c.network_noise, paper ? 0.8 : 0.1);
-    EXPECT_EQ(c.policy_sampling, paper);
-    EXPECT_EQ(c.expert == "none", paper);
+    EXPECT_DOUBLE_EQ(c.network_noise, paper ? 0.8 : bc ? 0.1 : 0.3);
+    EXPECT_EQ(c.policy_sampling, !bc);
+    // Only the coadm-bc files have a planner in their training, and they say so.
+    EXPECT_EQ(c.expert == "none", !bc);
+    EXPECT_EQ(method_name(c), bc ? "coadm-bc" : "coadm");
+    EXPECT_EQ(c.bc_weight > 0 || c.bc_pretrain_updates > 0 || c.demo_steps > 0, bc);
     EXPECT_EQ(c.rnn_hidden_dim, 128);
     EXPECT_EQ(c.qmix_hidden_dim, 128);
     EXPECT_DOUBLE_EQ(c.gamma, 0.99);

@@ -82,4 +82,64 @@ TEST(Reward, TermsOfOneUavAndItsClearance) {
   EXPECT_FLOAT_EQ(t[kRObstacle], static_cast<float>(rc.w_obstacle));  // along the force, clear
 }
 
+// Swarm-level team terms (the team reward's surplus over the UAVs' own):
+// a swarm in its reference shape loses nothing to the formation term, a
+// stretched one does (VSSIM's quantity, invariant to where the swarm is), two
+// UAVs inside the safe distance cost their share, crashed UAVs leave the
+// formation term, and the arrival bonus comes only with the swarm's arrival.
+TEST(Reward, TeamTermsOfTheSwarm) {
+  WorldConfig cfg;  // multi-rotor defaults: c0 = 1 m
+  cfg.reward.w_team_formation = 2.0;
+  cfg.reward.w_team_conflict = 0.5;
+  cfg.reward.team_arrival_bonus = 7.0;
+  const double body = cfg.airframe.body_radius();
+  const std::vector<Eigen::Vector3d> offsets = {{0, 0, 0}, {3, 0, 0}, {0, 3, 0}, {-3, 0, 0}};
+  std::vector<Eigen::Vector3d> pos;
+  for (const auto& d : offsets) pos.push_back(d + Eigen::Vector3d(40, -2, 10));
+  std::vector<uint8_t> present(4, 1), crashed(4, 0);
+  std::vector<double> sx(6), sy(6);
+  std::array<float, kNumTeamTerms> t{};
+  TeamRewardInput in{pos, offsets, present, crashed, false};
+  EXPECT_NEAR(team_reward_terms(in, cfg, t, sx, sy), 0.0, 1e-6);
+  EXPECT_NEAR(t[kTFormation], 0.0, 1e-6);
+  EXPECT_EQ(t[kTConflict], 0.0f);
+  EXPECT_EQ(t[kTArrival], 0.0f);
+  // Stretched along x: the pairwise distances no longer match the reference.
+  std::vector<Eigen::Vector3d> stretched = pos;
+  for (auto& p : stretched) p.x() = 40 + 2.0 * (p.x() - 40);
+  in.pos = stretched;
+  team_reward_terms(in, cfg, t, sx, sy);
+  std::vector<double> x, y;
+  for (size_t i = 0; i < 4; ++i) {
+    for (size_t j = i + 1; j < 4; ++j) {
+      x.push_back((stretched[i] - stretched[j]).norm());
+      y.push_back((offsets[i] - offsets[j]).norm());
+    }
+  }
+  const double ssim = distance_ssim(x, y);
+  EXPECT_LT(ssim, 0.99);
+  EXPECT_NEAR(t[kTFormation], -2.0 * (1.0 - ssim), 1e-6);
+  // UAV 1 moved to a 0.4 m gap from UAV 0: conflict (c0 - 0.4) / c0 = 0.6, weight 0.5.
+  std::vector<Eigen::Vector3d> close = pos;
+  close[1] = close[0] + Eigen::Vector3d(0.4 + 2 * body, 0, 0);
+  in.pos = close;
+  team_reward_terms(in, cfg, t, sx, sy);
+  EXPECT_NEAR(t[kTConflict], -0.5 * 0.6, 1e-6);
+  // A crashed UAV leaves the formation term (the other three keep their shape)
+  // but still conflicts in the decision it crashed.
+  crashed[1] = 1;
+  team_reward_terms(in, cfg, t, sx, sy);
+  EXPECT_NEAR(t[kTFormation], 0.0, 1e-6);
+  EXPECT_NEAR(t[kTConflict], -0.5 * 0.6, 1e-6);
+  // Absent UAVs take no part at all; fewer than 3 in formation: no formation term.
+  present[1] = 0;
+  present[2] = 0;
+  team_reward_terms(in, cfg, t, sx, sy);
+  EXPECT_EQ(t[kTConflict], 0.0f);
+  EXPECT_EQ(t[kTFormation], 0.0f);
+  in.swarm_arrived = true;
+  EXPECT_NEAR(team_reward_terms(in, cfg, t, sx, sy), 7.0, 1e-6);
+  EXPECT_EQ(t[kTArrival], 7.0f);
+}
+
 }  // namespace coadm::sim

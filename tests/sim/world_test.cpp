@@ -269,6 +269,50 @@ TEST(World, RewardsCarryCrashPenaltyAndGoalBonus) {
   }
 }
 
+TEST(World, TeamRewardHoldsTheSwarmTermsAndTheArrivalOnce) {
+  WorldConfig c = default_world_config(AirframeType::kMultirotor, ScenarioType::kOpen);
+  c.scenario.length_m = 12;
+  c.episode.start_jitter_m = 1.0;  // a perturbed formation at the start
+  World w(c, 3);
+  PotentialFieldPolicy pol;
+  std::vector<float> acts(static_cast<size_t>(w.n_uav()) * 4), rec;
+  float arrival = 0;
+  int decisions = 0, arrivals = 0;
+  double formation = 0;
+  while (!w.episode_over()) {
+    for (int i = 0; i < w.n_uav(); ++i) pol.act(w.observation(i), {}, std::span<float>(acts).subspan(4 * i, 4));
+    w.step(acts);
+    const WorldState& s = w.state();
+    float sum = 0;
+    for (float t : s.team_terms) sum += t;
+    EXPECT_FLOAT_EQ(s.team_reward, sum);
+    EXPECT_LE(s.team_terms[kTFormation], 0.0f);
+    EXPECT_LE(s.team_terms[kTConflict], 0.0f);
+    formation += s.team_terms[kTFormation];
+    arrival += s.team_terms[kTArrival];
+    arrivals += s.team_terms[kTArrival] != 0.0f;
+    ++decisions;
+  }
+  ASSERT_EQ(w.episode_end(), EpisodeEnd::kSuccess);
+  EXPECT_EQ(arrivals, 1);
+  EXPECT_EQ(arrival, static_cast<float>(c.reward.team_arrival_bonus));
+  // The swarm starts out of shape, so the formation term is negative.
+  EXPECT_LT(formation, -1e-3);
+  EXPECT_GT(formation / decisions, -c.reward.w_team_formation);
+  // The UAVs' own rewards know nothing of the team terms: turning them off
+  // leaves every UAV's reward as it was, and zeroes the team reward.
+  WorldConfig off = c;
+  off.reward.w_team_formation = off.reward.w_team_conflict = off.reward.team_arrival_bonus = 0;
+  World a(c, 3), b(off, 3);
+  for (int k = 0; k < 20; ++k) {
+    for (int i = 0; i < a.n_uav(); ++i) pol.act(a.observation(i), {}, std::span<float>(acts).subspan(4 * i, 4));
+    a.step(acts);
+    b.step(acts);
+    EXPECT_EQ(a.state().reward, b.state().reward);
+    EXPECT_EQ(b.state().team_reward, 0.0f);
+  }
+}
+
 TEST(World, FixedWingCannotStopAndIsRemovedAtGoal) {
   WorldConfig c = single(AirframeType::kFixedWing);
   World w(c, 1);

@@ -28,6 +28,7 @@ inline std::vector<float> well_formed_items(const rl::SequenceLayout& L, int cou
       fr[L.frame_ok_off()] = 1.0f;
       fr[L.step_ok_off()] = f + 1 < L.frames() ? 1.0f : 0.0f;
       fr[L.terminal_off()] = (terminals && s % 2 == 0 && f == L.frames() - 2) ? 1.0f : 0.0f;
+      fr[L.team_off()] = 0.0f;  // no swarm-level surplus unless a test sets one
     }
   }
   return v;

@@ -6,7 +6,8 @@
 // id through the shared recurrent trunk Linear(in, H) -> ReLU -> GRUCell(H, H)
 // (parameters shared across UAVs, burn-in as COADM); centralized parts read
 // the normalized global state s. Loss frames t, agents n, flying mask m_{t,n},
-// per-UAV rewards R_{t,n} = reward_scale * r_{t,n}, nt = 1 - terminal.
+// per-UAV rewards R_{t,n} = reward_scale * (r_{t,n} + team_t) (its own reward
+// plus the swarm-level team reward of the decision, sim::TeamTerm), nt = 1 - terminal.
 //
 // Value-based (ValueLearner), actions = rows of the discrete table
 // (rl/discrete_actions.hpp), epsilon-greedy behaviour (collector):
@@ -14,7 +15,7 @@
 //     monotonic mixer of rl/nets on s_t;
 //     y_t = r_tot,t + gamma nt Mix'(m_{t+1} * Q'_n(o_{t+1}, argmax_a Q_n(o_{t+1}, a)), s_{t+1})
 //     (double Q: the online network selects, the target network evaluates),
-//     r_tot as COADM (sum or mean of R); L = sum_t w_s (Q_tot - y)^2 / frames.
+//     r_tot as COADM (reward_scale (sum or mean of r_n + team)); L = sum_t w_s (Q_tot - y)^2 / frames.
 //   MA2D3QN: dueling heads Q = V + A - mean A, independent per-agent double-Q
 //     TD on the UAV's own reward, y_{t,n} = R_{t,n} + gamma nt m_{t+1,n}
 //     Q'_n(o_{t+1}, argmax Q_n(o_{t+1}, .)); L = sum m w_s (Q_n - y)^2 / decisions;

@@ -188,6 +188,11 @@ UpdateStats CoadmLearner::update(std::span<const float> items, std::span<const f
     ++updates_;
     return st;
   }
+  // The entropy terms aggregate over the UAVs as the rewards do (sum, or the
+  // mean over n): with a mean team reward and summed entropies every UAV's
+  // entropy would weigh n times its share of Q_tot, and the soft values would
+  // be mostly entropy.
+  const double ent_w = I.cfg.team_sum ? 1.0 : 1.0 / static_cast<double>(n);
   const torch::Tensor alpha = I.log_alpha.exp();  // (n)
   const torch::Tensor alive_c = alive.slice(0, B, B + K), alive_n = alive.slice(0, B + 1, T);
   const torch::Tensor mask = step_ok.slice(0, B, B + K);  // (K, S)
@@ -218,11 +223,13 @@ UpdateStats CoadmLearner::update(std::span<const float> items, std::span<const f
     const torch::Tensor a_n = a_pi.slice(0, 1, K + 1).reshape({K * S * n, A});
     const torch::Tensor lp_n = logp.slice(0, 1, K + 1);
     const torch::Tensor qn1 = q_agents(I.q1t, obs_n, a_n, alive_n), qn2 = q_agents(I.q2t, obs_n, a_n, alive_n);
-    const torch::Tensor ent_agent = alpha.view({1, 1, n}) * lp_n * alive_n;  // (K, S, n)
+    const torch::Tensor ent_agent = ent_w * alpha.view({1, 1, n}) * lp_n * alive_n;  // (K, S, n)
     const torch::Tensor v = torch::min(mix(I.m1t, qn1, st_n), mix(I.m2t, qn2, st_n)) - ent_agent.sum(2);
     const torch::Tensor r_c = rew.slice(0, B, B + K);
     R_agent = r_c * (I.cfg.reward_scale / (I.cfg.team_sum ? 1.0 : static_cast<double>(n)));
-    r_tot = R_agent.sum(2);
+    // The team reward holds the swarm-level terms beside the UAVs' own: its
+    // surplus over sum_n R_n is what the credit allocation splits.
+    r_tot = R_agent.sum(2) + sb.team_reward(I.cfg.reward_scale);
     not_term = 1 - term.slice(0, B, B + K);
     y = r_tot + I.cfg.gamma * not_term * v;
     if (local) v_agent = (torch::min(qn1, qn2) - ent_agent) * alive_n;
@@ -234,7 +241,7 @@ UpdateStats CoadmLearner::update(std::span<const float> items, std::span<const f
   torch::Tensor critic_loss =
       (mask * isw * ((qt1 - y).pow(2) + (qt2 - y).pow(2))).sum() / count;
   torch::Tensor local_loss = torch::zeros({}, critic_loss.options());
-  double credit_spread = 0;
+  double credit_spread = 0, credit_local = 0;
   if (local) {
     // Per-UAV rewards r_n by hybrid credit allocation on the host (batched),
     // then the local TD loss of every utility on its own r_n.
@@ -271,6 +278,7 @@ UpdateStats CoadmLearner::update(std::span<const float> items, std::span<const f
                  agent_count;
     critic_loss = critic_loss + I.cfg.credit_weight * local_loss;
     credit_spread = ((r_n - R_agent).abs() * m_agent).sum().div(agent_count).item<double>();
+    credit_local = (R_agent.abs() * m_agent).sum().div(agent_count).item<double>();
   }
   if (inject_nan_) {
     critic_loss = critic_loss * std::numeric_limits<float>::quiet_NaN();
@@ -284,7 +292,7 @@ UpdateStats CoadmLearner::update(std::span<const float> items, std::span<const f
   const torch::Tensor qp = torch::min(q_tot(I.q1, I.m1, obs_c, a_now, alive_c, st_c),
                                       q_tot(I.q2, I.m2, obs_c, a_now, alive_c, st_c));
   for (auto& p : I.critic_params) p.set_requires_grad(true);
-  const torch::Tensor ent_now = (alpha.detach().view({1, 1, n}) * lp_now * alive_c).sum(2);
+  const torch::Tensor ent_now = ent_w * (alpha.detach().view({1, 1, n}) * lp_now * alive_c).sum(2);
   const torch::Tensor sac_loss = (mask * (ent_now - qp)).sum() / count;
   const torch::Tensor agent_mask = alive_c * mask.unsqueeze(2);  // (K, S, n)
   const torch::Tensor agent_count = agent_mask.sum().clamp_min(1.0);
@@ -311,6 +319,8 @@ UpdateStats CoadmLearner::update(std::span<const float> items, std::span<const f
   st.bc_loss = bc_loss.item<double>();
   st.local_loss = local_loss.item<double>();
   st.credit_spread = credit_spread;
+  st.credit_local = credit_local;
+  st.team_reward = (sb.team_reward(I.cfg.reward_scale) * mask).sum().div(count).item<double>();
   if (!std::isfinite(st.critic_loss) || !std::isfinite(st.actor_loss) || !std::isfinite(st.alpha_loss)) {
     st.skipped = true;  // nothing has been stepped
     ++skipped_;

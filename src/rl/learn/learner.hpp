@@ -9,14 +9,18 @@
 //   GRU unroll: h <- h0 (stored); frames < burn_in without gradients; padding
 //     frames keep h. a~_t, log pi_t from the tanh-Gaussian at every frame >= burn_in.
 //   Critic (Eq. 12): Q^k_tot,t = Mix_k(m_t * Q^k(o_t, a_t), s_t), k = 1, 2;
-//     r_tot,t = reward_scale * sum_n r_{t,n}   (team_reward "sum", the paper), or
-//               reward_scale * (1/n) sum_n r_{t,n}   ("mean");
+//     r_tot,t = reward_scale * (sum_n r_{t,n} + team_t)   (team_reward "sum", the paper), or
+//               reward_scale * ((1/n) sum_n r_{t,n} + team_t)   ("mean"),
+//     team_t the swarm-level reward of the decision (formation shape, UAV-UAV
+//     conflicts, the swarm's arrival: sim/reward.hpp team_reward_terms);
 //     V_{t+1} = min_k Mix'_k(m_{t+1} * Q'^k(o_{t+1}, a~_{t+1}), s_{t+1})
-//               - sum_n alpha_n m_{t+1,n} log pi_n(a~_{t+1,n})
+//               - w_e sum_n alpha_n m_{t+1,n} log pi_n(a~_{t+1,n})
+//     with w_e = 1 for "sum" and 1/n for "mean": the entropies aggregate as
+//     the rewards do, so each UAV's entropy weighs against its own share of Q_tot
 //     y_t = r_tot,t + gamma (1 - terminal_t) V_{t+1}
 //     L_Q = sum_t,s step_ok w_s sum_k (Q^k_tot - y)^2 / sum step_ok   (w_s: IS weight)
 //   Actor (Eq. 11): L_pi = mean over loss frames of
-//     sum_n alpha_n m_n log pi_n(a~_n) - min_k Mix_k(m * Q^k(o, a~), s)
+//     w_e sum_n alpha_n m_n log pi_n(a~_n) - min_k Mix_k(m * Q^k(o, a~), s)
 //   Behaviour cloning (a speed lever, only with expert labels and bc_weight w > 0):
 //     L_bc = sum over loss frames and flying UAVs of |tanh(mu_n) - a_expert,n|^2
 //            / (number of those UAV decisions)
@@ -28,7 +32,8 @@
 //     log alpha_n (log pi_n + target_entropy)
 //   Local credit (section 5, Eq. 7-8; credit_weight w_c > 0): per frame the
 //     UAVs' own rewards R_n = reward_scale * r_{t,n} (divided by n for "mean", so
-//     sum_n R_n = r_tot), their values V_n = min_k Q'^k_n(o'_n, a~'_n) - alpha_n log pi_n
+//     sum_n R_n = r_tot - reward_scale team_t: the team term is the surplus), their
+//     values V_n = min_k Q'^k_n(o'_n, a~'_n) - w_e alpha_n log pi_n
 //     (0 for UAVs not flying at t+1) and c_n = Q^1_n(o_n, a_n) - gamma (1 - terminal) V_n
 //     give the per-UAV rewards r_n of rl/credit (Lagrangian relaxation, weight rho);
 //     L_local = sum over flying UAVs and k of w_s (Q^k_n(o_n, a_n) - (r_n + gamma (1 -
@@ -88,6 +93,8 @@ struct UpdateStats {
   bool td_valid = true;     // td holds new priorities (false in the warm start)
   double local_loss = 0;    // local credit TD loss (0 when off)
   double credit_spread = 0; // mean |r_n - R_n| of the allocation (0 when off)
+  double credit_local = 0;  // mean |R_n| it is measured against (0 when off)
+  double team_reward = 0;   // mean swarm-level term reward_scale team_t over the loss frames
 };
 
 // Per-update settings the trainer schedules.

@@ -61,6 +61,7 @@ StagedBatch BatchStager::stage(std::span<const float> items, std::span<const flo
   frame_ok_.resize(uT * uS);
   step_ok_.resize(uT * uS);
   term_.resize(uT * uS);
+  team_.resize(uT * uS);
   h0_.resize(uS * L.h0_size());
   index_.resize(action_index ? uT * uS * un : 0);
   for (size_t s = 0; s < uS; ++s) {
@@ -80,6 +81,7 @@ StagedBatch BatchStager::stage(std::span<const float> items, std::span<const flo
       frame_ok_[ts] = f[L.frame_ok_off()];
       step_ok_[ts] = f[L.step_ok_off()];
       term_[ts] = f[L.terminal_off()];
+      team_[ts] = f[L.team_off()];
       if (action_index) {
         for (size_t i = 0; i < un; ++i) {
           index_[ts * un + i] = nearest_discrete_action(std::span<const float>(f + L.action_off() + i * uA, uA));
@@ -98,6 +100,7 @@ StagedBatch BatchStager::stage(std::span<const float> items, std::span<const flo
   b.frame_ok = tensor(frame_ok_, {T, S});
   b.step_ok = tensor(step_ok_, {T, S});
   b.term = tensor(term_, {T, S});
+  b.team = tensor(team_, {T, S});
   b.h0 = tensor(h0_, {S * n, b.H});
   b.isw = tensor(isw_, {1, S});
   b.ids = torch::arange(n, torch::TensorOptions().dtype(torch::kInt64).device(dev_)).repeat({S});

@@ -26,13 +26,13 @@ void copy_params(torch::nn::Module& dst, const torch::nn::Module& src);
 // One batch of S items as tensors, T = layout.frames() frames, rows S * n
 // (agent-major inside each item: row s * n + i):
 //   obs (T, S*n, od) and state (T, S, sd) normalized; act (T, S*n, A);
-//   rew, alive (T, S, n); frame_ok, step_ok, term (T, S); h0 (S*n, H);
+//   rew, alive (T, S, n); frame_ok, step_ok, term, team (T, S); h0 (S*n, H);
 //   isw (1, S); ids (S*n) int64; expert (T, S*n, A) when the layout has it;
 //   action_index (T, S*n) int64 when asked for: the row of the discrete table
 //   (rl/discrete_actions.hpp) nearest each stored action.
 struct StagedBatch {
   int64_t S = 0, n = 0, T = 0, B = 0, K = 0, od = 0, sd = 0, A = 0, H = 0;
-  torch::Tensor obs, state, act, rew, alive, frame_ok, step_ok, term, h0, isw, ids, expert,
+  torch::Tensor obs, state, act, rew, alive, frame_ok, step_ok, term, team, h0, isw, ids, expert,
       action_index;
   // Loss-frame views: frames [B, B + K) ("current") and [B + 1, T) ("next").
   torch::Tensor mask() const { return step_ok.slice(0, B, B + K); }  // (K, S)
@@ -43,6 +43,16 @@ struct StagedBatch {
   torch::Tensor state_next() const { return state.slice(0, B + 1, T).reshape({K * S, sd}); }
   // Per-UAV rewards of the loss frames times scale (K, S, n).
   torch::Tensor reward(double scale) const { return rew.slice(0, B, B + K) * scale; }
+  // The swarm-level team reward of the loss frames times scale (K, S).
+  torch::Tensor team_reward(double scale) const { return team.slice(0, B, B + K) * scale; }
+  // The team reward r_tot of the loss frames (K, S): scale (sum_n r_n + team)
+  // with team_sum, scale ((1/n) sum_n r_n + team) otherwise.
+  torch::Tensor total_reward(double scale, bool team_sum) const {
+    return reward(scale / (team_sum ? 1.0 : static_cast<double>(n))).sum(2) + team_reward(scale);
+  }
+  // What an independent learner's agent n is rewarded with (K, S, n): its own
+  // reward plus the swarm-level team reward, times scale.
+  torch::Tensor agent_reward(double scale) const { return reward(scale) + team_reward(scale).unsqueeze(2); }
   // Frames' keep flags per row (S*n, 1): padding frames keep the GRU state.
   torch::Tensor keep(int64_t t) const { return frame_ok[t].repeat_interleave(n).unsqueeze(1); }
 };
@@ -58,7 +68,7 @@ class BatchStager {
   torch::Tensor tensor(std::vector<float>& v, std::vector<int64_t> shape);
   SequenceLayout L_;
   torch::Device dev_;
-  std::vector<float> obs_, state_, act_, expert_, rew_, alive_, frame_ok_, step_ok_, term_, h0_, isw_;
+  std::vector<float> obs_, state_, act_, expert_, rew_, alive_, frame_ok_, step_ok_, term_, team_, h0_, isw_;
   std::vector<int64_t> index_;
 };
 

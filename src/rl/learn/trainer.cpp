@@ -49,17 +49,22 @@ const char* kLogHeader =
     "wall_s,env_steps,episodes,updates,skipped,steps_per_s,updates_per_s,success_rate,"
     "return_mean,crash_rate,critic_loss,actor_loss,alpha_loss,alpha,entropy,q_mean,td_mean,"
     "replay_safe,replay_danger,policy_lag,bc_loss,bc_weight,local_loss,credit_spread,blowups,"
-    "dropped_items,predictor_loss,predictor_cv_loss,predictor_windows";
+    "dropped_items,predictor_loss,predictor_cv_loss,predictor_windows,credit_local,team_reward,"
+    "crash_obstacle,crash_uav,crash_ground,obstacles";
 const char* kEdgesHeader =
     "wall_s,env_steps,edge,edge_env_steps,steps_per_s,messages,policy_lag,staleness_s,dropped_messages";
 // eval.csv: the evaluation's counters, then one column per aggregated metric
 // (metrics::metric_fields(): the harness's names).
+constexpr const char* kEvalCauses[] = {"obstacle", "uav", "ground", "altitude", "timeout"};
+
 const std::string& eval_header() {
   static const std::string h = [] {
     std::string r = "wall_s,env_steps,episodes,updates,eval_episodes,success_rate,uav_done_rate,crash_rate,return_mean";
     for (const metrics::MetricField& f : metrics::metric_fields()) {
       if (f.mean) r += std::string(",") + f.key;
     }
+    // Crashed UAVs by cause and those still flying at the time limit, over all UAVs.
+    for (const char* c : kEvalCauses) r += std::string(",crash_") + c;
     return r;
   }();
   return h;
@@ -225,6 +230,7 @@ class Job {
     m.normalizer() = obs_norm_;
     m.airframe = sim::to_string(run_.world.airframe.type);
     m.algo = cfg_.algo;
+    m.expert = cfg_.expert;
     m.version = learner_->updates();
     m.info = {{"env_steps", c_.env_steps}, {"episodes", c_.episodes}, {"updates", learner_->updates()},
               {"scenario", cfg_.scenario}, {"config", cfg_.source}};
@@ -273,12 +279,13 @@ class Job {
     o.bc_only = learner_->updates() < static_cast<uint64_t>(cfg_.bc_pretrain_updates);
     return o;
   }
-  // Success rate, mean return and crashed share of the recent training
+  // Success rate, mean return, crashed share and the crashed shares by cause
+  // (obstacle, UAV, ground) of the recent training
   // episodes (NaN before the first one ends).
-  std::array<double, 3> recent_means() const {
-    std::array<double, 3> m{0, 0, 0};
+  std::array<double, 6> recent_means() const {
+    std::array<double, 6> m{};
     for (const auto& r : recent_) {
-      for (size_t k = 0; k < 3; ++k) m[k] += r[k];
+      for (size_t k = 0; k < m.size(); ++k) m[k] += r[k];
     }
     for (double& x : m) x = recent_.empty() ? std::nan("") : x / static_cast<double>(recent_.size());
     return m;
@@ -290,6 +297,11 @@ class Job {
     cc.epsilon_final = cfg_.epsilon_final;
     cc.epsilon_decay_steps = cfg_.epsilon_decay_steps;
     return epsilon_at(cc, c_.env_steps);
+  }
+  // The curriculum's obstacle count of newly generated training scenarios now.
+  int curriculum_obstacles() const {
+    const CollectorConfig cc = for_worlds(collection_config(cfg_), cfg_.num_envs, 0);
+    return curriculum_obstacles_at(cc, run_.world.scenario.obstacles, c_.env_steps / std::max(1, cfg_.num_envs));
   }
   double wall() const {
     return c_.wall_s + std::chrono::duration<double>(Clock::now() - start_).count();
@@ -319,11 +331,11 @@ class Job {
   Clock::time_point start_ = Clock::now();
   uint64_t collected_version_ = 0;
   // Recent training episodes: success, return, crashed share.
-  std::deque<std::array<double, 3>> recent_;
+  std::deque<std::array<double, 6>> recent_;
   UpdateStats last_{};
   UpdateOptions last_options_{};
   int64_t blowups_ = 0, dropped_items_ = 0;  // numerical blow-ups in worlds; non-finite items
-  double bc_acc_ = 0, local_acc_ = 0, spread_acc_ = 0;
+  double bc_acc_ = 0, local_acc_ = 0, spread_acc_ = 0, credit_local_acc_ = 0, team_acc_ = 0;
   double loss_acc_[7] = {0, 0, 0, 0, 0, 0, 0};
   // The prediction network (null when off) and its loss since the last log row.
   std::unique_ptr<predict::OnlinePredictor> predictor_;
@@ -386,8 +398,10 @@ void Job::ingest(ExperienceChunk&& chunk) {
     // count towards the budget only.
     if (j < chunk.by_expert.size() && chunk.by_expert[j]) continue;
     const int n = layout_.n;
+    auto share = [&](sim::CrashCause c) { return static_cast<double>(e.crashes[static_cast<size_t>(c)]) / n; };
     recent_.push_back({e.end == sim::EpisodeEnd::kSuccess ? 1.0 : 0.0, e.return_mean,
-                       static_cast<double>(e.uavs_crashed) / n});
+                       static_cast<double>(e.uavs_crashed) / n, share(sim::CrashCause::kObstacle),
+                       share(sim::CrashCause::kUav), share(sim::CrashCause::kGround)});
     if (recent_.size() > 100) recent_.pop_front();
   }
 }
@@ -412,6 +426,8 @@ void Job::learn_once() {
     bc_acc_ += last_.bc_loss;
     local_acc_ += last_.local_loss;
     spread_acc_ += last_.credit_spread;
+    credit_local_acc_ += last_.credit_local;
+    team_acc_ += last_.team_reward;
     ++loss_n_;
   }
   if (predictor_ && learner_->updates() % static_cast<uint64_t>(cfg_.predictor_every) == 0) {
@@ -426,11 +442,11 @@ void Job::learn_once() {
 }
 
 void Job::write_log_row(double wall_s, double steps_rate, double upd_rate) {
-  const std::array<double, 3> recent = recent_means();
+  const std::array<double, 6> recent = recent_means();
   double m[7];
   for (int k = 0; k < 7; ++k) m[k] = loss_n_ ? loss_acc_[k] / loss_n_ : std::nan("");
   std::ofstream f(dir_ / "train_log.csv", std::ios::app);
-  f << fmt::format("{:.2f},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", wall_s,
+  f << fmt::format("{:.2f},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", wall_s,
                    c_.env_steps, c_.episodes, learner_->updates(), learner_->skipped(), num(steps_rate),
                    num(upd_rate), num(recent[0]), num(recent[1]), num(recent[2]), num(m[0]), num(m[1]),
                    num(m[2]), num(m[3]), num(m[4]), num(m[5]), num(m[6]),
@@ -441,7 +457,11 @@ void Job::write_log_row(double wall_s, double steps_rate, double upd_rate) {
                    num(pred_n_ ? pred_acc_ / pred_n_ : std::nan("")),
                    num(pred_n_ ? pred_cv_acc_ / pred_n_ : std::nan("")),
                    predictor_ ? predictor_->samples().count : 0);
-  bc_acc_ = local_acc_ = spread_acc_ = pred_acc_ = pred_cv_acc_ = 0;
+  // Size of the credit allocation, team reward, training crashes by cause, curriculum.
+  f << fmt::format(",{},{},{},{},{},{}\n", num(loss_n_ ? credit_local_acc_ / loss_n_ : std::nan("")),
+                   num(loss_n_ ? team_acc_ / loss_n_ : std::nan("")), num(recent[3]), num(recent[4]),
+                   num(recent[5]), curriculum_obstacles());
+  bc_acc_ = local_acc_ = spread_acc_ = pred_acc_ = pred_cv_acc_ = credit_local_acc_ = team_acc_ = 0;
   pred_n_ = 0;
   for (double& a : loss_acc_) a = 0;
   loss_n_ = 0;
@@ -484,6 +504,10 @@ void Job::run_eval(double wall_s) {
                                 num(r.crash_rate), num(r.return_mean));
   for (const metrics::MetricField& m : metrics::metric_fields()) {
     if (m.mean) row += "," + num((r.metrics.*m.mean).mean);
+  }
+  for (const char* c : kEvalCauses) {
+    const auto it = r.metrics.crash_rate.find(c);
+    row += "," + num(it == r.metrics.crash_rate.end() ? 0.0 : it->second);
   }
   f << row << "\n";
 }
@@ -602,7 +626,19 @@ TrainSummary Job::run() {
     write_text_atomic(dir_ / "edges.csv", std::string(kEdgesHeader) + "\n");
     c_.next_eval = cfg_.eval_every;
   }
-  nlohmann::json run_json = {{"description", run_.description}, {"algo", cfg_.algo}, {"config", cfg_.source},
+  nlohmann::json run_json = {{"description", run_.description}, {"algo", cfg_.algo},
+                             {"method", method_name(cfg_)},
+                             {"planner_in_training", cfg_.expert != "none"},
+                             {"behaviour_cloning", cfg_.bc_weight > 0 || cfg_.bc_final_weight > 0 ||
+                                                       cfg_.bc_pretrain_updates > 0},
+                             {"curriculum", {{"obstacles_start", cfg_.curriculum_obstacles},
+                                             {"steps", cfg_.curriculum_steps},
+                                             {"obstacles_target", run_.world.scenario.obstacles}}},
+                             {"team_reward_terms", {{"w_team_formation", run_.world.reward.w_team_formation},
+                                                    {"w_team_conflict", run_.world.reward.w_team_conflict},
+                                                    {"team_arrival_bonus", run_.world.reward.team_arrival_bonus}}},
+                             {"target_entropy", cfg_.target_entropy},
+                             {"config", cfg_.source},
                              {"airframe", sim::to_string(run_.world.airframe.type)},
                              {"scenario", cfg_.scenario}, {"world", run_.world.source},
                              {"n_agents", layout_.n}, {"obs_dim", layout_.obs_dim},
@@ -748,7 +784,7 @@ TrainSummary Job::run() {
       }
       if (run_.progress && (now - last_progress > std::chrono::milliseconds(250) || !stop_reason.empty())) {
         last_progress = now;
-        const std::array<double, 3> recent = recent_means();
+        const std::array<double, 6> recent = recent_means();
         const double session_s = std::chrono::duration<double>(now - start_).count();
         progress.update(by_time ? static_cast<uint64_t>(w - wall0)
                                 : static_cast<uint64_t>(std::max<int64_t>(0, c_.env_steps - start_steps)),

@@ -147,6 +147,39 @@ TEST(CreditAllocation, HandComputedThreeAgentsRhoTwo) {
   EXPECT_NEAR(solve_credit_lp_glpk(2.0, c, local, 7.0).objective, 11.0, 1e-9);
 }
 
+// The swarm-level surplus of the team reward (sim::TeamTerm) is what the
+// allocation splits: three UAVs each earn R_n = 1 on their own; their critics
+// rate them c = (0.2, 1.5, 1.0). A swarm penalty of -0.6 (r_tot = 2.4, a broken
+// formation) goes to UAV 0 alone, the one its critic rates below its own
+// reward: at lambda* = -1 = s_0 it is tied over [0.2, 1], the others sit at
+// their kinks, so r = (0.4, 1, 1). A swarm bonus of +0.3 (r_tot = 3.3) goes to
+// UAV 1 alone, the one rated above its reward: r = (1, 1.3, 1). Returning the
+// local rewards would break the budget and both expectations.
+TEST(CreditAllocation, SwarmSurplusFollowsTheCriticsEvaluations) {
+  CreditAllocator alloc({.rho = 2.0});
+  Batch<double> x(2, 3);
+  x.c = {0.2, 1.5, 1.0, 0.2, 1.5, 1.0};
+  x.local = {1, 1, 1, 1, 1, 1};
+  x.team = {2.4, 3.3};
+  x.run(alloc);
+  EXPECT_NEAR(x.r[0], 0.4, 1e-12);
+  EXPECT_NEAR(x.r[1], 1.0, 1e-12);
+  EXPECT_NEAR(x.r[2], 1.0, 1e-12);
+  EXPECT_NEAR(x.r[3], 1.0, 1e-12);
+  EXPECT_NEAR(x.r[4], 1.3, 1e-12);
+  EXPECT_NEAR(x.r[5], 1.0, 1e-12);
+  for (size_t t = 0; t < 2; ++t) EXPECT_NEAR(x.budget_gap(t), 0.0, 1e-12);
+  // Optimal: GLPK's simplex on the same LP reaches the same objective.
+  const std::vector<double> c = {0.2, 1.5, 1.0}, local = {1, 1, 1};
+  for (size_t t = 0; t < 2; ++t) {
+    const std::vector<double> r(x.r.begin() + static_cast<std::ptrdiff_t>(3 * t),
+                                x.r.begin() + static_cast<std::ptrdiff_t>(3 * t + 3));
+    EXPECT_NEAR(credit_objective(2.0, c, local, r), solve_credit_lp_glpk(2.0, c, local, x.team[t]).objective, 1e-9);
+  }
+  const std::vector<double> by_hand = {0.4, 1.0, 1.0};
+  EXPECT_NEAR(credit_objective(2.0, c, local, by_hand), 0.2 + 2 * 0.6 + 0.5, 1e-12);
+}
+
 // rho = 0.5, same agents, r_tot = 4.5: sum c = 4, so lambda* = +k = 0.5 where agent 1
 // (c = 1 < R = 2) is tied over [1, 2]: r = (1.5, 3, 0), objective 0.5 + 0.5 * 2.5.
 TEST(CreditAllocation, HandComputedThreeAgentsRhoHalf) {

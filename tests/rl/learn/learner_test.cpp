@@ -175,15 +175,17 @@ TEST(Learner, BehaviourCloningPullsTheActorToTheExpertsActions) {
   EXPECT_LT(st.bc_loss, 0.2 * first);
 }
 
-TEST(Learner, TeamRewardSumsOrAveragesTheUavsRewards) {
-  // gamma = 0: Q_tot regresses onto r_tot itself; every UAV gets reward 1.
-  auto fitted_q = [](bool sum) {
+TEST(Learner, TeamRewardSumsOrAveragesTheUavsRewardsPlusTheSwarmTerm) {
+  // gamma = 0: Q_tot regresses onto r_tot itself; every UAV gets reward 1 and
+  // the swarm-level term of every decision is `team`.
+  auto fitted_q = [](bool sum, float team = 0.0f) {
     SequenceLayout L = layout();
     Fixture fx(L);
     for (int s = 0; s < 8; ++s) {
       for (int f = 0; f < L.frames(); ++f) {
         float* fr = fx.batch.data() + static_cast<size_t>(s) * L.size() + L.frame_begin(f);
         for (int i = 0; i < L.n; ++i) fr[L.reward_off() + static_cast<size_t>(i)] = 1.0f;
+        fr[L.team_off()] = team;
       }
     }
     LearnerConfig cfg;
@@ -197,6 +199,78 @@ TEST(Learner, TeamRewardSumsOrAveragesTheUavsRewards) {
   };
   EXPECT_NEAR(fitted_q(false), 1.0, 0.15);
   EXPECT_NEAR(fitted_q(true), 3.0, 0.3);  // n = 3 UAVs
+  EXPECT_NEAR(fitted_q(false, -0.5f), 0.5, 0.15);
+  EXPECT_NEAR(fitted_q(true, 1.0f), 4.0, 0.4);
+}
+
+TEST(Learner, EntropiesAggregateOverTheUavsAsTheRewardsDo) {
+  // No reward at all: the soft values hold only the entropy bonus,
+  // Q_tot = gamma (Q_tot' - w_e sum_n alpha_n log pi_n), so the fitted Q_tot
+  // is w_e gamma / (1 - gamma) sum_n alpha_n H_n. A team reward summed over
+  // the 3 UAVs sums their entropies (w_e = 1); a mean one averages them
+  // (w_e = 1/3), so each UAV's entropy weighs against its own share of Q_tot.
+  auto fitted_q = [](bool sum) {
+    SequenceLayout L = layout();
+    Fixture fx(L);
+    for (int s = 0; s < 8; ++s) {
+      for (int f = 0; f < L.frames(); ++f) {
+        float* fr = fx.batch.data() + static_cast<size_t>(s) * L.size() + L.frame_begin(f);
+        for (int i = 0; i < L.n; ++i) fr[L.reward_off() + static_cast<size_t>(i)] = 0.0f;
+        fr[L.terminal_off()] = 0.0f;
+      }
+    }
+    LearnerConfig cfg;
+    cfg.gamma = 0.5;
+    cfg.tau = 0.05;
+    cfg.critic_lr = 3e-3;
+    cfg.actor_lr = 1e-7;  // keep the entropies where they are
+    cfg.alpha_lr = 1e-7;
+    cfg.team_sum = sum;
+    CoadmLearner l(cfg, L);
+    UpdateStats st;
+    for (int k = 0; k < 400; ++k) st = l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
+    EXPECT_FALSE(st.skipped);
+    // The fixed point: gamma / (1 - gamma) = 1 times w_e n alpha H.
+    const double expected = (sum ? 3.0 : 1.0) * st.alpha_mean * st.entropy;
+    EXPECT_NEAR(st.q_mean, expected, 0.25 * std::abs(expected) + 0.05) << (sum ? "sum" : "mean");
+    return st.q_mean;
+  };
+  // Summed entropies would make the two equal (or the mean one 3 times too large).
+  const double q_mean = fitted_q(false), q_sum = fitted_q(true);
+  EXPECT_GT(q_sum / q_mean, 2.0);
+}
+
+TEST(Learner, CreditAllocationSplitsTheSwarmSurplus) {
+  // The UAVs' own rewards sum to less than the team reward by the swarm term
+  // t of every decision: with rho > 1 the allocation hands out exactly that
+  // surplus, sum_n |r_n - R_n| = |t| per decision (rl/credit/credit.hpp), so
+  // the logged spread (mean over UAV decisions) is |t| / n. Without a surplus
+  // there is nothing to split (r = R). A learner that ignored the team term
+  // or an allocation that returned the local rewards would log 0 here.
+  SequenceLayout L = layout();
+  auto spread = [&](float team) {
+    Fixture fx(L);
+    for (int s = 0; s < 8; ++s) {
+      for (int f = 0; f < L.frames(); ++f) {
+        float* fr = fx.batch.data() + static_cast<size_t>(s) * L.size() + L.frame_begin(f);
+        for (int i = 0; i < L.n; ++i) fr[L.reward_off() + static_cast<size_t>(i)] = 0.5f * static_cast<float>(i + 1);
+        fr[L.team_off()] = team;
+      }
+    }
+    LearnerConfig cfg;
+    cfg.credit_weight = 1.0;
+    cfg.credit_rho = 2.0;
+    cfg.team_sum = true;
+    CoadmLearner l(cfg, L);
+    const UpdateStats st = l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
+    EXPECT_FALSE(st.skipped);
+    EXPECT_NEAR(st.credit_local, (0.5 + 1.0 + 1.5) / 3.0, 1e-5);  // mean |R_n|
+    EXPECT_NEAR(st.team_reward, team, 1e-6);
+    return st.credit_spread;
+  };
+  EXPECT_NEAR(spread(0.0f), 0.0, 1e-5);
+  EXPECT_NEAR(spread(-0.6f), 0.6 / 3.0, 1e-4);
+  EXPECT_NEAR(spread(1.5f), 1.5 / 3.0, 1e-4);
 }
 
 TEST(Learner, LocalCreditLossFitsEachUtilityToItsAllocatedReward) {

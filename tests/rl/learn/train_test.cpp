@@ -27,18 +27,22 @@ fs::path fresh_dir(const std::string& name) {
   return d;
 }
 
-TrainRun smoke_run(const fs::path& out) {
+// The planner-free configuration (coadm), or with bc the one distilled from a
+// planner (coadm-bc).
+TrainRun smoke_run(const fs::path& out, bool bc = false) {
   TrainRun r;
-  r.cfg = load_train_config(std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-multirotor.yaml", Preset::kSmoke);
+  r.cfg = load_train_config(std::string(COADM_SOURCE_DIR) + "/configs/train/" +
+                                (bc ? "coadm-bc-multirotor.yaml" : "coadm-multirotor.yaml"),
+                            Preset::kSmoke);
   r.cfg.num_envs = 2;
   r.cfg.threads = 1;
   r.world = sim::resolve_world_config(r.cfg.airframe, r.cfg.scenario, 10);
   r.out_dir = out.string();
   r.progress = false;
   r.plots = false;
-  // The config's expert planner (apfcp) lives in the planners library; the
+  // The bc config's expert planner (pico) lives in the planners library; the
   // scripted potential-field controller stands in for it here.
-  r.make_expert = [] { return std::make_unique<sim::PotentialFieldPolicy>(); };
+  if (bc) r.make_expert = [] { return std::make_unique<sim::PotentialFieldPolicy>(); };
   return r;
 }
 
@@ -70,6 +74,17 @@ TEST(Train, SmokeRunWritesEverythingAndResumes) {
   }
   const ActorModel actor = ActorModel::load(out / "actor.pt");
   EXPECT_EQ(actor.airframe, "multirotor");
+  // No planner in this training, and the file and run.json say so.
+  EXPECT_EQ(run.cfg.expert, "none");
+  EXPECT_EQ(actor.expert, "none");
+  EXPECT_EQ(actor.method(), "coadm");
+  {
+    const nlohmann::json rj = nlohmann::json::parse(read_file(out / "run.json"));
+    EXPECT_EQ(rj.at("method"), "coadm");
+    EXPECT_EQ(rj.at("planner_in_training"), false);
+    EXPECT_EQ(rj.at("behaviour_cloning"), false);
+    EXPECT_EQ(rj.at("curriculum").at("obstacles_start"), run.cfg.curriculum_obstacles);
+  }
   EXPECT_EQ(actor.version, static_cast<uint64_t>(s.updates));
   EXPECT_GT(actor.normalizer().count(), 0);
   // The configuration trains the prediction network: the actor file carries
@@ -95,8 +110,22 @@ TEST(Train, SmokeRunWritesEverythingAndResumes) {
         EXPECT_TRUE(std::isfinite(std::stod(c)) && std::stod(c) > 0.0) << h << " = " << c;
         ++seen;
       }
+      // The allocation's size beside the local rewards' (the team surplus is split).
+      if (h == "credit_spread" || h == "credit_local") {
+        EXPECT_TRUE(std::isfinite(std::stod(c)) && std::stod(c) > 0.0) << h << " = " << c;
+        ++seen;
+      }
+      if (h == "team_reward") {
+        EXPECT_TRUE(std::isfinite(std::stod(c)) && std::stod(c) != 0.0) << h << " = " << c;
+        ++seen;
+      }
+      if (h == "obstacles") {
+        EXPECT_GE(std::stoi(c), 0);
+        EXPECT_LE(std::stoi(c), 10);
+        ++seen;
+      }
     }
-    EXPECT_EQ(seen, 3);
+    EXPECT_EQ(seen, 7);
   }
   ASSERT_EQ(s.evals.size(), 1u);  // smoke: evaluation at the end only
   // The best validation actor so far: here the only one evaluated, the last.
@@ -183,7 +212,7 @@ TEST(Train, SmokeRunWritesEverythingAndResumes) {
 
 TEST(Train, ExpertLabelsDemonstrationsAndBehaviourCloningRun) {
   const fs::path out = fresh_dir("expert");
-  TrainRun run = smoke_run(out);
+  TrainRun run = smoke_run(out, /*bc=*/true);
   ASSERT_NE(run.cfg.expert, "none");
   run.cfg.demo_steps = 200;
   run.cfg.bc_pretrain_updates = 5;
@@ -208,6 +237,14 @@ TEST(Train, ExpertLabelsDemonstrationsAndBehaviourCloningRun) {
   }
   EXPECT_FALSE(std::getline(rs, c, ',')) << "row longer than the header";
   EXPECT_GT(columns, 20);
+  // The actor learned from a planner: its file and run.json name it coadm-bc.
+  const ActorModel actor = ActorModel::load(out / "actor.pt");
+  EXPECT_EQ(actor.expert, run.cfg.expert);
+  EXPECT_EQ(actor.method(), "coadm-bc");
+  const nlohmann::json rj = nlohmann::json::parse(read_file(out / "run.json"));
+  EXPECT_EQ(rj.at("method"), "coadm-bc");
+  EXPECT_EQ(rj.at("planner_in_training"), true);
+  EXPECT_EQ(rj.at("behaviour_cloning"), true);
 }
 
 // --ablate predictor: no prediction network anywhere, the actor reads the
@@ -245,7 +282,7 @@ TEST(Train, ThePredictorAblationAndTheEmbeddingSwitch) {
 }
 
 TEST(Train, ACollectorFailureReachesTheTrainer) {
-  TrainRun run = smoke_run(fresh_dir("collector_failure"));
+  TrainRun run = smoke_run(fresh_dir("collector_failure"), /*bc=*/true);
   run.make_expert = []() -> std::unique_ptr<sim::Policy> { throw UserError("the expert exploded"); };
   try {
     train(run);
@@ -254,7 +291,7 @@ TEST(Train, ACollectorFailureReachesTheTrainer) {
     EXPECT_NE(std::string(e.what()).find("the expert exploded"), std::string::npos) << e.what();
   }
   // An expert named in the config but no way to build it is refused up front.
-  TrainRun bare = smoke_run(fresh_dir("no_expert"));
+  TrainRun bare = smoke_run(fresh_dir("no_expert"), /*bc=*/true);
   bare.make_expert = nullptr;
   EXPECT_THROW(train(bare), UserError);
 }
