@@ -5,9 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
+#include "core/error.hpp"
 #include "rl/predict/record.hpp"
 #include "sim/config.hpp"
 #include "sim/scripted.hpp"
@@ -91,6 +93,57 @@ Collected collect(double share, int steps) {
 }
 
 }  // namespace
+
+// The curriculum over obstacle density: the count ramps linearly from the
+// start to the world's, newly generated scenarios follow it, the episode
+// under way keeps its own, and the items carry each decision's team reward.
+TEST(Collector, TheCurriculumRampsTheObstacleCountOfNewScenarios) {
+  CollectorConfig c;
+  EXPECT_EQ(curriculum_obstacles_at(c, 20, 0), 20);  // off
+  c.curriculum_start = 0;
+  c.curriculum_steps = 10;
+  EXPECT_EQ(curriculum_obstacles_at(c, 20, 0), 0);
+  EXPECT_EQ(curriculum_obstacles_at(c, 20, 5), 10);
+  EXPECT_EQ(curriculum_obstacles_at(c, 20, 10), 20);
+  EXPECT_EQ(curriculum_obstacles_at(c, 20, 1000), 20);
+  c.curriculum_start = 30;  // a curriculum may also thin out
+  EXPECT_EQ(curriculum_obstacles_at(c, 20, 5), 25);
+  // The collector's worlds: 1 s episodes, the ramp over 40 VecEnv steps.
+  const sim::WorldConfig world = short_world();
+  ASSERT_EQ(world.scenario.obstacles, 10);
+  InProcessTransport transport(1 << 20);
+  CollectorConfig cc = small_config(3);
+  cc.curriculum_start = 0;
+  cc.curriculum_steps = 40;
+  Collector collector(world, cc, transport, transport);
+  EXPECT_EQ(collector.obstacles(), 0);
+  EXPECT_EQ(collector.env().world(0).scenario().field.size(), 0u);
+  transport.publish({1, random_actor(collector.layout().obs_dim).to_bundle().serialize()});
+  size_t most = 0;
+  float team_sum = 0;
+  for (int s = 0; s < 60; ++s) {
+    ASSERT_TRUE(collector.step());
+    most = std::max(most, collector.env().world(0).scenario().field.size());
+    team_sum += std::abs(collector.env().team_reward()[0]);
+    EXPECT_LE(collector.env().world(0).scenario().field.size(),
+              static_cast<size_t>(curriculum_obstacles_at(cc, 10, s + 1)));
+  }
+  EXPECT_EQ(collector.obstacles(), 10);
+  EXPECT_GT(most, 0u);
+  EXPECT_GT(team_sum, 0.0f);  // the swarm's terms reach the collector
+  transport.close();
+  const SequenceLayout& L = collector.layout();
+  float stored = 0;
+  while (auto chunk = transport.pop(std::chrono::milliseconds(0))) {
+    for (size_t k = 0; k < chunk->items.count; ++k) {
+      const float* item = chunk->items.payload.data() + k * L.size();
+      for (int f = 0; f < L.frames(); ++f) stored += std::abs(item[L.frame_begin(f) + L.team_off()]);
+    }
+  }
+  EXPECT_GT(stored, 0.0f);
+  // A negative count is refused by the world.
+  EXPECT_THROW(collector.env().world(0).set_obstacle_count(-1), UserError);
+}
 
 TEST(Collector, AnExpertShareOfOneFliesEveryEpisodeByTheExpert) {
   const Collected c = collect(1.0, 60);
