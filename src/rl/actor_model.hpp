@@ -131,13 +131,13 @@ class ActorModel {
   // behaviour cloning): "none" for none, a planner name (pico, ...), or ""
   // when the file does not say (written before the field existed).
   std::string expert = "none";
-  // The method it is evaluated and reported as: algo when trained with no
-  // expert, algo + "-bc" (e.g. coadm-bc, "COADM distilled from PICO") with one.
-  std::string method() const;
   std::string airframe;        // "multirotor" | "fixedwing"
   uint64_t version = 0;        // policy version (learner updates)
   nlohmann::json info;         // training facts (run, steps, ...)
   std::optional<ActorPredictor> predictor;
+  // The method it is evaluated and reported as: algo when trained with no
+  // expert, algo + "-bc" (e.g. coadm-bc, "COADM distilled from PICO") with one.
+  std::string method() const;
   // Floats of the world's observation the actor reads (obs_dim less the embedding).
   int world_obs_dim() const {
     return shape_.obs_dim - (predictor ? predictor->embedding_dim() : 0);

@@ -65,7 +65,8 @@ void SequenceBuilder::add_decision(std::span<const float> obs, std::span<const f
 }
 
 void SequenceBuilder::add_outcome(std::span<const float> reward, float team_reward,
-                                  std::span<const uint8_t> danger, bool terminal, bool episode_end, std::span<const float> final_obs,
+                                  std::span<const uint8_t> danger, bool terminal, bool episode_end,
+                                  std::span<const float> final_obs,
                                   std::span<const float> final_state,
                                   std::span<const float> final_alive, SequenceItems& out) {
   const SequenceLayout& L = layout_;

@@ -102,8 +102,7 @@ class SequenceBuilder {
   // episode ended, final_obs/state/alive describe where it ended; the pending
   // frames are emitted and a new episode begins.
   void add_outcome(std::span<const float> reward, float team_reward, std::span<const uint8_t> danger,
-                   bool terminal,
-                   bool episode_end, std::span<const float> final_obs,
+                   bool terminal, bool episode_end, std::span<const float> final_obs,
                    std::span<const float> final_state, std::span<const float> final_alive,
                    SequenceItems& out);
 

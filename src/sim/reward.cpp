@@ -100,11 +100,6 @@ float reward_total(std::span<const float> terms) {
   return r;
 }
 
-const char* team_term_name(int t) {
-  static const char* names[kNumTeamTerms] = {"formation", "conflict", "arrival"};
-  return t >= 0 && t < kNumTeamTerms ? names[t] : "?";
-}
-
 double team_reward_terms(const TeamRewardInput& in, const WorldConfig& cfg, std::span<float> terms,
                          std::span<double> scratch_x, std::span<double> scratch_y) {
   COADM_ASSERT(terms.size() == static_cast<size_t>(kNumTeamTerms));

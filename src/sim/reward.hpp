@@ -87,7 +87,6 @@ float reward_total(std::span<const float> terms);
 // part of the team reward r_tot that no UAV's own reward holds (Section 3.5:
 // the credit allocation splits it among the UAVs by their critics).
 enum TeamTerm { kTFormation = 0, kTConflict, kTArrival, kNumTeamTerms };
-const char* team_term_name(int term);
 
 // What the swarm-level terms are computed from: the swarm after the decision,
 // world frame, SI units.

@@ -130,7 +130,7 @@ UpdateStats CoadmLearner::update(std::span<const float> items, std::span<const f
   COADM_CHECK(td.size() == static_cast<size_t>(S), "Learner::update: batch sizes");
   const bool bc = L.expert && options.bc_weight > 0;
   const StagedBatch sb = I.stager.stage(items, weights, obs_norm, state_norm);
-  const torch::Tensor &obs = sb.obs, &state = sb.state, &act = sb.act, &rew = sb.rew, &alive = sb.alive,
+  const torch::Tensor &obs = sb.obs, &state = sb.state, &act = sb.act, &alive = sb.alive,
                       &step_ok = sb.step_ok, &term = sb.term, &isw = sb.isw,
                       &ids = sb.ids;
   torch::Tensor h = sb.h0;
@@ -225,11 +225,10 @@ UpdateStats CoadmLearner::update(std::span<const float> items, std::span<const f
     const torch::Tensor qn1 = q_agents(I.q1t, obs_n, a_n, alive_n), qn2 = q_agents(I.q2t, obs_n, a_n, alive_n);
     const torch::Tensor ent_agent = ent_w * alpha.view({1, 1, n}) * lp_n * alive_n;  // (K, S, n)
     const torch::Tensor v = torch::min(mix(I.m1t, qn1, st_n), mix(I.m2t, qn2, st_n)) - ent_agent.sum(2);
-    const torch::Tensor r_c = rew.slice(0, B, B + K);
-    R_agent = r_c * (I.cfg.reward_scale / (I.cfg.team_sum ? 1.0 : static_cast<double>(n)));
+    R_agent = sb.reward(I.cfg.reward_scale / (I.cfg.team_sum ? 1.0 : static_cast<double>(n)));
     // The team reward holds the swarm-level terms beside the UAVs' own: its
     // surplus over sum_n R_n is what the credit allocation splits.
-    r_tot = R_agent.sum(2) + sb.team_reward(I.cfg.reward_scale);
+    r_tot = sb.total_reward(I.cfg.reward_scale, I.cfg.team_sum);
     not_term = 1 - term.slice(0, B, B + K);
     y = r_tot + I.cfg.gamma * not_term * v;
     if (local) v_agent = (torch::min(qn1, qn2) - ent_agent) * alive_n;

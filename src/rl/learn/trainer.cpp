@@ -330,7 +330,7 @@ class Job {
   Counters c_;
   Clock::time_point start_ = Clock::now();
   uint64_t collected_version_ = 0;
-  // Recent training episodes: success, return, crashed share.
+  // Recent training episodes: success, return, crashed share, crashed shares by cause.
   std::deque<std::array<double, 6>> recent_;
   UpdateStats last_{};
   UpdateOptions last_options_{};

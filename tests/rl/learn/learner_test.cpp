@@ -20,6 +20,16 @@ SequenceLayout layout(int obs_dim = 12) { return testing::small_layout(obs_dim);
 using Fixture = testing::LearnerBatch;
 using testing::actor_params;
 
+// Calls edit(frame, layout) on every frame of every item of the batch.
+template <typename Edit>
+void edit_frames(Fixture& fx, Edit edit) {
+  const SequenceLayout& L = fx.L;
+  const size_t items = fx.w.size();
+  for (size_t s = 0; s < items; ++s) {
+    for (int f = 0; f < L.frames(); ++f) edit(fx.batch.data() + s * L.size() + L.frame_begin(f), L);
+  }
+}
+
 }  // namespace
 
 TEST(Learner, ExportedActorMatchesTheTorchActor) {
@@ -181,13 +191,10 @@ TEST(Learner, TeamRewardSumsOrAveragesTheUavsRewardsPlusTheSwarmTerm) {
   auto fitted_q = [](bool sum, float team = 0.0f) {
     SequenceLayout L = layout();
     Fixture fx(L);
-    for (int s = 0; s < 8; ++s) {
-      for (int f = 0; f < L.frames(); ++f) {
-        float* fr = fx.batch.data() + static_cast<size_t>(s) * L.size() + L.frame_begin(f);
-        for (int i = 0; i < L.n; ++i) fr[L.reward_off() + static_cast<size_t>(i)] = 1.0f;
-        fr[L.team_off()] = team;
-      }
-    }
+    edit_frames(fx, [&](float* fr, const SequenceLayout& l) {
+      for (int i = 0; i < l.n; ++i) fr[l.reward_off() + static_cast<size_t>(i)] = 1.0f;
+      fr[l.team_off()] = team;
+    });
     LearnerConfig cfg;
     cfg.gamma = 0.0;
     cfg.critic_lr = 3e-3;
@@ -212,13 +219,10 @@ TEST(Learner, EntropiesAggregateOverTheUavsAsTheRewardsDo) {
   auto fitted_q = [](bool sum) {
     SequenceLayout L = layout();
     Fixture fx(L);
-    for (int s = 0; s < 8; ++s) {
-      for (int f = 0; f < L.frames(); ++f) {
-        float* fr = fx.batch.data() + static_cast<size_t>(s) * L.size() + L.frame_begin(f);
-        for (int i = 0; i < L.n; ++i) fr[L.reward_off() + static_cast<size_t>(i)] = 0.0f;
-        fr[L.terminal_off()] = 0.0f;
-      }
-    }
+    edit_frames(fx, [](float* fr, const SequenceLayout& l) {
+      for (int i = 0; i < l.n; ++i) fr[l.reward_off() + static_cast<size_t>(i)] = 0.0f;
+      fr[l.terminal_off()] = 0.0f;
+    });
     LearnerConfig cfg;
     cfg.gamma = 0.5;
     cfg.tau = 0.05;
@@ -250,13 +254,10 @@ TEST(Learner, CreditAllocationSplitsTheSwarmSurplus) {
   SequenceLayout L = layout();
   auto spread = [&](float team) {
     Fixture fx(L);
-    for (int s = 0; s < 8; ++s) {
-      for (int f = 0; f < L.frames(); ++f) {
-        float* fr = fx.batch.data() + static_cast<size_t>(s) * L.size() + L.frame_begin(f);
-        for (int i = 0; i < L.n; ++i) fr[L.reward_off() + static_cast<size_t>(i)] = 0.5f * static_cast<float>(i + 1);
-        fr[L.team_off()] = team;
-      }
-    }
+    edit_frames(fx, [&](float* fr, const SequenceLayout& l) {
+      for (int i = 0; i < l.n; ++i) fr[l.reward_off() + static_cast<size_t>(i)] = 0.5f * static_cast<float>(i + 1);
+      fr[l.team_off()] = team;
+    });
     LearnerConfig cfg;
     cfg.credit_weight = 1.0;
     cfg.credit_rho = 2.0;
@@ -279,12 +280,9 @@ TEST(Learner, LocalCreditLossFitsEachUtilityToItsAllocatedReward) {
   // Q_n to its own allocated reward r_n (= R_n here: rho > 1, sum R_n = r_tot).
   SequenceLayout L = layout();
   Fixture fx(L);
-  for (int s = 0; s < 8; ++s) {
-    for (int f = 0; f < L.frames(); ++f) {
-      float* fr = fx.batch.data() + static_cast<size_t>(s) * L.size() + L.frame_begin(f);
-      for (int i = 0; i < L.n; ++i) fr[L.reward_off() + static_cast<size_t>(i)] = i == 0 ? -1.0f : 1.0f;
-    }
-  }
+  edit_frames(fx, [](float* fr, const SequenceLayout& l) {
+    for (int i = 0; i < l.n; ++i) fr[l.reward_off() + static_cast<size_t>(i)] = i == 0 ? -1.0f : 1.0f;
+  });
   LearnerConfig cfg;
   cfg.gamma = 0.0;
   cfg.critic_lr = 3e-3;
