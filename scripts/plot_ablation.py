@@ -3,12 +3,14 @@
 
     scripts/plot_ablation.py OUT
 
-OUT/curves.png: validation success and return against wall time per arm, the
+OUT/curves.png: validation success, UAVs at goal and return per arm against
+wall time (against world decisions when the plan sets a decision budget), the
 mean over the training seeds with its 95% band (Student t), each seed's curve
 held at its last evaluation, drawn from the time every seed has evaluated; OUT/fig6.png: the paper's Fig. 6 claims for the
 dual pool (time saved, reward gained) beside the measured values of OUT/fig6.csv.
 """
 import csv
+import json
 import math
 import sys
 from pathlib import Path
@@ -30,9 +32,10 @@ def t95(df):
     return T95[keys[-1]] if df <= 30 else 1.96
 
 
-def read_eval(path):
+def read_eval(path, by_decisions):
     rows = list(csv.DictReader(path.open()))
-    return [(float(r["wall_s"]) / 60, float(r["success_rate"]), float(r["return_mean"])) for r in rows]
+    x = (lambda r: float(r["env_steps"]) / 1000) if by_decisions else (lambda r: float(r["wall_s"]) / 60)
+    return [(x(r), float(r["success_rate"]), float(r["uav_done_rate"]), float(r["return_mean"])) for r in rows]
 
 
 def held(curve, t, k):
@@ -54,15 +57,17 @@ def save(fig, path):
 
 def curves(out):
     arms = sorted((d for d in out.iterdir() if d.is_dir()), key=lambda d: (d.name != "full", d.name))
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    plan = out / "experiment.json"
+    by_decisions = plan.exists() and json.loads(plan.read_text()).get("steps", 0) > 0
+    fig, axes = plt.subplots(1, 3, figsize=(17, 4.5))
     for arm in arms:
-        runs = [read_eval(s / "eval.csv") for s in sorted(arm.glob("seed-*")) if (s / "done").exists()]
+        runs = [read_eval(s / "eval.csv", by_decisions) for s in sorted(arm.glob("seed-*")) if (s / "done").exists()]
         runs = [r for r in runs if r]
         if not runs:
             continue
         end = max(r[-1][0] for r in runs)
         grid = [end * i / 100 for i in range(101)]
-        for ax, k, scale in ((axes[0], 1, 100.0), (axes[1], 2, 1.0)):
+        for ax, k, scale in ((axes[0], 1, 100.0), (axes[1], 2, 100.0), (axes[2], 3, 1.0)):
             mean, lo, hi, ts = [], [], [], []
             for t in grid:
                 vals = [held(r, t, k) for r in runs]
@@ -80,9 +85,11 @@ def curves(out):
             ax.fill_between(ts, lo, hi, color=line.get_color(), alpha=0.2)
     axes[0].set_ylabel("validation swarm success [%]")
     axes[0].set_ylim(-3, 103)
-    axes[1].set_ylabel("validation return (mean per UAV)")
+    axes[1].set_ylabel("validation UAVs at their goals [%]")
+    axes[1].set_ylim(-3, 103)
+    axes[2].set_ylabel("validation return (mean per UAV)")
     for ax in axes:
-        ax.set_xlabel("wall time [min]")
+        ax.set_xlabel("world decisions [thousands]" if by_decisions else "wall time [min]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="lower right")
     save(fig, out / "curves.png")

@@ -20,6 +20,7 @@ network_noise: 0.3        # lever: Table 4's 0.8 read as the start of a schedule
 rnn_hidden_dim: 128
 qmix_hidden_dim: 128
 gamma: 0.99
+n_step: 5                 # lever: 5-step TD targets (docs/results/planner-free.md, levers)
 entropy: 0.2
 episodes: 60000
 net_update_rate: 0.001    # the demo preset raises it to 0.005 (few updates)
@@ -36,6 +37,7 @@ threads: 2
 seed: 1
 noise_decay_steps: 300000 # network_noise decays to 0 over these world decisions
 eval_every: 50000
+eval_episodes: 20         # validation episodes per evaluation (model choice: actor_best.pt)
 # hybrid credit allocation (section 5): the team reward holds swarm-level
 # terms (formation shape, UAV-UAV conflicts, the swarm's arrival; world
 # reward keys w_team_*), the LP splits their surplus among the UAVs by their

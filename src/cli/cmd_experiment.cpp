@@ -84,7 +84,7 @@ void add_experiment_command(CLI::App& app) {
   p->parts = rl::ablation_parts();
   auto quiet = std::make_shared<bool>(false);
   CLI::App* cmd = exp->add_subcommand(
-      "ablation", "train full COADM and COADM without each part on the same seeds and budget; "
+      "ablation", "train full COADM, COADM without each part and lever arms on the same seeds and budget; "
                   "table, curves and the paper's Fig. 6 beside the measured effect");
   cmd->add_option("--config", p->config, "training YAML (configs/train/coadm-*.yaml)")
       ->required()
@@ -98,9 +98,13 @@ void add_experiment_command(CLI::App& app) {
       ->check(CLI::Range(int64_t{1}, int64_t{1} << 50));
   cmd->add_option("--seeds", p->seeds, "training seeds 1..N per arm")->check(CLI::Range(1, 1000))
       ->capture_default_str();
-  cmd->add_option("--ablate", p->parts, "parts to ablate, one arm each (comma separated)")
+  cmd->add_option("--ablate", p->parts, "parts to ablate, one arm each (comma separated; none: no ablation arm)")
       ->delimiter(',')
       ->capture_default_str();
+  auto arms = std::make_shared<std::vector<std::string>>();
+  cmd->add_option("--arm", *arms,
+                  "a lever arm NAME=CONFIG: trained from its own YAML (the base config with one lever "
+                  "changed) on the same seeds and budget; repeatable");
   cmd->add_option("--obstacles", p->obstacles, "override the scenario's obstacle count")
       ->check(CLI::Range(0, 10000));
   cmd->add_option("--envs", p->envs, "vectorized worlds per run (overrides num_envs)")
@@ -120,7 +124,9 @@ void add_experiment_command(CLI::App& app) {
   cmd->add_flag("--no-plots", [p](int64_t) { p->plots = false; }, "skip curves.png and fig6.png");
   cmd->add_flag("--quiet", *quiet, "no progress line");
   add_paper_command(*exp);
-  cmd->callback([p, quiet] {
+  cmd->callback([p, quiet, arms] {
+    if (p->parts.size() == 1 && p->parts[0] == "none") p->parts.clear();
+    for (const std::string& a : *arms) p->levers.push_back(eval::parse_lever_arm(a));
     eval::run_ablation_experiment(*p, self_path(), !*quiet);
     fmt::print("ablation: {}/ablation.md (runs.csv, summary.csv, fig6.csv{})\n", p->out,
                p->plots ? ", curves.png, fig6.png" : "");

@@ -38,11 +38,19 @@ constexpr double kPaperTimeSavedPct = 25.71, kPaperRewardGainPct = 64.71;
 // is refused. The configuration counts by its content (the experiment
 // directory and the checkout may move).
 nlohmann::json plan_identity(const AblationPlan& p) {
-  return {{"config", fs::path(p.config).filename().string()},
-          {"config_fnv1a", fmt::format("{:016x}", fnv1a(read_file(p.config)))},
-          {"preset", p.preset}, {"minutes", p.minutes}, {"steps", p.steps},
-          {"obstacles", p.obstacles}, {"envs", p.envs}, {"eval_every", p.eval_every},
-          {"parts", p.parts}};
+  nlohmann::json id = {{"config", fs::path(p.config).filename().string()},
+                       {"config_fnv1a", fmt::format("{:016x}", fnv1a(read_file(p.config)))},
+                       {"preset", p.preset}, {"minutes", p.minutes}, {"steps", p.steps},
+                       {"obstacles", p.obstacles}, {"envs", p.envs}, {"eval_every", p.eval_every},
+                       {"parts", p.parts}};
+  // Lever arms only where there are some: an ablation-only directory keeps
+  // the identity it had before lever arms existed.
+  for (const LeverArm& a : p.levers) {
+    id["levers"].push_back({{"name", a.name},
+                            {"config", fs::path(a.config).filename().string()},
+                            {"config_fnv1a", fmt::format("{:016x}", fnv1a(read_file(a.config)))}});
+  }
+  return id;
 }
 
 // Rows of a CSV file with a header: column name -> values (as text).
@@ -94,6 +102,14 @@ std::string csv_num(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", 
 
 }  // namespace
 
+LeverArm parse_lever_arm(const std::string& text) {
+  const size_t eq = text.find('=');
+  if (eq == std::string::npos || eq == 0 || eq + 1 == text.size()) {
+    throw UserError("--arm '" + text + "': expected NAME=CONFIG (for example nstep5=configs/train/levers/mr-nstep5.yaml)");
+  }
+  return {text.substr(0, eq), text.substr(eq + 1)};
+}
+
 void validate_plan(const AblationPlan& p) {
   if (p.config.empty() || !fs::is_regular_file(p.config)) {
     throw UserError("--config: no training YAML at '" + p.config + "'");
@@ -104,10 +120,32 @@ void validate_plan(const AblationPlan& p) {
   if (!(p.threshold > 0.0 && p.threshold <= 1.0)) {
     throw UserError(fmt::format("--threshold {}: must be in (0, 1]", p.threshold));
   }
-  if (p.parts.empty()) throw UserError("--ablate: name at least one part");
+  if (p.parts.empty() && p.levers.empty()) {
+    throw UserError("--ablate: name at least one part, or give a lever arm (--arm NAME=CONFIG)");
+  }
   rl::TrainConfig probe;
   rl::apply_ablation(probe, p.parts);  // unknown or repeated parts
   rl::load_train_config(p.config, rl::preset_from_string(p.preset));  // the file itself
+  std::vector<std::string> names = {arm_name("")};
+  for (const std::string& part : p.parts) names.push_back(arm_name(part));
+  for (const LeverArm& a : p.levers) {
+    const bool plain = !a.name.empty() && std::all_of(a.name.begin(), a.name.end(), [](char c) {
+      return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' || c == '_';
+    });
+    if (!plain) {
+      throw UserError("--arm '" + a.name + "': a lever arm's name is lower-case letters, digits, '-' and '_' "
+                      "(it names the arm's directory)");
+    }
+    if (std::find(names.begin(), names.end(), a.name) != names.end()) {
+      throw UserError("--arm '" + a.name + "': that arm name is taken (full, no-<part> and every lever arm "
+                      "must differ)");
+    }
+    names.push_back(a.name);
+    if (!fs::is_regular_file(a.config)) {
+      throw UserError("--arm " + a.name + ": no training YAML at '" + a.config + "'");
+    }
+    rl::load_train_config(a.config, rl::preset_from_string(p.preset));
+  }
 }
 
 std::vector<AblationRun> plan_runs(const AblationPlan& p) {
@@ -116,8 +154,13 @@ std::vector<AblationRun> plan_runs(const AblationPlan& p) {
   arms.insert(arms.end(), p.parts.begin(), p.parts.end());
   for (const std::string& part : arms) {
     for (int k = 1; k <= p.seeds; ++k) {
-      runs.push_back({arm_name(part), part, k,
+      runs.push_back({arm_name(part), part, p.config, k,
                       (fs::path(p.out) / arm_name(part) / fmt::format("seed-{}", k)).string()});
+    }
+  }
+  for (const LeverArm& a : p.levers) {
+    for (int k = 1; k <= p.seeds; ++k) {
+      runs.push_back({a.name, "", a.config, k, (fs::path(p.out) / a.name / fmt::format("seed-{}", k)).string()});
     }
   }
   return runs;
@@ -140,7 +183,7 @@ void run_ablation_experiment(const AblationPlan& plan, const std::string& exe, b
     TrainJob j;
     j.label = fmt::format("run {} seed {}", r.arm, r.seed);
     j.dir = r.dir;
-    j.args = {exe, "train", "--config", plan.config, "--preset", plan.preset, "--seed", std::to_string(r.seed),
+    j.args = {exe, "train", "--config", r.config, "--preset", plan.preset, "--seed", std::to_string(r.seed),
               "--out", r.dir, "--quiet"};
     if (plan.minutes >= 0) j.args.insert(j.args.end(), {"--minutes", fmt::format("{}", plan.minutes)});
     if (plan.steps > 0) j.args.insert(j.args.end(), {"--steps", std::to_string(plan.steps)});
@@ -158,8 +201,8 @@ RunOutcome read_run_outcome(const std::string& eval_csv, double threshold) {
   const Csv c = read_csv(eval_csv);
   const int cw = c.col("wall_s"), cs = c.col("env_steps"), csr = c.col("success_rate"),
             cr = c.col("return_mean"), cv = c.col("vssim"), ct = c.col("completion_time_s"),
-            ce = c.col("eval_episodes"), cu = c.col("updates");
-  if (cu < 0 || cw < 0 || cs < 0 || csr < 0 || cr < 0 || cv < 0 || ct < 0 || ce < 0) {
+            ce = c.col("eval_episodes"), cu = c.col("updates"), cd = c.col("uav_done_rate");
+  if (cu < 0 || cw < 0 || cs < 0 || csr < 0 || cr < 0 || cv < 0 || ct < 0 || ce < 0 || cd < 0) {
     throw UserError(eval_csv + ": not a training eval.csv (columns missing)");
   }
   RunOutcome o;
@@ -176,6 +219,7 @@ RunOutcome read_run_outcome(const std::string& eval_csv, double threshold) {
   const auto& last = c.rows.back();
   o.final_success = num(last[static_cast<size_t>(csr)]);
   o.final_return = num(last[static_cast<size_t>(cr)]);
+  o.final_uav_done = num(last[static_cast<size_t>(cd)]);
   o.final_successes = static_cast<int>(std::lround(o.final_success * num(last[static_cast<size_t>(ce)])));
   o.final_vssim = o.final_successes > 0 ? num(last[static_cast<size_t>(cv)]) : kNaN;
   o.final_ct_s = o.final_successes > 0 ? num(last[static_cast<size_t>(ct)]) : kNaN;
@@ -189,9 +233,9 @@ void write_ablation_results(const AblationPlan& plan) {
   const std::vector<AblationRun> runs = plan_runs(plan);
   std::ostringstream rows;
   rows << "arm,ablated,seed,evaluations,wall_s,env_steps,updates,final_success,final_return,final_vssim,"
-          "final_successes,final_ct_s,time_to_threshold_s,decisions_to_threshold\n";
+          "final_successes,final_ct_s,time_to_threshold_s,decisions_to_threshold,final_uav_done,config\n";
   struct Arm {
-    std::vector<double> success, ret, vssim, ct, t_thr, d_thr, steps, updates;
+    std::vector<double> success, uav_done, ret, vssim, ct, t_thr, d_thr, steps, updates;
     int runs = 0, reached = 0;
   };
   std::vector<std::string> order;
@@ -200,15 +244,17 @@ void write_ablation_results(const AblationPlan& plan) {
     if (std::find(order.begin(), order.end(), r.arm) == order.end()) order.push_back(r.arm);
     if (!fs::exists(fs::path(r.dir) / "done")) continue;
     const RunOutcome o = read_run_outcome((fs::path(r.dir) / "eval.csv").string(), plan.threshold);
-    rows << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", r.arm, r.ablated, r.seed,
+    rows << fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", r.arm, r.ablated, r.seed,
                         o.evaluations, csv_num(o.wall_s), o.env_steps, o.updates, csv_num(o.final_success),
                         csv_num(o.final_return), csv_num(o.final_vssim), o.final_successes,
                         csv_num(o.final_ct_s),
                         o.time_to_threshold_s >= 0 ? csv_num(o.time_to_threshold_s) : "",
-                        o.decisions_to_threshold >= 0 ? std::to_string(o.decisions_to_threshold) : "");
+                        o.decisions_to_threshold >= 0 ? std::to_string(o.decisions_to_threshold) : "",
+                        csv_num(o.final_uav_done), fs::path(r.config).filename().string());
     Arm& a = arms[r.arm];
     ++a.runs;
     a.success.push_back(o.final_success);
+    a.uav_done.push_back(o.final_uav_done);
     a.ret.push_back(o.final_return);
     a.vssim.push_back(o.final_vssim);
     a.ct.push_back(o.final_ct_s);
@@ -225,7 +271,8 @@ void write_ablation_results(const AblationPlan& plan) {
   const int thr = static_cast<int>(std::lround(100 * plan.threshold));
   std::ostringstream sum, md;
   sum << "arm,runs,reached_threshold,metric,mean,ci95,n\n";
-  md << fmt::format("# Ablation: {} (preset {}", plan.config, plan.preset);
+  md << fmt::format("# {}: {} (preset {}", plan.levers.empty() ? "Ablation" : "Ablation and lever arms",
+                    plan.config, plan.preset);
   if (plan.minutes >= 0) md << fmt::format(", {} min per run", plan.minutes);
   if (plan.steps > 0) md << fmt::format(", {} world decisions per run", plan.steps);
   if (plan.obstacles >= 0) md << fmt::format(", {} obstacles", plan.obstacles);
@@ -234,16 +281,23 @@ void write_ablation_results(const AblationPlan& plan) {
         "(1000001..); finals are each run's last evaluation. Values: mean ± 95% CI over the "
         "training seeds (n = the runs the mean averages); VSSIM and CT average the runs whose last "
         "evaluation had a successful episode; the time and decisions to the threshold average the "
-        "runs that reached it.\n\n";
-  md << fmt::format("| arm | runs | success (final) | return (final) | VSSIM | CT [s] | reached {}% | "
-                    "wall to {}% [min] | decisions to {}% |\n",
+        "runs that reached it; UAVs at goal is the share of the UAVs that reached their goals in the "
+        "last evaluation (it moves before the swarm's success does).\n\n";
+  if (!plan.levers.empty()) {
+    md << fmt::format("Arms: `full` and the ablations train from `{}`", plan.config);
+    for (const LeverArm& a : plan.levers) md << fmt::format("; `{}` from `{}`", a.name, a.config);
+    md << ".\n\n";
+  }
+  md << fmt::format("| arm | runs | success (final) | UAVs at goal (final) | return (final) | VSSIM | CT [s] | "
+                    "reached {}% | wall to {}% [min] | decisions to {}% |\n",
                     thr, thr, thr);
-  md << "|---|---|---|---|---|---|---|---|---|\n";
+  md << "|---|---|---|---|---|---|---|---|---|---|\n";
   std::map<std::string, std::map<std::string, metrics::MeanCi>> stats;
   for (const std::string& name : order) {
     const Arm& a = arms[name];
     auto& s = stats[name];
     s["final_success"] = metrics::mean_ci(a.success);
+    s["final_uav_done"] = metrics::mean_ci(a.uav_done);
     s["final_return"] = metrics::mean_ci(a.ret);
     s["final_vssim"] = metrics::mean_ci(a.vssim);
     s["final_ct_s"] = metrics::mean_ci(a.ct);
@@ -258,8 +312,9 @@ void write_ablation_results(const AblationPlan& plan) {
     metrics::MeanCi minutes = s["time_to_threshold_s"];
     minutes.mean /= 60.0;
     minutes.ci95 /= 60.0;
-    md << fmt::format("| {} | {} | {} | {} | {} | {} | {}/{} | {} | {} |\n", name, a.runs,
-                      pct(s["final_success"]), val(s["final_return"], "{:.1f}"), val(s["final_vssim"]),
+    md << fmt::format("| {} | {} | {} | {} | {} | {} | {} | {}/{} | {} | {} |\n", name, a.runs,
+                      pct(s["final_success"]), pct(s["final_uav_done"]), val(s["final_return"], "{:.1f}"),
+                      val(s["final_vssim"]),
                       val(s["final_ct_s"], "{:.1f}"), a.reached, a.runs, val(minutes, "{:.1f}"),
                       val(s["decisions_to_threshold"], "{:.0f}"));
   }

@@ -2,10 +2,13 @@
 // full COADM and COADM without each named part, trained on the same seeds and
 // the same budget, then compared.
 //
-// Arms: "full" and, per part p of --ablate (rl::ablation_parts()), "no-p".
+// Arms: "full" and, per part p of --ablate (rl::ablation_parts()), "no-p";
+// and per lever arm (--arm NAME=CONFIG) "NAME", trained from its own
+// training YAML (the base configuration with the lever changed), so a lever
+// is measured against its absence on the same seeds and budget.
 // Runs: every arm x training seed 1..seeds, each a `coadm train` child
 // process (same config, preset, budget and obstacle count; --seed k,
-// --ablate p), `parallel` at a time, in OUT/<arm>/seed-<k>/ with its log
+// --ablate p; a lever arm its own config), `parallel` at a time, in OUT/<arm>/seed-<k>/ with its log
 // beside it (OUT/<arm>/seed-<k>.log). Resumable: a finished run (OUT/<arm>/
 // seed-<k>/done) is kept, an interrupted one resumes from its checkpoint;
 // OUT/experiment.json records the plan (the configuration by its content) and a
@@ -14,7 +17,7 @@
 //
 // Results (validation evaluations of each run's eval.csv: the trainer's
 // fixed validation seeds, never the evaluation seeds):
-//   runs.csv      one row per run: final success, return, VSSIM (n), CT, and
+//   runs.csv      one row per run: final success, UAVs at goal, return, VSSIM (n), CT, and
 //                 wall time and world decisions to the first evaluation with
 //                 success >= threshold (empty where never reached)
 //   summary.csv   per arm: mean, 95% CI and n over seeds of each of those
@@ -34,6 +37,13 @@
 
 namespace coadm::eval {
 
+// A lever arm: its name and the training YAML it trains from.
+struct LeverArm {
+  std::string name, config;
+};
+// "NAME=CONFIG" (the --arm option); UserError when it is not of that form.
+LeverArm parse_lever_arm(const std::string& text);
+
 struct AblationPlan {
   std::string config;            // training YAML
   std::string preset = "demo";   // paper | demo | smoke
@@ -45,6 +55,7 @@ struct AblationPlan {
   int seeds = 3;                 // training seeds 1..seeds
   int parallel = 2;              // runs at a time
   std::vector<std::string> parts;  // ablated parts (default: all of rl::ablation_parts())
+  std::vector<LeverArm> levers;    // lever arms beside full and the ablations
   double threshold = 0.8;        // validation success that counts as "trained"
   std::string out = "runs/ablation";
   bool plots = true;
@@ -52,7 +63,8 @@ struct AblationPlan {
 
 struct AblationRun {
   std::string arm;        // "full" or "no-<part>"
-  std::string ablated;    // the part ("" for full)
+  std::string ablated;    // the part ("" for full and lever arms)
+  std::string config;     // the training YAML the run trains from
   int seed = 1;
   std::string dir;
 };
@@ -70,6 +82,7 @@ void run_ablation_experiment(const AblationPlan& plan, const std::string& exe, b
 struct RunOutcome {
   int evaluations = 0;
   double final_success = 0, final_return = 0;
+  double final_uav_done = 0;               // share of the UAVs at their goals in the last evaluation
   double best_success = 0;                 // the best validation success of the run
   double final_vssim = 0, final_ct_s = 0;  // NaN without a successful episode
   int final_successes = 0;                 // n of those

@@ -112,6 +112,7 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
   m.get("rnn_hidden_dim", c.rnn_hidden_dim, Range{1, 4096});
   m.get("qmix_hidden_dim", c.qmix_hidden_dim, Range{1, 4096});
   m.get("gamma", c.gamma, Range{0.0, 1.0});
+  m.get("n_step", c.n_step, Range{1, 1000});
   m.get("entropy", c.entropy, Positive{});
   double episodes = static_cast<double>(c.episodes), steps = static_cast<double>(c.stepsize);
   m.get("episodes", episodes, Range{1, 1e12});
@@ -275,6 +276,11 @@ void validate(const TrainConfig& t, const sim::WorldConfig& w) {
   if (std::abs(t.simulation_stepsize - w.episode.sim_dt_s) > 1e-12) {
     throw ConfigError(t.source, "simulation_stepsize", fmt::format("{}", t.simulation_stepsize),
                       fmt::format("must equal the world's episode.sim_dt_s = {}", w.episode.sim_dt_s));
+  }
+  if (t.n_step > t.sequence_length) {
+    throw ConfigError(t.source, "n_step", std::to_string(t.n_step),
+                      fmt::format("must be at most sequence_length = {} (the targets stay inside a sequence)",
+                                  t.sequence_length));
   }
   if (t.batch_size < t.sequence_length) {
     throw ConfigError(t.source, "batch_size", std::to_string(t.batch_size),

@@ -52,6 +52,8 @@ struct TrainConfig {
   int rnn_hidden_dim = 128;
   int qmix_hidden_dim = 128;
   double gamma = 0.99;
+  int n_step = 1;              // lever: TD targets over n decisions (1: the paper's one-step;
+                               // at most sequence_length)
   double entropy = 0.2;        // initial temperature alpha
   int64_t episodes = 60000;
   double net_update_rate = 0.001;  // tau of the soft target updates
@@ -85,7 +87,7 @@ struct TrainConfig {
                                      // paper's Eq. 7) or "mean" (scale independent of n)
   double grad_clip = 10.0;         // max gradient norm (actor and critic)
   std::string device = "auto";     // auto (CUDA when libtorch sees one, else CPU) | cpu | cuda
-  int learner_threads = 1;         // torch intra-op threads of the learner
+  int learner_threads = 1;         // torch intra-op threads of the learner (beside its two halves: 1 on 2 cores)
   bool dual_pool = true;           // false: one prioritized pool (ablation)
   double credit_weight = 1.0;      // hybrid credit allocation (section 5): weight of the local
                                    // TD loss on each utility Q_n with its allocated reward r_n

@@ -78,9 +78,13 @@ TEST(Experiment, ResultsAverageTheSeedsAndCompareTheDualPoolWithThePaper) {
   make_run(out / "no-dual-pool" / "seed-2", {{{140, 3000, 0.9, 20, 0.2}}});
   make_run(out / "no-credit" / "seed-1", {{{100, 2000, 0.5, 20, 0.2}}});
   make_run(out / "no-credit" / "seed-2", {{{100, 2000, 0.7, 20, 0.2}}});
+  std::ofstream(out / "lever.yaml") << "gamma: 0.9\n";
+  p.levers = {{"lever", (out / "lever.yaml").string()}};
+  make_run(out / "lever" / "seed-1", {{{100, 2000, 0.4, 20, 0.2}}});
   write_ablation_results(p);
   const std::string runs = slurp(out / "runs.csv");
-  EXPECT_NE(runs.find("full,,2,2,120,2000,200,1,50,0.1,10,25,120,2000"), std::string::npos) << runs;
+  EXPECT_NE(runs.find("full,,2,2,120,2000,200,1,50,0.1,10,25,120,2000,0.9,c.yaml"), std::string::npos) << runs;
+  EXPECT_NE(runs.find("lever,,1,1,100,2000,200,0.4,20,0.2,4,25,,,0.9,lever.yaml"), std::string::npos) << runs;
   const std::string sum = slurp(out / "summary.csv");
   EXPECT_NE(sum.find("full,2,2,final_return,40,"), std::string::npos) << sum;
   EXPECT_NE(sum.find("full,2,2,time_to_threshold_s,90,"), std::string::npos) << sum;
@@ -91,6 +95,9 @@ TEST(Experiment, ResultsAverageTheSeedsAndCompareTheDualPoolWithThePaper) {
   EXPECT_NE(fig6.find("reward gained by the dual pool,64.71,100,40,20"), std::string::npos) << fig6;
   const std::string md = slurp(out / "ablation.md");
   EXPECT_NE(md.find("| no-credit | 2 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| lever | 1 | 40% (n=1) | 90% (n=1) |"), std::string::npos) << md;
+  EXPECT_NE(md.find("`lever` from `"), std::string::npos) << md;
+  EXPECT_NE(sum.find("full,2,2,final_uav_done,0.9,"), std::string::npos) << sum;
   EXPECT_NE(md.find("| 0/2 | - | - |"), std::string::npos) << md;
   EXPECT_NE(md.find("25.0% (1.5 against 2.0 min)"), std::string::npos) << md;
   // Throughput: decisions 1500 (full), 2500 (no-dual-pool), 2000 (no-credit).
@@ -126,6 +133,38 @@ TEST(Experiment, PlanErrorsNameWhatIsWrong) {
   EXPECT_EQ(runs[3].arm, "no-credit");
   EXPECT_EQ(runs[3].ablated, "credit");
   EXPECT_EQ(runs[3].seed, 2);
+  EXPECT_EQ(runs[3].config, p.config);
+  // Lever arms: their own config, the same seeds; names that would clash
+  // with another arm's directory, odd names and missing files are refused.
+  std::ofstream(d / "lever.yaml") << "gamma: 0.95\n";
+  p.levers = {parse_lever_arm("nstep5=" + (d / "lever.yaml").string())};
+  EXPECT_NO_THROW(validate_plan(p));
+  const auto with_lever = plan_runs(p);
+  ASSERT_EQ(with_lever.size(), 6u);
+  EXPECT_EQ(with_lever[5].arm, "nstep5");
+  EXPECT_EQ(with_lever[5].ablated, "");
+  EXPECT_EQ(with_lever[5].config, (d / "lever.yaml").string());
+  EXPECT_EQ(with_lever[5].dir, (fs::path(p.out) / "nstep5" / "seed-2").string());
+  auto refusal = [&](const std::string& arm) -> std::string {
+    AblationPlan q = p;
+    try {
+      q.levers = {parse_lever_arm(arm)};
+      validate_plan(q);
+    } catch (const UserError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(refusal("no-credit=" + (d / "lever.yaml").string()).find("taken"), std::string::npos);
+  EXPECT_NE(refusal("full=" + (d / "lever.yaml").string()).find("taken"), std::string::npos);
+  EXPECT_NE(refusal("../x=" + (d / "lever.yaml").string()).find("name"), std::string::npos);
+  EXPECT_NE(refusal("x=/nonexistent.yaml").find("no training YAML"), std::string::npos);
+  EXPECT_NE(refusal("nstep5").find("NAME=CONFIG"), std::string::npos);
+  // Lever arms alone (no ablation) are a plan; nothing at all is not.
+  p.parts.clear();
+  EXPECT_NO_THROW(validate_plan(p));
+  p.levers.clear();
+  EXPECT_THROW(validate_plan(p), UserError);
 }
 
 }  // namespace coadm::eval

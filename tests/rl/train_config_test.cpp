@@ -116,6 +116,10 @@ TEST(TrainConfig, TheAlgorithmAndWhatItCannotTrainWithAreChecked) {
   EXPECT_NE(refusal(t).find("key 'expert'"), std::string::npos);
   t.algo = "coadm";
   EXPECT_EQ(refusal(t), "");
+  t.n_step = t.sequence_length + 1;  // the n-step targets stay inside a sequence
+  EXPECT_NE(refusal(t).find("key 'n_step'"), std::string::npos) << refusal(t);
+  t.n_step = t.sequence_length;
+  EXPECT_EQ(refusal(t), "");
 }
 
 TEST(TrainConfig, PresetsShrinkTheBudget) {

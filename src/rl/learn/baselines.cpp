@@ -168,7 +168,7 @@ UpdateStats ValueLearner::update(std::span<const float> items, std::span<const f
       torch::NoGradGuard g;
       const torch::Tensor next_tot = I.mt->forward(q_next.view({K * S, n}), b.state_next()).view({K, S});
       const torch::Tensor r_tot = b.total_reward(I.cfg.reward_scale, I.cfg.team_sum);
-      y = r_tot + I.cfg.gamma * b.not_terminal() * next_tot;
+      y = n_step_targets(r_tot, next_tot, b.not_terminal(), b.next_ok(), I.cfg.gamma, I.cfg.n_step);
     }
     loss = (mask * b.isw * (q_tot - y).pow(2)).sum() / mask.sum().clamp_min(1.0);
     abs_delta = (q_tot.detach() - y).abs();
@@ -178,7 +178,8 @@ UpdateStats ValueLearner::update(std::span<const float> items, std::span<const f
     torch::Tensor y;
     {
       torch::NoGradGuard g;
-      y = b.agent_reward(I.cfg.reward_scale) + I.cfg.gamma * b.not_terminal().unsqueeze(2) * q_next;
+      y = n_step_targets(b.agent_reward(I.cfg.reward_scale) * b.alive_now(), q_next, b.not_terminal(),
+                         b.next_ok(), I.cfg.gamma, I.cfg.n_step);
     }
     loss = (agent_mask * b.isw.view({1, S, 1}) * (q_taken - y).pow(2)).sum() / decisions;
     abs_delta = (q_taken.detach() - y).abs();
@@ -324,7 +325,8 @@ UpdateStats DeterministicLearner::update(std::span<const float> items, std::span
     const torch::Tensor x_next = baseline::critic_input(st_n, a_next.view({K * S, n, A}));
     torch::Tensor q_next = I.critic(I.c1t, x_next, K, S);
     if (I.twin) q_next = torch::min(q_next, I.critic(I.c2t, x_next, K, S));
-    y = b.agent_reward(I.cfg.reward_scale) + I.cfg.gamma * b.not_terminal().unsqueeze(2) * alive_n * q_next;
+    y = n_step_targets(b.agent_reward(I.cfg.reward_scale) * b.alive_now(), alive_n * q_next,
+                       b.not_terminal(), b.next_ok(), I.cfg.gamma, I.cfg.n_step);
   }
   const torch::Tensor a_buf = b.act.slice(0, b.B, b.B + K).reshape({K * S, n, A});
   const torch::Tensor x_now = baseline::critic_input(st_c, a_buf);

@@ -21,6 +21,10 @@ struct CoadmLearner::Impl {
   Actor actor{nullptr};
   UtilityCritic q1{nullptr}, q2{nullptr}, q1t{nullptr}, q2t{nullptr};
   Mixer m1{nullptr}, m2{nullptr}, m1t{nullptr}, m2t{nullptr};
+  // Copies of the online critics the actor's loss goes through (refreshed
+  // every update; never trained, never saved).
+  UtilityCritic q1f{nullptr}, q2f{nullptr};
+  Mixer m1f{nullptr}, m2f{nullptr};
   torch::Tensor log_alpha;
   std::unique_ptr<torch::optim::Adam> actor_opt, critic_opt, alpha_opt;
   std::vector<torch::Tensor> critic_params;
@@ -43,10 +47,17 @@ struct CoadmLearner::Impl {
     m2 = Mixer(n, sd, c.qmix_hidden);
     m1t = Mixer(n, sd, c.qmix_hidden);
     m2t = Mixer(n, sd, c.qmix_hidden);
+    q1f = UtilityCritic(od, n, L.action_dim, c.critic_width);
+    q2f = UtilityCritic(od, n, L.action_dim, c.critic_width);
+    m1f = Mixer(n, sd, c.qmix_hidden);
+    m2f = Mixer(n, sd, c.qmix_hidden);
     for (const auto& [key, m] : modules()) m->to(dev);
-    for (const auto& [target, source] : targets()) {
-      copy_params(*target, *source);
-      set_requires_grad(*target, false);
+    for (const auto& [copy, source] : frozen()) copy->to(dev);
+    for (auto pairs : {targets(), frozen()}) {
+      for (const auto& [copy, source] : pairs) {
+        copy_params(*copy, *source);
+        set_requires_grad(*copy, false);
+      }
     }
     log_alpha = torch::full({n}, std::log(c.initial_alpha), torch::TensorOptions().device(dev)).requires_grad_(true);
     actor_opt = std::make_unique<torch::optim::Adam>(actor->parameters(), torch::optim::AdamOptions(c.actor_lr));
@@ -70,6 +81,9 @@ struct CoadmLearner::Impl {
   }
   std::vector<std::pair<torch::nn::Module*, torch::nn::Module*>> targets() {
     return {{q1t.get(), q1.get()}, {q2t.get(), q2.get()}, {m1t.get(), m1.get()}, {m2t.get(), m2.get()}};
+  }
+  std::vector<std::pair<torch::nn::Module*, torch::nn::Module*>> frozen() {
+    return {{q1f.get(), q1.get()}, {q2f.get(), q2.get()}, {m1f.get(), m1.get()}, {m2f.get(), m2.get()}};
   }
 
   ArchiveParts archive() {
@@ -215,97 +229,112 @@ UpdateStats CoadmLearner::update(std::span<const float> items, std::span<const f
     return mix(m, q_agents(q, o, a, alive_mask), st);
   };
 
-  // ---- critic (Eq. 12) ----
+  // The critic's loss (Eq. 12) and the actor's (Eq. 11) touch no common
+  // weights: the actor's goes through frozen copies of the critics as they
+  // are before this update's critic step, the critic's uses the actor's
+  // sampled actions as values only. So the two branches run side by side on
+  // two threads, first their forward passes (then every loss is checked
+  // finite before anything is stepped), then their backward passes and steps.
+  for (const auto& [frozen, live] : I.frozen()) copy_params(*frozen, *live);
   const bool local = I.credit != nullptr;
-  torch::Tensor y, v_agent, R_agent, r_tot, not_term;
-  {
-    torch::NoGradGuard g;
-    const torch::Tensor a_n = a_pi.slice(0, 1, K + 1).reshape({K * S * n, A});
-    const torch::Tensor lp_n = logp.slice(0, 1, K + 1);
-    const torch::Tensor qn1 = q_agents(I.q1t, obs_n, a_n, alive_n), qn2 = q_agents(I.q2t, obs_n, a_n, alive_n);
-    const torch::Tensor ent_agent = ent_w * alpha.view({1, 1, n}) * lp_n * alive_n;  // (K, S, n)
-    const torch::Tensor v = torch::min(mix(I.m1t, qn1, st_n), mix(I.m2t, qn2, st_n)) - ent_agent.sum(2);
-    R_agent = sb.reward(I.cfg.reward_scale / (I.cfg.team_sum ? 1.0 : static_cast<double>(n)));
-    // The team reward holds the swarm-level terms beside the UAVs' own: its
-    // surplus over sum_n R_n is what the credit allocation splits.
-    r_tot = sb.total_reward(I.cfg.reward_scale, I.cfg.team_sum);
-    not_term = 1 - term.slice(0, B, B + K);
-    y = r_tot + I.cfg.gamma * not_term * v;
-    if (local) v_agent = (torch::min(qn1, qn2) - ent_agent) * alive_n;
-  }
-  const torch::Tensor a_c = act.slice(0, B, B + K).reshape({K * S * n, A});
-  const torch::Tensor qa1 = q_agents(I.q1, obs_c, a_c, alive_c), qa2 = q_agents(I.q2, obs_c, a_c, alive_c);
-  const torch::Tensor qt1 = mix(I.m1, qa1, st_c);
-  const torch::Tensor qt2 = mix(I.m2, qa2, st_c);
-  torch::Tensor critic_loss =
-      (mask * isw * ((qt1 - y).pow(2) + (qt2 - y).pow(2))).sum() / count;
-  torch::Tensor local_loss = torch::zeros({}, critic_loss.options());
+  torch::Tensor y, v_agent, R_agent, r_tot, not_term, next_ok, qt1, critic_loss, local_loss;
   double credit_spread = 0, credit_local = 0;
-  if (local) {
-    // Per-UAV rewards r_n by hybrid credit allocation on the host (batched),
-    // then the local TD loss of every utility on its own r_n.
-    const torch::Tensor m_agent = (alive_c * mask.unsqueeze(2)).contiguous();  // (K, S, n)
-    const torch::Tensor y_part = I.cfg.gamma * not_term.unsqueeze(2) * v_agent;
+  auto critic_forward = [&] {
     {
       torch::NoGradGuard g;
-      auto host = [](const torch::Tensor& t, std::vector<float>& v) {
-        const torch::Tensor h = t.to(torch::kCPU).contiguous();
-        v.assign(h.data_ptr<float>(), h.data_ptr<float>() + h.numel());
-      };
-      host(qa1.detach() - y_part, I.credit_c);
-      host(R_agent, I.credit_R);
-      host(r_tot * mask, I.credit_tot);
-      host(m_agent, I.credit_alive);
-      I.credit_r.assign(I.credit_c.size(), std::numeric_limits<float>::quiet_NaN());
-      // Non-finite values leave r_n NaN: the loss turns NaN and the batch is skipped.
-      if (std::all_of(I.credit_c.begin(), I.credit_c.end(), [](float x) { return std::isfinite(x); })) {
-        CreditBatch<float> in;
-        in.agents = static_cast<size_t>(n);
-        in.value_reward = I.credit_c;
-        in.local_reward = I.credit_R;
-        in.team_reward = I.credit_tot;
-        in.alive = I.credit_alive;
-        CreditResult<float> out;
-        out.reward = I.credit_r;
-        I.credit->allocate(in, out);
-      }
+      const torch::Tensor a_n = a_pi.slice(0, 1, K + 1).reshape({K * S * n, A});
+      const torch::Tensor lp_n = logp.slice(0, 1, K + 1);
+      const torch::Tensor qn1 = q_agents(I.q1t, obs_n, a_n, alive_n), qn2 = q_agents(I.q2t, obs_n, a_n, alive_n);
+      const torch::Tensor ent_agent = ent_w * alpha.view({1, 1, n}) * lp_n * alive_n;  // (K, S, n)
+      const torch::Tensor v = torch::min(mix(I.m1t, qn1, st_n), mix(I.m2t, qn2, st_n)) - ent_agent.sum(2);
+      R_agent = sb.reward(I.cfg.reward_scale / (I.cfg.team_sum ? 1.0 : static_cast<double>(n)));
+      // The team reward holds the swarm-level terms beside the UAVs' own: its
+      // surplus over sum_n R_n is what the credit allocation splits.
+      r_tot = sb.total_reward(I.cfg.reward_scale, I.cfg.team_sum);
+      not_term = 1 - term.slice(0, B, B + K);
+      next_ok = sb.next_ok();
+      y = n_step_targets(r_tot, v, not_term, next_ok, I.cfg.gamma, I.cfg.n_step);
+      if (local) v_agent = (torch::min(qn1, qn2) - ent_agent) * alive_n;
     }
-    const torch::Tensor r_n = torch::from_blob(I.credit_r.data(), {K, S, n}, torch::kFloat32).to(I.dev);
-    const torch::Tensor y_n = r_n + y_part;
-    const torch::Tensor agent_count = m_agent.sum().clamp_min(1.0);
-    local_loss = (m_agent * isw.view({1, S, 1}) * ((qa1 - y_n).pow(2) + (qa2 - y_n).pow(2))).sum() /
-                 agent_count;
-    critic_loss = critic_loss + I.cfg.credit_weight * local_loss;
-    credit_spread = ((r_n - R_agent).abs() * m_agent).sum().div(agent_count).item<double>();
-    credit_local = (R_agent.abs() * m_agent).sum().div(agent_count).item<double>();
-  }
-  if (inject_nan_) {
-    critic_loss = critic_loss * std::numeric_limits<float>::quiet_NaN();
-    inject_nan_ = false;
-  }
+    const torch::Tensor a_c = act.slice(0, B, B + K).reshape({K * S * n, A});
+    const torch::Tensor qa1 = q_agents(I.q1, obs_c, a_c, alive_c), qa2 = q_agents(I.q2, obs_c, a_c, alive_c);
+    qt1 = mix(I.m1, qa1, st_c);
+    const torch::Tensor qt2 = mix(I.m2, qa2, st_c);
+    critic_loss = (mask * isw * ((qt1 - y).pow(2) + (qt2 - y).pow(2))).sum() / count;
+    local_loss = torch::zeros({}, critic_loss.options());
+    if (local) {
+      // Per-UAV rewards r_n by hybrid credit allocation on the host (batched),
+      // then the local TD loss of every utility on its own r_n.
+      const torch::Tensor m_agent = (alive_c * mask.unsqueeze(2)).contiguous();  // (K, S, n)
+      const torch::Tensor y_part = I.cfg.gamma * not_term.unsqueeze(2) * v_agent;
+      {
+        torch::NoGradGuard g;
+        auto host = [](const torch::Tensor& t, std::vector<float>& v) {
+          const torch::Tensor h = t.to(torch::kCPU).contiguous();
+          v.assign(h.data_ptr<float>(), h.data_ptr<float>() + h.numel());
+        };
+        host(qa1.detach() - y_part, I.credit_c);
+        host(R_agent, I.credit_R);
+        host(r_tot * mask, I.credit_tot);
+        host(m_agent, I.credit_alive);
+        I.credit_r.assign(I.credit_c.size(), std::numeric_limits<float>::quiet_NaN());
+        // Non-finite values leave r_n NaN: the loss turns NaN and the batch is skipped.
+        if (std::all_of(I.credit_c.begin(), I.credit_c.end(), [](float x) { return std::isfinite(x); })) {
+          CreditBatch<float> in;
+          in.agents = static_cast<size_t>(n);
+          in.value_reward = I.credit_c;
+          in.local_reward = I.credit_R;
+          in.team_reward = I.credit_tot;
+          in.alive = I.credit_alive;
+          CreditResult<float> out;
+          out.reward = I.credit_r;
+          I.credit->allocate(in, out);
+        }
+      }
+      const torch::Tensor r_n = torch::from_blob(I.credit_r.data(), {K, S, n}, torch::kFloat32).to(I.dev);
+      // The LP splits one decision's reward (y_part is its one-step bootstrap);
+      // the utilities then learn from the allocated rewards over n steps.
+      const torch::Tensor y_n = I.cfg.n_step <= 1
+                                    ? r_n + y_part
+                                    : n_step_targets(torch::where(alive_c > 0, r_n, torch::zeros_like(r_n)),
+                                                     v_agent, not_term, next_ok, I.cfg.gamma, I.cfg.n_step);
+      const torch::Tensor agent_count = m_agent.sum().clamp_min(1.0);
+      local_loss = (m_agent * isw.view({1, S, 1}) * ((qa1 - y_n).pow(2) + (qa2 - y_n).pow(2))).sum() /
+                   agent_count;
+      critic_loss = critic_loss + I.cfg.credit_weight * local_loss;
+      credit_spread = ((r_n - R_agent).abs() * m_agent).sum().div(agent_count).item<double>();
+      credit_local = (R_agent.abs() * m_agent).sum().div(agent_count).item<double>();
+    }
+    if (inject_nan_) {
+      critic_loss = critic_loss * std::numeric_limits<float>::quiet_NaN();
+      inject_nan_ = false;
+    }
+  };
 
-  // ---- actor (Eq. 11) through the critics as they are now (frozen) ----
-  for (auto& p : I.critic_params) p.set_requires_grad(false);
-  const torch::Tensor a_now = a_pi.slice(0, 0, K).reshape({K * S * n, A});
+  // ---- actor (Eq. 11) through the frozen critics ----
   const torch::Tensor lp_now = logp.slice(0, 0, K);
-  const torch::Tensor qp = torch::min(q_tot(I.q1, I.m1, obs_c, a_now, alive_c, st_c),
-                                      q_tot(I.q2, I.m2, obs_c, a_now, alive_c, st_c));
-  for (auto& p : I.critic_params) p.set_requires_grad(true);
-  const torch::Tensor ent_now = ent_w * (alpha.detach().view({1, 1, n}) * lp_now * alive_c).sum(2);
-  const torch::Tensor sac_loss = (mask * (ent_now - qp)).sum() / count;
   const torch::Tensor agent_mask = alive_c * mask.unsqueeze(2);  // (K, S, n)
   const torch::Tensor agent_count = agent_mask.sum().clamp_min(1.0);
-  const torch::Tensor bc_loss = L.expert ? behaviour_cloning_loss() : torch::zeros({}, sac_loss.options());
-  torch::Tensor actor_loss = sac_loss;
-  if (bc) {
-    const torch::Tensor q_scale = (qp.detach().abs() * mask).sum().div(count).clamp_min(1.0);
-    actor_loss = options.bc_only ? options.bc_weight * bc_loss
-                                 : sac_loss / q_scale + options.bc_weight * bc_loss;
-  }
-  if (inject_nan_actor_) {
-    actor_loss = actor_loss * std::numeric_limits<float>::quiet_NaN();
-    inject_nan_actor_ = false;
-  }
+  torch::Tensor actor_loss, bc_loss;
+  auto actor_forward = [&] {
+    const torch::Tensor a_now = a_pi.slice(0, 0, K).reshape({K * S * n, A});
+    const torch::Tensor qp = torch::min(q_tot(I.q1f, I.m1f, obs_c, a_now, alive_c, st_c),
+                                        q_tot(I.q2f, I.m2f, obs_c, a_now, alive_c, st_c));
+    const torch::Tensor ent_now = ent_w * (alpha.detach().view({1, 1, n}) * lp_now * alive_c).sum(2);
+    const torch::Tensor sac_loss = (mask * (ent_now - qp)).sum() / count;
+    bc_loss = L.expert ? behaviour_cloning_loss() : torch::zeros({}, sac_loss.options());
+    actor_loss = sac_loss;
+    if (bc) {
+      const torch::Tensor q_scale = (qp.detach().abs() * mask).sum().div(count).clamp_min(1.0);
+      actor_loss = options.bc_only ? options.bc_weight * bc_loss
+                                   : sac_loss / q_scale + options.bc_weight * bc_loss;
+    }
+    if (inject_nan_actor_) {
+      actor_loss = actor_loss * std::numeric_limits<float>::quiet_NaN();
+      inject_nan_actor_ = false;
+    }
+  };
+  side_by_side(actor_forward, critic_forward);
   // ---- temperature (Eq. 13) ----
   const torch::Tensor alpha_loss =
       -(I.log_alpha.view({1, 1, n}) * (lp_now.detach() + I.cfg.target_entropy) * agent_mask).sum() /
@@ -325,16 +354,19 @@ UpdateStats CoadmLearner::update(std::span<const float> items, std::span<const f
     ++skipped_;
     return st;
   }
-  // Actor first: its graph holds the critics' current weights, which the
-  // critic step below changes in place; the critic graph holds no actor weight.
-  I.actor_opt->zero_grad();
-  actor_loss.backward();
-  torch::nn::utils::clip_grad_norm_(I.actor->parameters(), I.cfg.grad_clip);
-  I.actor_opt->step();
-  I.critic_opt->zero_grad();
-  critic_loss.backward();
-  torch::nn::utils::clip_grad_norm_(I.critic_params, I.cfg.grad_clip);
-  I.critic_opt->step();
+  side_by_side(
+      [&] {
+        I.actor_opt->zero_grad();
+        actor_loss.backward();
+        torch::nn::utils::clip_grad_norm_(I.actor->parameters(), I.cfg.grad_clip);
+        I.actor_opt->step();
+      },
+      [&] {
+        I.critic_opt->zero_grad();
+        critic_loss.backward();
+        torch::nn::utils::clip_grad_norm_(I.critic_params, I.cfg.grad_clip);
+        I.critic_opt->step();
+      });
   I.alpha_opt->zero_grad();
   alpha_loss.backward();
   I.alpha_opt->step();

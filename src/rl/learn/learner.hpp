@@ -65,6 +65,7 @@ struct LearnerConfig {
   std::string algo = "coadm";    // coadm | qmix | ma2d3qn | matd3 | maddpg
   double actor_lr = 3e-4, critic_lr = 3e-4, alpha_lr = 3e-4;
   double gamma = 0.99;
+  int n_step = 1;                // TD targets over n decisions (torch_common.hpp n_step_targets)
   double tau = 0.001;
   double initial_alpha = 0.2;
   double target_entropy = -4.0;  // per agent; default -action_dim

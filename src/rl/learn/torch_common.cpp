@@ -1,6 +1,8 @@
 #include "rl/learn/torch_common.hpp"
 
+#include <exception>
 #include <sstream>
+#include <thread>
 
 #include "core/error.hpp"
 #include "rl/discrete_actions.hpp"
@@ -132,6 +134,58 @@ torch::Tensor unroll(const StagedBatch& b, bool no_grad,
     outs.push_back(out);
   }
   return torch::stack(outs);
+}
+
+torch::Tensor n_step_targets(const torch::Tensor& r, const torch::Tensor& v, const torch::Tensor& not_term,
+                             const torch::Tensor& next_ok, double gamma, int steps) {
+  const bool agents = r.dim() == 3;
+  const torch::Tensor nt = agents ? not_term.unsqueeze(2) : not_term;
+  if (steps <= 1) return r + gamma * nt * v;
+  const torch::Tensor ok = agents ? next_ok.unsqueeze(2) : next_ok;
+  const int64_t K = r.size(0);
+  // x[k + i] for k + i < K, zeros beyond the window.
+  auto shift = [K](const torch::Tensor& x, int64_t i) {
+    if (i == 0) return x;
+    if (i >= K) return torch::zeros_like(x);
+    return torch::cat({x.slice(0, i, K), torch::zeros_like(x.slice(0, 0, i))}, 0);
+  };
+  std::vector<int64_t> shape(static_cast<size_t>(r.dim()), 1);
+  shape[0] = K;
+  const torch::Tensor k_idx = torch::arange(K, r.options()).view(shape);
+  torch::Tensor y = torch::zeros_like(r);
+  torch::Tensor run = torch::ones_like(r);  // the chain from k still reaches frame k + i
+  double disc = 1.0;
+  for (int64_t i = 0; i < steps && i < K; ++i) {
+    const torch::Tensor nt_i = shift(nt, i).expand_as(r), ok_i = shift(ok, i).expand_as(r);
+    y = y + disc * run * shift(r, i);
+    // Go on past k + i when it was not terminal, the next frame decides, the
+    // window holds it and the chain is shorter than steps.
+    torch::Tensor more = run * nt_i * ok_i * (k_idx + (i + 1) < K).to(r.scalar_type());
+    if (i + 1 == steps) more = torch::zeros_like(more);
+    y = y + disc * gamma * (run * nt_i - more) * shift(v, i);
+    run = more;
+    disc *= gamma;
+  }
+  return y;
+}
+
+void side_by_side(const std::function<void()>& a, const std::function<void()>& b) {
+  std::exception_ptr failed_a, failed_b;
+  std::thread t([&] {
+    try {
+      a();
+    } catch (...) {
+      failed_a = std::current_exception();
+    }
+  });
+  try {
+    b();
+  } catch (...) {
+    failed_b = std::current_exception();
+  }
+  t.join();
+  if (failed_a) std::rethrow_exception(failed_a);
+  if (failed_b) std::rethrow_exception(failed_b);
 }
 
 std::string save_archive(const ArchiveParts& parts, uint64_t updates, uint64_t skipped) {

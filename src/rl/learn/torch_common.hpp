@@ -39,6 +39,8 @@ struct StagedBatch {
   torch::Tensor alive_now() const { return alive.slice(0, B, B + K); }
   torch::Tensor alive_next() const { return alive.slice(0, B + 1, T); }
   torch::Tensor not_terminal() const { return 1 - term.slice(0, B, B + K); }
+  // Whether the frame after each loss frame has a decision of its own (K, S).
+  torch::Tensor next_ok() const { return step_ok.slice(0, B + 1, T); }
   torch::Tensor state_now() const { return state.slice(0, B, B + K).reshape({K * S, sd}); }
   torch::Tensor state_next() const { return state.slice(0, B + 1, T).reshape({K * S, sd}); }
   // Per-UAV rewards of the loss frames times scale (K, S, n).
@@ -80,6 +82,25 @@ class BatchStager {
 torch::Tensor unroll(const StagedBatch& b, bool no_grad,
                      const std::function<std::pair<torch::Tensor, torch::Tensor>(
                          const torch::Tensor&, const torch::Tensor&, const torch::Tensor&)>& step);
+
+// n-step TD targets of the loss frames (K, S) or (K, S, n): for loss frame k,
+//   y_k = sum_{i<m} gamma^i r[k+i] + gamma^m v[k+m-1]
+// where v[j] is the value of the frame after loss frame j (frame B + j + 1)
+// and the chain of rewards stops after m <= steps decisions: at a terminal
+// decision (nothing bootstrapped), at an episode's last decision (its final
+// frame bootstraps, as a time-out does in the one-step target) or at the
+// window's last loss frame. not_term and next_ok are (K, S): 1 - terminal of
+// loss frame j, and whether frame B + j + 1 has a decision of its own
+// (step_ok). steps = 1 is the one-step target r + gamma not_term v.
+// Intermediate entropy bonuses are not added (the rewards of the behaviour
+// policy's decisions, as in n-step SAC practice); only the bootstrap is soft.
+torch::Tensor n_step_targets(const torch::Tensor& r, const torch::Tensor& v, const torch::Tensor& not_term,
+                             const torch::Tensor& next_ok, double gamma, int steps);
+
+// Runs a on a second thread and b on this one, then rethrows the first
+// failure of either: the two halves of an update whose graphs share no
+// weights (grad mode is per thread, so each half sets its own).
+void side_by_side(const std::function<void()>& a, const std::function<void()>& b);
 
 // A learner's checkpoint: a shape tensor (checked first, with its names for
 // the message), the algorithm, modules, optimizers and loose tensors (copied

@@ -208,6 +208,7 @@ class Job {
     l.critic_lr = cfg_.critic_learning_rate;
     l.alpha_lr = cfg_.alpha_learning_rate;
     l.gamma = cfg_.gamma;
+    l.n_step = cfg_.n_step;
     l.tau = cfg_.net_update_rate;
     l.initial_alpha = cfg_.entropy;
     l.target_entropy = cfg_.target_entropy;
@@ -645,7 +646,7 @@ TrainSummary Job::run() {
                              {"state_dim", layout_.state_dim}, {"device", learner_->device()},
                              {"episodes", cfg_.episodes}, {"stepsize", cfg_.stepsize},
                              {"batch_transitions", cfg_.batch_size}, {"sequence_length", cfg_.sequence_length},
-                             {"burn_in", cfg_.burn_in}, {"dual_pool", cfg_.dual_pool},
+                             {"burn_in", cfg_.burn_in}, {"n_step", cfg_.n_step}, {"dual_pool", cfg_.dual_pool},
                              {"ablated", cfg_.ablated}, {"credit_weight", cfg_.credit_weight},
                              {"replay_ratio", cfg_.replay_ratio}, {"num_envs", cfg_.num_envs},
                              {"seed", cfg_.seed}, {"max_minutes", cfg_.max_minutes},

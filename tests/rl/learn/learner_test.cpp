@@ -9,6 +9,7 @@
 
 #include "core/error.hpp"
 #include "core/rng.hpp"
+#include "rl/learn/torch_common.hpp"
 #include "rl/nets/nets.hpp"
 #include "support/learner_batch.hpp"
 
@@ -31,6 +32,32 @@ void edit_frames(Fixture& fx, Edit edit) {
 }
 
 }  // namespace
+
+// n-step targets by hand (gamma 0.5, 3 steps, a window of 4 loss frames):
+// column 0 runs on, column 1 ends terminal after loss frame 1 (nothing
+// bootstrapped), column 2 times out there (its final frame bootstraps).
+TEST(Learner, NStepTargetsStopAtTerminalsTimeOutsAndTheWindow) {
+  const torch::Tensor r = torch::tensor({1.f, 2.f, 3.f, 4.f}).view({4, 1}).repeat({1, 3});
+  const torch::Tensor v = torch::tensor({10.f, 20.f, 30.f, 40.f}).view({4, 1}).repeat({1, 3});
+  torch::Tensor not_term = torch::ones({4, 3}), next_ok = torch::ones({4, 3});
+  not_term[1][1] = 0;
+  next_ok[1][2] = 0;
+  const torch::Tensor y = n_step_targets(r, v, not_term, next_ok, 0.5, 3);
+  const std::vector<std::vector<float>> want = {{6.5f, 2.f, 7.f},   // 1 + 1 + 0.75 + 0.125 * 30; 1 + 1; 1 + 1 + 0.25 * 20
+                                                {9.5f, 2.f, 12.f},  // 2 + 1.5 + 1 + 0.125 * 40; 2; 2 + 0.5 * 20
+                                                {15.f, 15.f, 15.f}, // 3 + 2 + 0.25 * 40: the window ends
+                                                {24.f, 24.f, 24.f}};
+  for (int k = 0; k < 4; ++k) {
+    for (int s = 0; s < 3; ++s) EXPECT_FLOAT_EQ(y[k][s].item<float>(), want[k][s]) << "k " << k << " s " << s;
+  }
+  // One step is the one-step target; per-UAV rewards (K, S, n) broadcast the
+  // frame flags over the UAVs.
+  EXPECT_TRUE(torch::equal(n_step_targets(r, v, not_term, next_ok, 0.5, 1), r + 0.5 * not_term * v));
+  const torch::Tensor ya = n_step_targets(torch::stack({r, 2 * r}, 2), torch::stack({v, 2 * v}, 2), not_term,
+                                          next_ok, 0.5, 3);
+  EXPECT_TRUE(torch::allclose(ya.select(2, 0), y));
+  EXPECT_TRUE(torch::allclose(ya.select(2, 1), 2 * y));
+}
 
 TEST(Learner, ExportedActorMatchesTheTorchActor) {
   const int od = 10, n = 3, H = 16;
