@@ -70,6 +70,9 @@ void add_train_options(CLI::App* cmd, const std::shared_ptr<TrainOptions>& o) {
                   fmt::format("parts of COADM to turn off, comma separated: {} (the ablations)",
                               fmt::join(rl::ablation_parts(), ", ")))
       ->delimiter(',');
+  cmd->add_flag("--save-replay", o->save_replay,
+                "keep the experience pool in the checkpoint (save_replay: large), so a run that spans "
+                "sittings resumes with it");
   cmd->add_flag("--no-plots", o->no_plots, "skip learning_curves.png");
   cmd->add_flag("--quiet", o->quiet, "no progress line");
 }
@@ -91,6 +94,7 @@ rl::TrainRun make_train_run(const TrainOptions& o, const std::string& command, c
   if (o.envs > 0) run.cfg.num_envs = o.envs;
   if (o.eval_every >= 0) run.cfg.eval_every = o.eval_every;
   if (o.seed_set) run.cfg.seed = o.seed;
+  if (o.save_replay) run.cfg.save_replay = true;
   rl::apply_ablation(run.cfg, o.ablate);
   run.world = sim::resolve_world_config(run.cfg.airframe, run.cfg.scenario, o.obstacles);
   if (!o.scenario.empty()) run.cfg.agent_num = run.world.episode.n_uav;

@@ -15,7 +15,7 @@ namespace coadm::cli {
 
 struct TrainOptions {
   std::string config, algo, uav, scenario, preset = "paper", out, device;
-  bool resume = false, no_plots = false, quiet = false;
+  bool resume = false, no_plots = false, quiet = false, save_replay = false;
   int obstacles = -1, envs = 0;
   int64_t eval_every = -1;
   double minutes = -1;
@@ -27,7 +27,7 @@ struct TrainOptions {
 
 // Registers every training flag (--config, --algo, --uav, --scenario, --preset,
 // --out, --resume, --device, --minutes, --steps, --obstacles, --envs, --seed,
-// --eval-every, --ablate, --no-plots, --quiet) on cmd.
+// --eval-every, --ablate, --save-replay, --no-plots, --quiet) on cmd.
 void add_train_options(CLI::App* cmd, const std::shared_ptr<TrainOptions>& o);
 // The run those flags describe (config loaded and overridden, world resolved,
 // expert planner from the evaluation registry); `command` starts run.json's

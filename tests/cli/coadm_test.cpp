@@ -144,10 +144,16 @@ TEST(Coadm, EvalAndMetricsRejectBadInput) {
 TEST(Coadm, TrainSmokeThenEvalTheActorBesideTheBaselines) {
   const fs::path out = tmpdir("train");
   const std::string cfg = std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-multirotor.yaml";
-  const Result r = run("train --config " + cfg + " --preset smoke --obstacles 10 --envs 2 --out " +
+  const Result r = run("train --config " + cfg + " --preset smoke --obstacles 10 --envs 2 --save-replay --out " +
                        out.string());
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("final evaluation"), std::string::npos) << r.output;
+  {
+    std::ifstream rj(out / "run.json");
+    const std::string run_json((std::istreambuf_iterator<char>(rj)), std::istreambuf_iterator<char>());
+    EXPECT_NE(run_json.find("\"save_replay\": true"), std::string::npos) << run_json;
+    EXPECT_NE(run_json.find("\"n_step\": 5"), std::string::npos) << run_json;
+  }
   EXPECT_NE(r.output.find("steps/s"), std::string::npos) << r.output;  // the progress line
   ASSERT_TRUE(fs::exists(out / "actor.pt"));
   EXPECT_GT(fs::file_size(out / "learning_curves.png"), 10000u);
