@@ -370,8 +370,9 @@ void write_ablation_results(const AblationPlan& plan) {
     const std::string cmd = fmt::format("/usr/bin/python3 '{}/plot_ablation.py' '{}' >/dev/null",
                                         COADM_SCRIPTS_DIR, plan.out);
     if (std::system(cmd.c_str()) == 0) {
-      md << "\nPlots: `curves.png` (validation success and return against wall time, mean and 95% "
-            "band over seeds), `fig6.png` (the paper's claims beside the measured values).\n";
+      md << fmt::format("\nPlots: `curves.png` (validation success, UAVs at goal and return against {}, mean "
+                        "and 95% band over seeds), `fig6.png` (the paper's claims beside the measured values).\n",
+                        plan.steps > 0 ? "world decisions" : "wall time");
     } else {
       spdlog::warn("plots skipped: /usr/bin/python3 with matplotlib not available");
     }
