@@ -293,11 +293,9 @@ UpdateStats CoadmLearner::update(std::span<const float> items, std::span<const f
       }
       const torch::Tensor r_n = torch::from_blob(I.credit_r.data(), {K, S, n}, torch::kFloat32).to(I.dev);
       // The LP splits one decision's reward (y_part is its one-step bootstrap);
-      // the utilities then learn from the allocated rewards over n steps.
-      const torch::Tensor y_n = I.cfg.n_step <= 1
-                                    ? r_n + y_part
-                                    : n_step_targets(torch::where(alive_c > 0, r_n, torch::zeros_like(r_n)),
-                                                     v_agent, not_term, next_ok, I.cfg.gamma, I.cfg.n_step);
+      // the utilities then learn from the allocated rewards (0 for UAVs not
+      // flying) over n steps.
+      const torch::Tensor y_n = n_step_targets(r_n, v_agent, not_term, next_ok, I.cfg.gamma, I.cfg.n_step);
       const torch::Tensor agent_count = m_agent.sum().clamp_min(1.0);
       local_loss = (m_agent * isw.view({1, S, 1}) * ((qa1 - y_n).pow(2) + (qa2 - y_n).pow(2))).sum() /
                    agent_count;

@@ -158,10 +158,10 @@ torch::Tensor n_step_targets(const torch::Tensor& r, const torch::Tensor& v, con
   for (int64_t i = 0; i < steps && i < K; ++i) {
     const torch::Tensor nt_i = shift(nt, i).expand_as(r), ok_i = shift(ok, i).expand_as(r);
     y = y + disc * run * shift(r, i);
-    // Go on past k + i when it was not terminal, the next frame decides, the
-    // window holds it and the chain is shorter than steps.
-    torch::Tensor more = run * nt_i * ok_i * (k_idx + (i + 1) < K).to(r.scalar_type());
-    if (i + 1 == steps) more = torch::zeros_like(more);
+    // Go on past k + i when the chain is shorter than steps, k + i was not
+    // terminal, the next frame decides and the window holds it.
+    const torch::Tensor more = i + 1 == steps ? torch::zeros_like(r)
+                                              : run * nt_i * ok_i * (k_idx + (i + 1) < K).to(r.scalar_type());
     y = y + disc * gamma * (run * nt_i - more) * shift(v, i);
     run = more;
     disc *= gamma;
