@@ -218,6 +218,7 @@ void read_reward(YamlMap m, RewardConfig& r) {
   m.get("w_team_formation", r.w_team_formation, NonNegative{});
   m.get("w_team_conflict", r.w_team_conflict, NonNegative{});
   m.get("team_arrival_bonus", r.team_arrival_bonus, NonNegative{});
+  m.get("team_crash_penalty", r.team_crash_penalty, NonNegative{});
   m.finish();
 }
 

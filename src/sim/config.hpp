@@ -117,6 +117,8 @@ struct RewardConfig {
   double w_team_formation = 0.1;    // per decision: -w (1 - SSIM) of the swarm's pairwise distances
   double w_team_conflict = 0.3;     // per decision: -w sum over UAV pairs of min(1, max(0, (c0 - gap) / c0))
   double team_arrival_bonus = 10.0; // once, when the whole swarm has reached its goals
+  double team_crash_penalty = 0.0;  // once per UAV crash (subtracted): the swarm's lost success,
+                                    // on top of the UAV's own crash_penalty
 };
 
 struct WorldConfig {

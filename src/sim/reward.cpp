@@ -111,9 +111,11 @@ double team_reward_terms(const TeamRewardInput& in, const WorldConfig& cfg, std:
   const double c0 = rc.safe_distance_m, body = cfg.airframe.body_radius();
   size_t k = 0, members = 0;
   double conflict = 0;
+  int lost = 0;
   for (size_t i = 0; i < n; ++i) {
     if (!in.present[i]) continue;
     members += in.crashed[i] ? 0 : 1;
+    lost += in.crashed[i] ? 1 : 0;  // present and crashed: crashed during this decision
     for (size_t j = i + 1; j < n; ++j) {
       if (!in.present[j]) continue;
       const double d = (in.pos[i] - in.pos[j]).norm();
@@ -130,6 +132,7 @@ double team_reward_terms(const TeamRewardInput& in, const WorldConfig& cfg, std:
   }
   terms[kTConflict] = static_cast<float>(-rc.w_team_conflict * conflict);
   if (in.swarm_arrived) terms[kTArrival] = static_cast<float>(rc.team_arrival_bonus);
+  terms[kTLoss] = static_cast<float>(-rc.team_crash_penalty * lost);
   double total = 0;
   for (float t : terms) total += t;
   return total;

@@ -86,7 +86,7 @@ float reward_total(std::span<const float> terms);
 // Swarm-level terms of one decision, in WorldState::team_terms order: the
 // part of the team reward r_tot that no UAV's own reward holds (Section 3.5:
 // the credit allocation splits it among the UAVs by their critics).
-enum TeamTerm { kTFormation = 0, kTConflict, kTArrival, kNumTeamTerms };
+enum TeamTerm { kTFormation = 0, kTConflict, kTArrival, kTLoss, kNumTeamTerms };
 
 // What the swarm-level terms are computed from: the swarm after the decision,
 // world frame, SI units.
@@ -107,6 +107,8 @@ struct TeamRewardInput {
 //   conflict   -w_team_conflict sum over present pairs i < j of
 //              min(1, max(0, (c0 - g_ij) / c0)), g_ij = |p_i - p_j| - 2 body radius
 //   arrival    team_arrival_bonus if swarm_arrived
+//   loss       -team_crash_penalty per UAV that crashed during this decision
+//              (present and crashed): the swarm's success is lost with it
 // scratch_x, scratch_y hold at least n(n-1)/2 doubles (nothing is allocated).
 double team_reward_terms(const TeamRewardInput& in, const WorldConfig& cfg, std::span<float> terms,
                          std::span<double> scratch_x, std::span<double> scratch_y);

@@ -92,6 +92,7 @@ TEST(Reward, TeamTermsOfTheSwarm) {
   cfg.reward.w_team_formation = 2.0;
   cfg.reward.w_team_conflict = 0.5;
   cfg.reward.team_arrival_bonus = 7.0;
+  cfg.reward.team_crash_penalty = 30.0;
   const double body = cfg.airframe.body_radius();
   const std::vector<Eigen::Vector3d> offsets = {{0, 0, 0}, {3, 0, 0}, {0, 3, 0}, {-3, 0, 0}};
   std::vector<Eigen::Vector3d> pos;
@@ -104,6 +105,7 @@ TEST(Reward, TeamTermsOfTheSwarm) {
   EXPECT_NEAR(t[kTFormation], 0.0, 1e-6);
   EXPECT_EQ(t[kTConflict], 0.0f);
   EXPECT_EQ(t[kTArrival], 0.0f);
+  EXPECT_EQ(t[kTLoss], 0.0f);
   // Stretched along x: the pairwise distances no longer match the reference.
   std::vector<Eigen::Vector3d> stretched = pos;
   for (auto& p : stretched) p.x() = 40 + 2.0 * (p.x() - 40);
@@ -126,17 +128,24 @@ TEST(Reward, TeamTermsOfTheSwarm) {
   team_reward_terms(in, cfg, t, sx, sy);
   EXPECT_NEAR(t[kTConflict], -0.5 * 0.6, 1e-6);
   // A crashed UAV leaves the formation term (the other three keep their shape)
-  // but still conflicts in the decision it crashed.
+  // but still conflicts in the decision it crashed, and costs the swarm its
+  // success once: two crashes in one decision cost twice.
   crashed[1] = 1;
-  team_reward_terms(in, cfg, t, sx, sy);
+  EXPECT_NEAR(team_reward_terms(in, cfg, t, sx, sy), -0.5 * 0.6 - 30.0, 1e-5);
   EXPECT_NEAR(t[kTFormation], 0.0, 1e-6);
   EXPECT_NEAR(t[kTConflict], -0.5 * 0.6, 1e-6);
+  EXPECT_EQ(t[kTLoss], -30.0f);
+  crashed[3] = 1;
+  team_reward_terms(in, cfg, t, sx, sy);
+  EXPECT_EQ(t[kTLoss], -60.0f);
+  crashed[3] = 0;
   // Absent UAVs take no part at all; fewer than 3 in formation: no formation term.
   present[1] = 0;
   present[2] = 0;
   team_reward_terms(in, cfg, t, sx, sy);
   EXPECT_EQ(t[kTConflict], 0.0f);
   EXPECT_EQ(t[kTFormation], 0.0f);
+  EXPECT_EQ(t[kTLoss], 0.0f);  // UAV 1 crashed in an earlier decision: no second loss
   in.swarm_arrived = true;
   EXPECT_NEAR(team_reward_terms(in, cfg, t, sx, sy), 7.0, 1e-6);
   EXPECT_EQ(t[kTArrival], 7.0f);
