@@ -170,12 +170,13 @@ void run_ablation_experiment(const AblationPlan& plan, const std::string& exe, b
   validate_plan(plan);
   claim_experiment_dir(plan.out, plan_identity(plan).dump(2));
 
-  // Each run's budget, for the progress line: wall seconds when the runs are
-  // limited by time, else world decisions.
+  // Each run's budget, for the progress line: world decisions when the plan
+  // sets a decision budget (a time limit beside it only lifts the preset's
+  // cap), else wall seconds when the runs are limited by time.
   rl::TrainConfig cfg = rl::load_train_config(plan.config, rl::preset_from_string(plan.preset));
   if (plan.minutes >= 0) cfg.max_minutes = plan.minutes;
   if (plan.steps > 0) cfg.stepsize = plan.steps;
-  const bool by_time = cfg.max_minutes > 0;
+  const bool by_time = cfg.max_minutes > 0 && plan.steps <= 0;
   const double budget = by_time ? cfg.max_minutes * 60.0 : static_cast<double>(cfg.stepsize);
 
   std::vector<TrainJob> jobs;

@@ -206,6 +206,7 @@ void read_reward(YamlMap m, RewardConfig& r) {
   m.get("w_obstacle", r.w_obstacle);
   m.get("w_formation", r.w_formation);
   m.get("w_progress", r.w_progress);
+  m.get("progress_speed_frac", r.progress_speed_frac, Range{0.05, 1.0});
   m.get("goal_bonus", r.goal_bonus);
   m.get("crash_penalty", r.crash_penalty, NonNegative{});
   m.get("time_penalty", r.time_penalty, NonNegative{});

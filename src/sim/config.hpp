@@ -102,6 +102,8 @@ struct RewardConfig {
   double w_formation = 0.05;   // formation error term (small: a dispersed swarm's error must not
                                // outweigh the progress a UAV can make on its own)
   double w_progress = 1.0;     // progress toward the goal slot
+  double progress_speed_frac = 1.0;  // progress counts up to this fraction of the top speed
+                                     // (1: all of it; below 1 a faster flight earns no more)
   double goal_bonus = 10.0;    // once, on reaching the goal slot
   double crash_penalty = 20.0; // once, on a crash (subtracted)
   double time_penalty = 0.01;  // per decision while flying (subtracted)

@@ -86,8 +86,11 @@ double reward_terms(const RewardInput& in, const WorldConfig& cfg, std::span<flo
                                      obstacle_reward(in.vel, force, clearance, rc.safe_distance_m));
   const double ferr = (in.pos - in.slot).norm() / cfg.formation.spacing_m;
   t[kRFormation] = static_cast<float>(-rc.w_formation * std::min(ferr, 2.0));
-  t[kRProgress] =
-      static_cast<float>(rc.w_progress * (in.prev_goal_dist_m - in.goal_dist_m) / (vmax * dt));
+  // Progress counts up to progress_speed_frac of the top speed: beyond it a
+  // faster flight earns no more (1: every metre counts, uncapped).
+  double progress = in.prev_goal_dist_m - in.goal_dist_m;
+  if (rc.progress_speed_frac < 1.0) progress = std::min(progress, rc.progress_speed_frac * vmax * dt);
+  t[kRProgress] = static_cast<float>(rc.w_progress * progress / (vmax * dt));
   t[kRTime] = static_cast<float>(-rc.time_penalty);
   if (in.arrived) t[kRGoal] = static_cast<float>(rc.goal_bonus);
   if (in.crashed) t[kRCrash] = static_cast<float>(-rc.crash_penalty);

@@ -126,6 +126,32 @@ TEST(Config, OutOfRangeValuesNameTheirKey) {
   EXPECT_TRUE(contains(world_error("scenario:\n  obstacles: -3\n"), "key 'scenario.obstacles' = '-3'"));
   EXPECT_TRUE(contains(world_error("formation:\n  spacing_m: 0.2\n"), "key 'formation.spacing_m' = '0.2'"));
   EXPECT_TRUE(contains(world_error("scenario:\n  type: swamp\n"), "key 'scenario.type' = 'swamp'"));
+  EXPECT_TRUE(contains(world_error("reward:\n  progress_speed_frac: 1.5\n"),
+                       "key 'reward.progress_speed_frac' = '1.5'"));
+  EXPECT_TRUE(contains(world_error("reward:\n  team_crash_penalty: -1\n"),
+                       "key 'reward.team_crash_penalty' = '-1'"));
+}
+
+// The lever arms' worlds (configs/scenarios/levers/) are forest.yaml with one
+// reward key changed.
+TEST(Config, LeverWorldsChangeOneRewardKey) {
+  const std::string root = COADM_SOURCE_DIR "/configs/scenarios/";
+  const AirframeParams mr = multirotor_preset();
+  const WorldConfig base = load_world_config(root + "forest.yaml", mr);
+  const WorldConfig crash = load_world_config(root + "levers/forest-team-crash.yaml", mr);
+  const WorldConfig cap = load_world_config(root + "levers/forest-progress-cap.yaml", mr);
+  EXPECT_DOUBLE_EQ(base.reward.team_crash_penalty, 0.0);
+  EXPECT_DOUBLE_EQ(base.reward.progress_speed_frac, 1.0);
+  EXPECT_DOUBLE_EQ(crash.reward.team_crash_penalty, 40.0);
+  EXPECT_DOUBLE_EQ(crash.reward.progress_speed_frac, 1.0);
+  EXPECT_DOUBLE_EQ(cap.reward.progress_speed_frac, 0.85);
+  EXPECT_DOUBLE_EQ(cap.reward.team_crash_penalty, 0.0);
+  for (const WorldConfig* c : {&crash, &cap}) {
+    EXPECT_EQ(c->scenario.obstacles, base.scenario.obstacles);
+    EXPECT_EQ(c->episode.n_uav, base.episode.n_uav);
+    EXPECT_DOUBLE_EQ(c->reward.crash_penalty, base.reward.crash_penalty);
+    EXPECT_DOUBLE_EQ(c->reward.w_progress, base.reward.w_progress);
+  }
 }
 
 }  // namespace coadm::sim

@@ -66,6 +66,19 @@ TEST(Reward, TermsOfOneUavAndItsClearance) {
   EXPECT_FLOAT_EQ(t[kRCrash], static_cast<float>(-rc.crash_penalty));
   EXPECT_EQ(t[kRGoal], 0.0f);
   EXPECT_FLOAT_EQ(t[kRTime], static_cast<float>(-rc.time_penalty));
+  {
+    // Progress capped at half the top speed: 0.5 m in a decision counts as
+    // 0.5 vmax dt; a slower decision's progress counts in full.
+    WorldConfig capped = c;
+    capped.reward.progress_speed_frac = 0.5;
+    std::array<float, kNumRewardTerms> tc{};
+    reward_terms(in, capped, tc);
+    EXPECT_FLOAT_EQ(tc[kRProgress], static_cast<float>(rc.w_progress * 0.5));
+    RewardInput slow = in;
+    slow.goal_dist_m = 10.4;
+    reward_terms(slow, capped, tc);
+    EXPECT_FLOAT_EQ(tc[kRProgress], static_cast<float>(rc.w_progress * 0.1 / (vmax * c.episode.decision_dt_s)));
+  }
   // The neighbour (1.6 m off, inside d0) bends the force away from the flight direction.
   EXPECT_LT(t[kRObstacle], static_cast<float>(rc.w_obstacle));
   float sum = 0;
