@@ -8,7 +8,7 @@
 # --preset paper|demo|smoke scales the budget.
 description: "COADM (no planner in training), multirotor, forest"
 airframe: ../airframes/multirotor.yaml
-scenario: ../scenarios/forest.yaml
+scenario: ../scenarios/levers/forest-progress-cap.yaml  # lever: progress rewarded up to 85% of the top speed
 # --- Table 4 ---
 actor_learning_rate: 0.0003
 critic_learning_rate: 0.0003
