@@ -153,6 +153,8 @@ TEST(Coadm, TrainSmokeThenEvalTheActorBesideTheBaselines) {
     const std::string run_json((std::istreambuf_iterator<char>(rj)), std::istreambuf_iterator<char>());
     EXPECT_NE(run_json.find("\"save_replay\": true"), std::string::npos) << run_json;
     EXPECT_NE(run_json.find("\"n_step\": 5"), std::string::npos) << run_json;
+    // The world's reward as trained: the planner-free file caps progress at 85% of the top speed.
+    EXPECT_NE(run_json.find("\"progress_speed_frac\": 0.85"), std::string::npos) << run_json;
   }
   EXPECT_NE(r.output.find("steps/s"), std::string::npos) << r.output;  // the progress line
   ASSERT_TRUE(fs::exists(out / "actor.pt"));

@@ -8,7 +8,7 @@
 # --preset paper|demo|smoke scales the budget.
 description: "lever arm: mr-nstep5.yaml with the swarm's loss on a crash in the team reward (team_crash_penalty 40)"
 airframe: ../../airframes/multirotor.yaml
-scenario: ../../scenarios/levers/forest-team-crash.yaml
+scenario: ../../scenarios/levers/forest-team-crash.yaml  # the lever under test: its world's reward (team_crash_penalty 40)
 # --- Table 4 ---
 actor_learning_rate: 0.0003
 critic_learning_rate: 0.0003
@@ -63,5 +63,5 @@ predictor_batch: 32
 predictor_every: 1
 predictor_reward: predicted
 predictor_embedding: true
-# --- the lever under test ---
+# --- as in mr-nstep5.yaml ---
 n_step: 5

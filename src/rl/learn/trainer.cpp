@@ -639,6 +639,7 @@ TrainSummary Job::run() {
                                                     {"w_team_conflict", run_.world.reward.w_team_conflict},
                                                     {"team_arrival_bonus", run_.world.reward.team_arrival_bonus},
                                                     {"team_crash_penalty", run_.world.reward.team_crash_penalty}}},
+                             {"progress_speed_frac", run_.world.reward.progress_speed_frac},
                              {"target_entropy", cfg_.target_entropy},
                              {"config", cfg_.source},
                              {"airframe", sim::to_string(run_.world.airframe.type)},
