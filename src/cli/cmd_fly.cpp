@@ -244,7 +244,7 @@ void run_fly(const FlyOptions& o) {
 
   // The harness's aggregate: rates over every episode, the task metrics over
   // the successful ones.
-  const metrics::AggregateMetrics a = eval::aggregate_report(episodes);
+  const metrics::AggregateMetrics a = metrics::aggregate(episodes);
   fmt::print("{} episode(s): success {:.0f}%, episodes with a crash {:.0f}%\n", a.episodes,
              100 * a.success_rate, 100 * a.crash_episode_rate);
   fmt::print("  completion time CT (Eq. 14)  {} s   (successful episodes: {})\n",

@@ -50,19 +50,23 @@ void add_metrics_command(CLI::App& app) {
       per.push_back(j);
       eps.push_back(m);
     }
+    // The aggregation of `coadm eval`: flying-quality metrics over the
+    // successful episodes only, rates and separation over all.
     const metrics::AggregateMetrics a = metrics::aggregate(eps);
-    fmt::print("\n{} episode(s): success {:.0f}%, episodes with a crash {:.0f}%\n", a.episodes,
-               100 * a.success_rate, 100 * a.crash_episode_rate);
-    fmt::print("  completion time CT (Eq. 14)  {} s   (successful episodes: {})\n",
-               fmt_ci(a.completion_time_s, 2), a.completion_time_s.n);
+    fmt::print("\n{} episode(s): success {:.0f}% ({}), strict success {:.0f}% ({}), episodes with a crash {:.0f}%\n",
+               a.episodes, 100 * a.success_rate, a.successes, 100 * a.strict_success_rate, a.strict_successes,
+               100 * a.crash_episode_rate);
+    fmt::print("over the {} successful episode(s):\n", a.successes);
+    fmt::print("  completion time CT (Eq. 14)  {} s\n", fmt_ci(a.completion_time_s, 2));
     fmt::print("  extra distance (Eq. 15)      {} m swarm, {} m per UAV\n",
                fmt_ci(a.extra_distance_m, 2), fmt_ci(a.extra_distance_per_uav_m, 2));
     fmt::print("  curvature (Eq. 16)           {} 1/m, normalized (Eq. 17) {}\n",
                fmt_ci(a.curvature_mean_inv_m, 4), fmt_ci(a.curvature_normalized_mean, 3));
     fmt::print("  VSSIM (Eq. 18, 1 - SSIM)     {}   SSIM {}\n", fmt_ci(a.vssim, 4),
                fmt_ci(a.ssim, 4));
-    fmt::print("  min separation               {} m, formation RMSE {} m\n",
-               fmt_ci(a.min_separation_m, 2), fmt_ci(a.formation_rmse_m, 2));
+    fmt::print("  formation RMSE               {} m, largest edge error {}\n",
+               fmt_ci(a.formation_rmse_m, 2), fmt_ci(a.max_edge_error, 3));
+    fmt::print("over all episodes:\n  min separation               {} m\n", fmt_ci(a.min_separation_m, 2));
     nlohmann::json out = {{"episodes", per}, {"aggregate", metrics::to_json(a)}};
     write_text_atomic(o->json, out.dump(2) + "\n");
     fmt::print("wrote {}\n", o->json);

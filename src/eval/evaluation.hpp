@@ -9,7 +9,7 @@
 //   aggregate.csv   per method, airframe and obstacle count: episodes,
 //                   successes, rates, and mean, 95% CI and n (the episodes
 //                   the mean averages; mean and CI "nan" where n = 0) of
-//                   every metric (see aggregate_report for which episodes)
+//                   every metric (metrics::aggregate says which episodes)
 //   report.md       the paper's Table 5 layout (VSSIM per airframe and
 //                   method) plus per-obstacle tables of CT, extra distance,
 //                   curvature, VSSIM, success and crash rates; n beside every
@@ -81,18 +81,6 @@ EvalSummary run_evaluation(const EvalSpec& spec);
 std::string episodes_csv_header();
 std::string to_csv(const EpisodeRow& r);
 std::vector<EpisodeRow> read_episodes_csv(const std::string& path);
-
-// The aggregate of one set of episodes as aggregate.csv, report.md and the
-// plots show it. Success, crash rates, minimum separation and (in the
-// reports) decision time average all episodes. Every metric of flying the
-// task well averages the SUCCESSFUL episodes only (n = successes, no mean
-// where there are none): CT (Eq. 14) and extra distance (Eq. 15, as the paper
-// defines it: flown minus straight-line distance to the goal slot, which
-// needs a complete path), curvature (Eq. 16, 17), VSSIM/SSIM (Eq. 18) and
-// the formation RMSE. A failed episode's record is cut short and its
-// similarity only counts frames where every UAV still flies, so a swarm that
-// crashes early would otherwise look the most similar and smoothest.
-metrics::AggregateMetrics aggregate_report(const std::vector<metrics::EpisodeMetrics>& episodes);
 
 // Writes aggregate.csv, report.md and the plots from the episode rows.
 void write_reports(const EvalSpec& spec, const std::vector<EpisodeRow>& rows);

@@ -226,7 +226,7 @@ void write_paper_report(const PaperPlan& plan) {
     groups[{r.method, r.airframe}].push_back(r.m);
   }
   std::map<std::pair<std::string, std::string>, metrics::AggregateMetrics> agg;
-  for (const auto& [key, eps] : groups) agg[key] = aggregate_report(eps);
+  for (const auto& [key, eps] : groups) agg[key] = metrics::aggregate(eps);
   auto find = [&](const std::string& m, const std::string& u) -> const metrics::AggregateMetrics* {
     const auto it = agg.find({m, u});
     return it == agg.end() ? nullptr : &it->second;

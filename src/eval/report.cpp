@@ -48,16 +48,91 @@ std::vector<metrics::MetricField> report_metrics() {
   return r;
 }
 
-}  // namespace
+// The metrics the paired comparisons set side by side.
+struct PairedMetric {
+  const char* key;
+  double metrics::EpisodeMetrics::*value;
+  const char* title;
+  int precision;
+};
+const PairedMetric kPairedMetrics[] = {
+    {"vssim", &metrics::EpisodeMetrics::vssim, "VSSIM", 3},
+    {"completion_time_s", &metrics::EpisodeMetrics::completion_time_s, "CT [s]", 1},
+    {"extra_distance_per_uav_m", &metrics::EpisodeMetrics::extra_distance_per_uav_m, "extra distance per UAV [m]", 1},
+    {"curvature_mean_inv_m", &metrics::EpisodeMetrics::curvature_mean_inv_m, "curvature [1/m]", 4},
+};
+constexpr int kPairsForAgreement = 10;
 
-metrics::AggregateMetrics aggregate_report(const std::vector<metrics::EpisodeMetrics>& eps) {
-  return metrics::aggregate_successful(eps);
+using DoneMap =
+    std::map<std::pair<std::string, std::string>, std::map<metrics::ScenarioKey, metrics::EpisodeMetrics>>;
+
+// paired.csv and the report's paired section: the first method of the spec
+// against each other one, on the scenarios both complete, per obstacle
+// count, then pooled over the counts.
+void write_paired(const EvalSpec& s, const DoneMap& done, std::string& md) {
+  std::string csv = "airframe,method_a,method_b,obstacles,metric,pairs,mean_a,mean_b,diff_mean,diff_ci95\n";
+  if (s.methods.size() < 2) {
+    write_text_atomic(fs::path(s.out) / "paired.csv", csv);
+    return;
+  }
+  const std::string& ref = s.methods.front();
+  md += fmt::format("\n## Paired with {} on the scenarios both complete\n\n", ref);
+  md += fmt::format("{} (the first method of the command) against each other method on the same "
+                    "scenario seeds, counting only the scenarios both flew to success; difference = {} "
+                    "- other, mean ± 95% confidence half-width over the pairs (Student t). Fewer than "
+                    "{} pairs are too few to call two methods alike or different.\n",
+                    ref, ref, kPairsForAgreement);
+  auto values = [&](const std::string& method, const std::string& airframe, int obstacles,
+                    double metrics::EpisodeMetrics::*f) {
+    std::map<metrics::ScenarioKey, double> v;
+    const auto it = done.find({method, airframe});
+    if (it == done.end()) return v;
+    for (const auto& [key, m] : it->second) {
+      if (obstacles < 0 || key.first == obstacles) v[key] = m.*f;
+    }
+    return v;
+  };
+  for (const auto& a : s.airframes) {
+    for (size_t k = 1; k < s.methods.size(); ++k) {
+      const std::string& other = s.methods[k];
+      md += fmt::format("\n**{}: {} against {}**\n\n| obstacles | pairs |", a, ref, other);
+      for (const PairedMetric& pm : kPairedMetrics) md += fmt::format(" {0} {1} / {2} | {0} difference |", pm.title, ref, other);
+      md += "\n|---|---|";
+      for (size_t q = 0; q < std::size(kPairedMetrics); ++q) md += "---|---|";
+      md += "\n";
+      std::vector<int> counts(s.obstacles.begin(), s.obstacles.end());
+      if (counts.size() > 1) counts.push_back(-1);  // pooled, beside the per-count rows
+      for (int n : counts) {
+        const std::string label = n < 0 ? "all (pooled)" : std::to_string(n);
+        int pairs = 0;
+        std::string row;
+        for (const PairedMetric& pm : kPairedMetrics) {
+          const metrics::Paired p = metrics::paired(values(ref, a, n, pm.value), values(other, a, n, pm.value));
+          pairs = std::max(pairs, p.pairs);
+          csv += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", a, ref, other, n < 0 ? "all" : std::to_string(n),
+                             pm.key, p.pairs, num(p.mean_a), num(p.mean_b), num(p.diff.mean), num(p.diff.ci95));
+          if (p.pairs == 0) {
+            row += " - | - |";
+          } else {
+            row += fmt::format(" {:.{}f} / {:.{}f} | {:+.{}f} ± {:.{}f} |", p.mean_a, pm.precision, p.mean_b,
+                               pm.precision, p.diff.mean, pm.precision, p.diff.ci95, pm.precision);
+          }
+        }
+        md += fmt::format("| {} | {} |{}\n", label, pairs, row);
+      }
+    }
+  }
+  write_text_atomic(fs::path(s.out) / "paired.csv", csv);
 }
+
+}  // namespace
 
 void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
   // Only the rows this spec asks for (an output directory may hold more).
   std::map<std::tuple<std::string, std::string, int>, Group> groups;
   std::map<std::pair<std::string, std::string>, Group> overall;
+  // Successful episodes by (method, airframe) and scenario, for the paired comparisons.
+  std::map<std::pair<std::string, std::string>, std::map<metrics::ScenarioKey, metrics::EpisodeMetrics>> done;
   auto wanted = [&](const EpisodeRow& r) {
     auto in = [](const auto& v, const auto& x) { return std::find(v.begin(), v.end(), x) != v.end(); };
     return in(s.methods, r.method) && in(s.airframes, r.airframe) && in(s.obstacles, r.obstacles) &&
@@ -68,13 +143,16 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
     Group& g = groups[{r.method, r.airframe, r.obstacles}];
     g.eps.push_back(r.m);
     g.decision_us.push_back(r.decision_us_per_uav);
+    if (r.m.success) done[{r.method, r.airframe}][{r.obstacles, r.scenario_seed}] = r.m;
     Group& o = overall[{r.method, r.airframe}];
     o.eps.push_back(r.m);
     o.decision_us.push_back(r.decision_us_per_uav);
   }
 
   // aggregate.csv: one row per method, airframe, obstacle count.
-  std::string csv = "method,airframe,obstacles,episodes,successes,success_rate,crash_episode_rate";
+  std::string csv =
+      "method,airframe,obstacles,episodes,successes,success_rate,strict_successes,strict_success_rate,"
+      "crash_episode_rate";
   for (const char* c : {"obstacle", "uav", "ground", "altitude", "numerical", "timeout"}) {
     csv += std::string(",crash_rate_") + c;
   }
@@ -85,9 +163,10 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
       for (int n : s.obstacles) {
         const auto it = groups.find({m, a, n});
         if (it == groups.end()) continue;
-        const metrics::AggregateMetrics ag = aggregate_report(it->second.eps);
-        csv += fmt::format("{},{},{},{},{},{},{}", m, a, n, ag.episodes, ag.successes,
-                           num(ag.success_rate), num(ag.crash_episode_rate));
+        const metrics::AggregateMetrics ag = metrics::aggregate(it->second.eps);
+        csv += fmt::format("{},{},{},{},{},{},{},{},{}", m, a, n, ag.episodes, ag.successes,
+                           num(ag.success_rate), ag.strict_successes, num(ag.strict_success_rate),
+                           num(ag.crash_episode_rate));
         for (const char* c : {"obstacle", "uav", "ground", "altitude", "numerical", "timeout"}) {
           const auto r = ag.crash_rate.find(c);
           csv += "," + num(r == ag.crash_rate.end() ? 0.0 : r->second);
@@ -116,23 +195,28 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
   md += "- values are mean ± 95% confidence half-width (n = the episodes the mean averages); "
         "a rate shows its count out of the episodes (k/N); '-': no episode to average\n";
   md += "- averaged over the successful episodes only: CT (Eq. 14), extra distance (Eq. 15, flown "
-        "minus straight-line distance to the goal slot, which needs a complete path), curvature "
-        "(Eq. 16, 17), VSSIM/SSIM (Eq. 18) and formation RMSE. A failed episode's record is cut "
-        "short and its similarity counts only frames where every UAV still flies, so it would "
-        "score a swarm that crashes early as the best\n";
+        "distance minus the straight line between the same start and end points: 0 for a straight "
+        "flight), curvature (Eq. 16, 17), VSSIM/SSIM (Eq. 18), formation RMSE and the largest "
+        "edge-length error. A failed episode's record is cut short and its similarity counts only "
+        "frames where every UAV still flies, so it would score a swarm that crashes early as the best\n";
+  md += fmt::format("- strict success: every UAV at its goal, no collision, and every pairwise distance "
+                    "within {:.0f}% of the reference formation's over the frames where all UAVs fly after "
+                    "the first {:.0f} s (after RSC, arXiv 2606.04248)\n",
+                    100 * metrics::kStrictEdgeError, metrics::kStrictSettleS);
   md += "- averaged over all episodes: success and crash rates, minimum separation, decision time\n\n";
 
   md += "## Average formation similarity (Table 5 layout)\n\n";
   md += "VSSIM = 1 - SSIM of the pairwise-distance vectors against the reference formation: closer "
-        "to 0 is better. Averaged over the successful episodes of all obstacle counts ('-': the "
-        "method has no successful episode).\n\n";
+        "to 0 is better. Pooled over the successful episodes of all obstacle counts ('-': the "
+        "method has no successful episode): methods that succeed at different counts are pooled "
+        "over different episodes, so compare them per count and paired (below), not here.\n\n";
   md += "| Type | Algorithm | VSSIM | SSIM | success | episodes with a crash | decision time per UAV [us] |\n";
   md += "|---|---|---|---|---|---|---|\n";
   for (const auto& a : s.airframes) {
     for (const auto& m : s.methods) {
       const auto it = overall.find({m, a});
       if (it == overall.end()) continue;
-      const metrics::AggregateMetrics ag = aggregate_report(it->second.eps);
+      const metrics::AggregateMetrics ag = metrics::aggregate(it->second.eps);
       md += fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", a, m, cell(ag.vssim, 3),
                         cell(ag.ssim, 3), rate_cell(ag.success_rate, ag.episodes),
                         rate_cell(ag.crash_episode_rate, ag.episodes),
@@ -162,6 +246,10 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
     const metrics::AggregateMetrics ag = metrics::aggregate(g.eps);
     return rate_cell(ag.success_rate, ag.episodes);
   });
+  per_obstacle_table("Strict success rate (formation edges within 10%, no collision)", [](const Group& g) {
+    const metrics::AggregateMetrics ag = metrics::aggregate(g.eps);
+    return rate_cell(ag.strict_success_rate, ag.episodes);
+  });
   per_obstacle_table("UAVs lost (crashes by cause) or late (timeout), share of all UAVs", [](const Group& g) {
     const metrics::AggregateMetrics ag = metrics::aggregate(g.eps);
     std::string out;
@@ -173,8 +261,10 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
   for (const metrics::MetricField& d : report_metrics()) {
     per_obstacle_table(std::string(d.title) + (d.unit[0] ? fmt::format(" [{}]", d.unit) : "") +
                            (d.successful_only ? ", successful episodes" : ", all episodes"),
-                       [&](const Group& g) { return cell(aggregate_report(g.eps).*(d.mean), d.precision); });
+                       [&](const Group& g) { return cell(metrics::aggregate(g.eps).*(d.mean), d.precision); });
   }
+
+  write_paired(s, done, md);
 
   // Plots (Fig. 7-10 layout), drawn by scripts/plot_eval.py.
   bool plotted = false;

@@ -69,15 +69,15 @@ EpisodeMetrics compute_episode(const sim::Trajectory& t) {
     m.completion_time_s = ct;
   }
 
-  std::vector<Vector3d> goals, offsets;
-  for (const auto& g : h.at("goals")) goals.push_back(vec3(g));
+  std::vector<Vector3d> offsets;
   for (const auto& o : h.at("formation").at("offsets")) offsets.push_back(vec3(o));
 
   // A UAV's recorded points run while it flies plus the frame it stopped at.
   auto flying = [&](size_t k, int i) { return t.status(k, i) == 0; };
   auto included = [&](size_t k, int i) { return k == 0 || flying(k - 1, i); };
 
-  // Eq. 15: path length - straight line, and Eq. 16 curvature on the path
+  // Eq. 15: path length - straight line to where the path ends, and Eq. 16
+  // curvature on the path
   // thinned so kept points are at least ds apart (half the distance flown at
   // max speed in one recording period): near-hover jitter then adds no
   // points, instead of centimetre scribbles with curvatures of 1/cm.
@@ -105,7 +105,9 @@ EpisodeMetrics compute_episode(const sim::Trajectory& t) {
         tags.push_back(k);
       }
     }
-    const double straight = (goals[static_cast<size_t>(i)] - t.pos(0, i)).norm();
+    size_t last = 0;  // the path's end: the UAV's last recorded point
+    while (last + 1 < frames && included(last + 1, i)) ++last;
+    const double straight = (t.pos(last, i) - t.pos(0, i)).norm();
     m.path_length_m += path;
     m.extra_distance_m += path - straight;
     for (size_t q = 1; q + 1 < pts.size(); ++q) {
@@ -147,6 +149,7 @@ EpisodeMetrics compute_episode(const sim::Trajectory& t) {
   pairwise_distances(offsets, ref);
   std::vector<Vector3d> p(static_cast<size_t>(n));
   double ssim_sum = 0, err2 = 0, min_sep = std::numeric_limits<double>::infinity();
+  double edge_err = kNaN;
   for (size_t k = 0; k < frames; ++k) {
     bool all = true;
     for (int i = 0; i < n; ++i) {
@@ -160,6 +163,13 @@ EpisodeMetrics compute_episode(const sim::Trajectory& t) {
     if (!all || n < 2) continue;
     pairwise_distances(p, cur);
     ssim_sum += ssim(cur, ref);
+    if (t.time[k] >= kStrictSettleS) {
+      double e = std::isnan(edge_err) ? 0.0 : edge_err;
+      for (size_t q = 0; q < cur.size(); ++q) {
+        if (ref[q] > 1e-9) e = std::max(e, std::abs(cur[q] - ref[q]) / ref[q]);
+      }
+      edge_err = e;
+    }
     Vector3d centre = Vector3d::Zero();
     for (int i = 0; i < n; ++i) centre += p[static_cast<size_t>(i)] - offsets[static_cast<size_t>(i)];
     centre /= n;
@@ -172,7 +182,30 @@ EpisodeMetrics compute_episode(const sim::Trajectory& t) {
   m.vssim = 1.0 - m.ssim;
   m.formation_rmse_m = m.formation_frames ? std::sqrt(err2 / (m.formation_frames * n)) : kNaN;
   m.min_separation_m = min_sep;
+  m.max_edge_error = edge_err;
   return m;
+}
+
+bool strict_success(const EpisodeMetrics& m) {
+  return m.success && m.uavs_crashed == 0 && std::isfinite(m.max_edge_error) &&
+         m.max_edge_error < kStrictEdgeError;
+}
+
+Paired paired(const std::map<ScenarioKey, double>& a, const std::map<ScenarioKey, double>& b) {
+  Paired r;
+  std::vector<double> va, vb, d;
+  for (const auto& [key, x] : a) {
+    const auto it = b.find(key);
+    if (it == b.end() || !std::isfinite(x) || !std::isfinite(it->second)) continue;
+    va.push_back(x);
+    vb.push_back(it->second);
+    d.push_back(x - it->second);
+  }
+  r.pairs = static_cast<int>(d.size());
+  r.mean_a = mean_ci(va).mean;
+  r.mean_b = mean_ci(vb).mean;
+  r.diff = mean_ci(d);
+  return r;
 }
 
 MeanCi mean_ci(const std::vector<double>& values) {
@@ -202,23 +235,25 @@ const std::vector<MetricField>& metric_fields() {
   using E = EpisodeMetrics;
   using A = AggregateMetrics;
   static const std::vector<MetricField> f = {
-      {"duration_s", &E::duration_s, nullptr, false, false, nullptr, "s", 1},
-      {"completion_time_s", &E::completion_time_s, &A::completion_time_s, true, true,
+      {"duration_s", &E::duration_s, nullptr, false, nullptr, "s", 1},
+      {"completion_time_s", &E::completion_time_s, &A::completion_time_s, true,
        "Task completion time CT (Eq. 14)", "s", 1},
-      {"extra_distance_m", &E::extra_distance_m, &A::extra_distance_m, true, true,
+      {"extra_distance_m", &E::extra_distance_m, &A::extra_distance_m, true,
        "Extra flight distance, swarm sum (Eq. 15)", "m", 1},
-      {"extra_distance_per_uav_m", &E::extra_distance_per_uav_m, &A::extra_distance_per_uav_m, true, true,
+      {"extra_distance_per_uav_m", &E::extra_distance_per_uav_m, &A::extra_distance_per_uav_m, true,
        "Extra flight distance per UAV (Eq. 15)", "m", 2},
-      {"path_length_m", &E::path_length_m, nullptr, false, false, nullptr, "m", 1},
-      {"curvature_mean_inv_m", &E::curvature_mean_inv_m, &A::curvature_mean_inv_m, false, true,
+      {"path_length_m", &E::path_length_m, nullptr, false, nullptr, "m", 1},
+      {"curvature_mean_inv_m", &E::curvature_mean_inv_m, &A::curvature_mean_inv_m, true,
        "Mean trajectory curvature (Eq. 16)", "1/m", 4},
-      {"curvature_normalized_mean", &E::curvature_normalized_mean, &A::curvature_normalized_mean, false, true,
+      {"curvature_normalized_mean", &E::curvature_normalized_mean, &A::curvature_normalized_mean, true,
        "Normalized curvature (Eq. 17)", "", 3},
-      {"vssim", &E::vssim, &A::vssim, false, true, "Formation dissimilarity VSSIM = 1 - SSIM (Eq. 18)", "", 4},
-      {"ssim", &E::ssim, &A::ssim, false, true, "Formation SSIM", "", 4},
-      {"min_separation_m", &E::min_separation_m, &A::min_separation_m, false, false, "Minimum separation", "m", 2},
-      {"formation_rmse_m", &E::formation_rmse_m, &A::formation_rmse_m, false, true, "Formation RMSE to the slots",
+      {"vssim", &E::vssim, &A::vssim, true, "Formation dissimilarity VSSIM = 1 - SSIM (Eq. 18)", "", 4},
+      {"ssim", &E::ssim, &A::ssim, true, "Formation SSIM", "", 4},
+      {"min_separation_m", &E::min_separation_m, &A::min_separation_m, false, "Minimum separation", "m", 2},
+      {"formation_rmse_m", &E::formation_rmse_m, &A::formation_rmse_m, true, "Formation RMSE to the slots",
        "m", 2},
+      {"max_edge_error", &E::max_edge_error, &A::max_edge_error, true,
+       "Largest relative edge-length error after the start (strict success below 0.10)", "", 3},
   };
   return f;
 }
@@ -230,6 +265,7 @@ AggregateMetrics aggregate(const std::vector<EpisodeMetrics>& eps) {
   std::map<std::string, int> crashed;
   for (const auto& e : eps) {
     a.successes += e.success;
+    a.strict_successes += strict_success(e);
     crash_eps += e.uavs_crashed > 0;
     uavs += e.n_uav;
     for (const auto& [cause, c] : e.crashes) crashed[cause] += c;
@@ -237,6 +273,7 @@ AggregateMetrics aggregate(const std::vector<EpisodeMetrics>& eps) {
   }
   if (a.episodes > 0) {
     a.success_rate = static_cast<double>(a.successes) / a.episodes;
+    a.strict_success_rate = static_cast<double>(a.strict_successes) / a.episodes;
     a.crash_episode_rate = static_cast<double>(crash_eps) / a.episodes;
     for (const auto& [cause, c] : crashed) a.crash_rate[cause] = static_cast<double>(c) / uavs;
   }
@@ -245,22 +282,9 @@ AggregateMetrics aggregate(const std::vector<EpisodeMetrics>& eps) {
     if (!f.mean) continue;
     v.clear();
     for (const auto& e : eps) {
-      if (!f.needs_success || e.success) v.push_back(e.*f.value);
+      if (!f.successful_only || e.success) v.push_back(e.*f.value);
     }
     a.*f.mean = mean_ci(v);
-  }
-  return a;
-}
-
-AggregateMetrics aggregate_successful(const std::vector<EpisodeMetrics>& eps) {
-  AggregateMetrics a = aggregate(eps);  // rates and all-episode means
-  std::vector<EpisodeMetrics> ok;
-  for (const auto& e : eps) {
-    if (e.success) ok.push_back(e);
-  }
-  const AggregateMetrics s = aggregate(ok);
-  for (const MetricField& f : metric_fields()) {
-    if (f.mean && f.successful_only) a.*f.mean = s.*f.mean;
   }
   return a;
 }
@@ -278,6 +302,7 @@ nlohmann::json to_json(const EpisodeMetrics& m, bool with_series) {
                       {"uavs_done", m.uavs_done},
                       {"uavs_crashed", m.uavs_crashed},
                       {"uavs_timed_out", m.uavs_timed_out},
+                      {"strict_success", strict_success(m)},
                       {"crashes", m.crashes},
                       {"formation_frames", m.formation_frames}};
   for (const MetricField& f : metric_fields()) j[f.key] = num(m.*f.value);
@@ -295,6 +320,8 @@ nlohmann::json to_json(const AggregateMetrics& a) {
   nlohmann::json j = {{"episodes", a.episodes},
                       {"successes", a.successes},
                       {"success_rate", a.success_rate},
+                      {"strict_successes", a.strict_successes},
+                      {"strict_success_rate", a.strict_success_rate},
                       {"crash_episode_rate", a.crash_episode_rate},
                       {"crash_rate", a.crash_rate}};
   for (const MetricField& f : metric_fields()) {

@@ -7,8 +7,12 @@
 //  - completion time (Eq. 14, inner term): max over UAVs of the time each
 //    reached its goal slot; defined only for successful episodes.
 //  - extra flight distance (Eq. 15): sum over UAVs of (flown path length -
-//    straight-line distance from its start to its goal slot), path length
-//    from the recorded frames while the UAV was flying; also per-UAV mean.
+//    straight-line distance from its start to where its path ends), path
+//    length from the recorded frames while the UAV was flying; also per-UAV
+//    mean. Path and straight line share both end points, so a straight
+//    flight gives 0 and no flight gives less (a UAV stops within the goal
+//    radius of its slot, not at the slot's centre: a line to the centre made
+//    a direct flight look shorter than straight).
 //  - trajectory curvature (Eq. 16): Menger curvature of each three
 //    consecutive points of a flying UAV's path,
 //        k = 2 |(p1 - p0) x (p2 - p0)| / (|p1 - p0| |p2 - p1| |p2 - p0|)
@@ -27,18 +31,30 @@
 //    C1 = (0.01 L)^2, C2 = (0.03 L)^2, L = max(y) - min(y); averaged over
 //    those frames. Reported as VSSIM = 1 - SSIM ("closer to 0 is better",
 //    Table 5) with SSIM beside it.
+//  - largest edge error: the largest relative error |d_ij - d*_ij| / d*_ij of
+//    the same pairwise distances against the reference formation's, over the
+//    frames where every UAV flies after the first kStrictSettleS seconds
+//    (the start); strict success (after RSC, arXiv 2606.04248) is success
+//    with no collision and that error under kStrictEdgeError all along.
 //  - success (all UAVs at their goal), crashes by cause (incl. timeout),
 //    minimum separation between flying UAVs, formation RMSE to the slots
 //    (slot = swarm centre estimate mean(p_j - d_j) + d_i) over all-flying frames.
-// Aggregates over episodes: CT (Eq. 14) and extra distance (Eq. 15) average
-// the successful episodes only (a crashed UAV has no completion time and a
-// truncated path); curvature, similarity, separation and RMSE average all
-// episodes; every mean comes with a 95% confidence interval (Student t).
+// Aggregates over episodes (aggregate(), the one aggregation of `coadm eval`,
+// `coadm metrics` and the trainer): rates, crashes and minimum separation
+// over all episodes; every metric of flying the task well (CT, extra
+// distance, curvature, similarity, RMSE, edge error: fields with
+// successful_only) over the successful episodes only, since a swarm that
+// crashes early would otherwise look the most similar and smoothest, and a
+// crashed UAV has no completion time. Every mean comes with a 95% confidence
+// interval (Student t). paired() compares two methods on the scenarios both
+// complete.
 #pragma once
 
+#include <cstdint>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sim/trajectory.hpp"
@@ -63,7 +79,15 @@ struct EpisodeMetrics {
   int formation_frames = 0;            // frames used for SSIM / RMSE
   double min_separation_m = 0;         // between flying UAVs (inf if < 2 fly)
   double formation_rmse_m = 0;
+  double max_edge_error = 0;           // largest relative edge-length error after the start (NaN if none)
 };
+
+// Strict success: every UAV at its goal, no collision, and the formation's
+// edge lengths within kStrictEdgeError of the reference's over the flight
+// after its first kStrictSettleS seconds.
+constexpr double kStrictEdgeError = 0.10;
+constexpr double kStrictSettleS = 2.0;
+bool strict_success(const EpisodeMetrics& m);
 
 EpisodeMetrics compute_episode(const sim::Trajectory& t);
 
@@ -75,21 +99,29 @@ struct MeanCi {
 MeanCi mean_ci(const std::vector<double>& values);  // NaNs are skipped
 
 struct AggregateMetrics {
-  int episodes = 0, successes = 0;
-  double success_rate = 0;
+  int episodes = 0, successes = 0, strict_successes = 0;
+  double success_rate = 0, strict_success_rate = 0;
   double crash_episode_rate = 0;            // episodes with at least one crash
   std::map<std::string, double> crash_rate; // cause -> crashed UAVs / all UAVs
   MeanCi completion_time_s, extra_distance_m, extra_distance_per_uav_m;  // successful episodes
   MeanCi curvature_mean_inv_m, curvature_normalized_mean, vssim, ssim, formation_rmse_m;
+  MeanCi max_edge_error;
   MeanCi min_separation_m;
 };
 AggregateMetrics aggregate(const std::vector<EpisodeMetrics>& episodes);
-// The aggregate the evaluation harness and the trainer report: rates,
-// crashes and minimum separation over all episodes, every metric of flying
-// the task well (fields with successful_only) over the successful episodes
-// only: a swarm that crashes early would otherwise look the most similar
-// and smoothest.
-AggregateMetrics aggregate_successful(const std::vector<EpisodeMetrics>& episodes);
+
+// A paired comparison of two methods on the same scenarios: one metric's
+// values keyed by scenario (obstacle count, scenario seed), each method's
+// successful episodes only; the pairs are the keys both hold with finite
+// values. Means of each over the pairs and the mean difference a - b with
+// its 95% confidence half-width (Student t over the pairs).
+using ScenarioKey = std::pair<int, uint64_t>;
+struct Paired {
+  int pairs = 0;
+  double mean_a = 0, mean_b = 0;
+  MeanCi diff;
+};
+Paired paired(const std::map<ScenarioKey, double>& a, const std::map<ScenarioKey, double>& b);
 
 // The scalar metrics, one row each. Everything that lists metrics iterates
 // this table: aggregate(), the JSON of episodes and aggregates, the
@@ -100,8 +132,7 @@ struct MetricField {
   const char* key;                          // CSV column and JSON key
   double EpisodeMetrics::*value;
   MeanCi AggregateMetrics::*mean;           // nullptr: not aggregated
-  bool needs_success;                       // defined for successful episodes only (aggregate())
-  bool successful_only;                     // aggregate_successful averages successful episodes only
+  bool successful_only;                     // aggregate() averages successful episodes only
   const char* title;                        // report tables (nullptr: none)
   const char* unit;
   int precision;

@@ -211,6 +211,9 @@ void read_reward(YamlMap m, RewardConfig& r) {
   m.get("crash_penalty", r.crash_penalty, NonNegative{});
   m.get("time_penalty", r.time_penalty, NonNegative{});
   m.get("optimal_speed_frac", r.optimal_speed_frac, Range{0.05, 1.0});
+  std::string speed_term = r.speed_velocity ? "velocity" : "speed";
+  m.get_choice("speed_term", speed_term, {"speed", "velocity"});
+  r.speed_velocity = speed_term == "velocity";
   m.get("safe_distance_m", r.safe_distance_m, Positive{});
   m.get("attraction_gain", r.attraction_gain, NonNegative{});
   m.get("repulsion_gain", r.repulsion_gain, NonNegative{});

@@ -108,6 +108,8 @@ struct RewardConfig {
   double crash_penalty = 20.0; // once, on a crash (subtracted)
   double time_penalty = 0.01;  // per decision while flying (subtracted)
   double optimal_speed_frac = 0.8;  // v_opt = this * max speed
+  bool speed_velocity = false;      // speed term on the velocity: |v - v*| with v* pointing at the goal
+                                    // slot (YAML speed_term: velocity); false: on speeds, ||v| - |v*||
   double safe_distance_m = 1.0;     // c0: minimum safe distance to obstacles/UAVs
   double attraction_gain = 1.0;     // eta
   double repulsion_gain = 1.0;      // beta

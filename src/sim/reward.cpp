@@ -80,7 +80,14 @@ double reward_terms(const RewardInput& in, const WorldConfig& cfg, std::span<flo
     clearance = std::min(clearance, c);
   }
   const double rate_dps = in.omega.norm() * 180.0 / M_PI;
-  t[kRSpeed] = static_cast<float>(rc.w_speed * speed_reward(speed, v_des, v_opt));
+  // The speed term on speeds (any heading at v* scores 1) or on the velocity
+  // (only v* straight at the goal slot does).
+  const double dist = to_goal.norm();
+  const double r_speed =
+      rc.speed_velocity
+          ? std::exp(-(in.vel - (dist > 1e-9 ? Vector3d(to_goal * (v_des / dist)) : Vector3d::Zero())).norm() / v_opt)
+          : speed_reward(speed, v_des, v_opt);
+  t[kRSpeed] = static_cast<float>(rc.w_speed * r_speed);
   t[kRAngular] = static_cast<float>(rc.w_angular * angular_reward(rate_dps, 0.0));
   t[kRObstacle] = static_cast<float>(rc.w_obstacle *
                                      obstacle_reward(in.vel, force, clearance, rc.safe_distance_m));

@@ -69,7 +69,9 @@ struct RewardInput {
 // UAV flying during the decision and returns its clearance d [m] to the
 // nearest sensed obstacle or UAV present (infinity when none):
 //   v* = min(v_opt, |goal - p| / 2), v_opt = optimal_speed_frac * v_max
-//   speed     w_speed R_v(|v|, v*, v_opt)
+//   speed     w_speed R_v(|v|, v*, v_opt); with speed_term: velocity,
+//             w_speed exp(-|v - v* g| / v_opt), g the unit vector to the goal
+//             slot, so a flight at an angle to its goal scores less
 //   angular   w_angular R_w(|w| in deg/s, 0)
 //   obstacle  w_obstacle R_o(v, F_gra(goal) + sum F_rep, d, c0), the repulsions
 //             from the nearest obstacle (clearance = distance - body radius)

@@ -120,9 +120,16 @@ TEST(Coadm, EvalWritesCsvReportAndPlotsAndMetricsReadsTrajectories) {
   r = run("metrics " + traj.string() + " --json " + (out / "m.json").string());
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("VSSIM (Eq. 18, 1 - SSIM)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("strict success"), std::string::npos) << r.output;
   std::ifstream in(out / "m.json");
   const auto j = nlohmann::json::parse(in);
   EXPECT_EQ(j["aggregate"]["episodes"].get<int>(), 1);
+  EXPECT_TRUE(j["aggregate"].contains("strict_success_rate")) << j.dump();
+  // The aggregation of `coadm eval`: a failed episode has no VSSIM mean
+  // (n counts the successful episodes), a successful one its own.
+  const bool ok = j["episodes"][0]["success"].get<bool>();
+  EXPECT_EQ(j["aggregate"]["vssim"]["n"].get<int>(), ok ? 1 : 0) << j.dump();
+  EXPECT_TRUE(fs::exists(out / "paired.csv"));
 }
 
 TEST(Coadm, EvalAndMetricsRejectBadInput) {

@@ -240,7 +240,7 @@ TEST(Report, QualityMetricsAverageTheSuccessfulEpisodesOnly) {
   for (const auto& r : ev.rows) {
     (r.method == "crasher" ? crasher : r.method == "steady" ? steady : mixed).push_back(r.m);
   }
-  const metrics::AggregateMetrics c = aggregate_report(crasher);
+  const metrics::AggregateMetrics c = metrics::aggregate(crasher);
   EXPECT_EQ(c.episodes, 4);
   EXPECT_EQ(c.successes, 0);
   for (const metrics::MeanCi* v : {&c.completion_time_s, &c.extra_distance_m, &c.extra_distance_per_uav_m,
@@ -250,7 +250,7 @@ TEST(Report, QualityMetricsAverageTheSuccessfulEpisodesOnly) {
   }
   EXPECT_EQ(c.min_separation_m.n, 4);  // a safety figure: every episode
   EXPECT_DOUBLE_EQ(c.min_separation_m.mean, 0.5);
-  const metrics::AggregateMetrics m = aggregate_report(mixed);
+  const metrics::AggregateMetrics m = metrics::aggregate(mixed);
   EXPECT_EQ(m.vssim.n, 2);
   EXPECT_DOUBLE_EQ(m.vssim.mean, 0.3);  // not pulled down by the crashed episodes' 0.002
   EXPECT_EQ(m.curvature_normalized_mean.n, 2);
@@ -260,7 +260,7 @@ TEST(Report, QualityMetricsAverageTheSuccessfulEpisodesOnly) {
   EXPECT_EQ(m.formation_rmse_m.n, 2);
   EXPECT_EQ(m.min_separation_m.n, 4);
   EXPECT_DOUBLE_EQ(m.success_rate, 0.5);
-  const metrics::AggregateMetrics s = aggregate_report(steady);
+  const metrics::AggregateMetrics s = metrics::aggregate(steady);
   EXPECT_EQ(s.vssim.n, 4);
   EXPECT_NEAR(s.vssim.mean, 0.25, 1e-12);
 }
@@ -411,7 +411,7 @@ TEST(Schema, EveryMetricFieldDrivesCsvJsonAggregatesAndReports) {
   const std::vector<EpisodeRow> back = read_episodes_csv((dir / "episodes.csv").string());
   ASSERT_EQ(back.size(), 1u);
   const nlohmann::json ej = metrics::to_json(r.m);
-  const metrics::AggregateMetrics failed_only = metrics::aggregate_successful({[&] {
+  const metrics::AggregateMetrics failed_only = metrics::aggregate({[&] {
     metrics::EpisodeMetrics m = r.m;
     m.success = false;
     m.end = "crash";
@@ -444,6 +444,68 @@ TEST(Schema, EveryMetricFieldDrivesCsvJsonAggregatesAndReports) {
     // A failed episode counts only for the fields that average every episode.
     EXPECT_EQ((failed_only.*f.mean).n, f.successful_only ? 0 : 1);
   }
+}
+
+}  // namespace coadm::eval
+
+namespace coadm::eval {
+
+// The report's paired section compares the first method with each other one
+// on the scenarios both complete, per obstacle count and pooled beside them;
+// paired.csv holds the same numbers.
+TEST(Report, PairedComparisonOnTheScenariosBothComplete) {
+  const fs::path dir = fs::temp_directory_path() / "coadm_paired_report_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  EvalSpec spec;
+  spec.methods = {"learned", "planner"};
+  spec.airframes = {"multirotor"};
+  spec.obstacles = {10, 20};
+  spec.episodes = 3;
+  spec.out = dir.string();
+  spec.plots = false;
+  std::vector<EpisodeRow> rows;
+  auto add = [&](const std::string& method, int obstacles, int e, bool success, double vssim, double ct) {
+    EpisodeRow r;
+    r.method = method;
+    r.airframe = "multirotor";
+    r.obstacles = obstacles;
+    r.episode = e;
+    r.scenario_seed = 100 + static_cast<uint64_t>(e);
+    r.m = episode(success, vssim, 0.01);
+    r.m.completion_time_s = success ? ct : std::nan("");
+    rows.push_back(r);
+  };
+  // 10 obstacles: the learned method completes seeds 100-102, the planner
+  // 100 and 101 only; pairs 100, 101. Pooled over different episodes the
+  // learned method's VSSIM would be 0.2, the planner's 0.4.
+  add("learned", 10, 0, true, 0.1, 30);
+  add("learned", 10, 1, true, 0.2, 32);
+  add("learned", 10, 2, true, 0.3, 90);
+  add("planner", 10, 0, true, 0.3, 25);
+  add("planner", 10, 1, true, 0.5, 26);
+  add("planner", 10, 2, false, 0.001, 0);
+  // 20 obstacles: one pair (seed 101).
+  add("learned", 20, 0, false, 0.001, 0);
+  add("learned", 20, 1, true, 0.4, 40);
+  add("planner", 20, 0, true, 0.2, 30);
+  add("planner", 20, 1, true, 0.3, 31);
+  write_reports(spec, rows);
+  const std::string md = read(dir / "report.md"), csv = read(dir / "paired.csv");
+  EXPECT_NE(md.find("## Paired with learned on the scenarios both complete"), std::string::npos) << md;
+  EXPECT_NE(md.find("multirotor: learned against planner"), std::string::npos) << md;
+  // VSSIM at 10: (0.1, 0.3) and (0.2, 0.5): means 0.15 / 0.4, difference -0.25.
+  EXPECT_NE(md.find("| 10 | 2 | 0.150 / 0.400 | -0.250 ±"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 20 | 1 | 0.400 / 0.300 | +0.100 ± 0.000 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| all (pooled) | 3 |"), std::string::npos) << md;
+  EXPECT_NE(csv.find("multirotor,learned,planner,10,vssim,2,0.15,0.4,-0.25,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("multirotor,learned,planner,10,completion_time_s,2,31,25.5,5.5,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("multirotor,learned,planner,all,vssim,3,"), std::string::npos) << csv;
+  // Strict success is reported beside the plain one.
+  EXPECT_NE(md.find("Strict success rate"), std::string::npos) << md;
+  const std::string agg = read(dir / "aggregate.csv");
+  EXPECT_NE(agg.find("strict_success_rate"), std::string::npos) << agg;
+  fs::remove_all(dir);
 }
 
 }  // namespace coadm::eval

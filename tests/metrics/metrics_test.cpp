@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 
 namespace coadm::metrics {
 
@@ -181,8 +182,10 @@ TEST(Metrics, CrashedEpisodesCountAsTheFormulasSay) {
   EXPECT_FALSE(crashed.success);
   EXPECT_TRUE(std::isnan(crashed.completion_time_s));
   EXPECT_EQ(crashed.uavs_crashed, 1);
-  // The crashed UAV's path is truncated: negative extra distance.
-  EXPECT_LT(crashed.extra_distance_m, -5.0);
+  // The crashed UAV's path is truncated, and so is its straight line: a
+  // straight flight, even cut short, has no extra distance.
+  EXPECT_NEAR(crashed.extra_distance_m, 0.0, 1e-9);
+  EXPECT_FALSE(strict_success(crashed));
   // SSIM only over frames where all fly: the first 30.
   EXPECT_EQ(crashed.formation_frames, 30);
   const AggregateMetrics a = aggregate({good, crashed, good});
@@ -195,7 +198,82 @@ TEST(Metrics, CrashedEpisodesCountAsTheFormulasSay) {
   EXPECT_NEAR(a.completion_time_s.mean, 10.0, 1e-12);
   EXPECT_EQ(a.extra_distance_m.n, 2);
   EXPECT_NEAR(a.extra_distance_m.mean, 0.0, 1e-9);
-  EXPECT_EQ(a.vssim.n, 3);
+  // So does every metric of flying the task well (the one aggregation of
+  // coadm eval, coadm metrics and the trainer); separation counts them all.
+  EXPECT_EQ(a.vssim.n, 2);
+  EXPECT_EQ(a.max_edge_error.n, 2);
+  EXPECT_EQ(a.min_separation_m.n, 3);
+}
+
+TEST(Metrics, ExtraDistanceRunsToWhereThePathEnds) {
+  // Stopping within the goal radius, short of the slot's centre: a straight
+  // flight is still 0 (a line to the centre made it -0.5 m per UAV).
+  Builder b = straight_flight();
+  b.pos = [o = b.offsets](int k, int i) -> Vector3d { return o[i] + Vector3d(0.095 * k, 0, 10); };
+  EXPECT_NEAR(compute_episode(b.build()).extra_distance_m, 0.0, 1e-9);
+  // A right-angle dog-leg: 5 m along x, then 5 m along y (20 frames of 0.5 m
+  // out of 100): 10 m flown against a sqrt(50) m straight line, per UAV.
+  b.pos = [o = b.offsets](int k, int i) -> Vector3d {
+    const double s = std::min(k, 100) * 0.1;
+    return o[i] + (s <= 5 ? Vector3d(s, 0, 10) : Vector3d(5, s - 5, 10));
+  };
+  const EpisodeMetrics m = compute_episode(b.build());
+  EXPECT_NEAR(m.extra_distance_per_uav_m, 10.0 - std::sqrt(50.0), 1e-9);
+  EXPECT_NEAR(m.extra_distance_m, 7 * (10.0 - std::sqrt(50.0)), 1e-9);
+}
+
+TEST(Metrics, StrictSuccessNeedsTheFormationsEdgesWithinTenPercent) {
+  const EpisodeMetrics exact = compute_episode(straight_flight().build());
+  EXPECT_NEAR(exact.max_edge_error, 0.0, 1e-12);
+  EXPECT_TRUE(strict_success(exact));
+  // A formation scaled by f has every edge off by |f - 1|.
+  auto scaled = [](double f, double until_s) {
+    Builder b = straight_flight();
+    b.pos = [o = b.offsets, f, until_s, dt = b.dt](int k, int i) -> Vector3d {
+      const double g = k * dt < until_s ? f : 1.0;
+      return g * o[i] + Vector3d(0.1 * k, 0, 10);
+    };
+    return compute_episode(b.build());
+  };
+  const EpisodeMetrics near = scaled(1.05, 1e9), off = scaled(1.11, 1e9), far = scaled(1.5, 1e9);
+  EXPECT_NEAR(near.max_edge_error, 0.05, 1e-9);
+  EXPECT_TRUE(strict_success(near));
+  EXPECT_NEAR(off.max_edge_error, 0.11, 1e-9);
+  EXPECT_FALSE(strict_success(off));
+  EXPECT_NEAR(far.max_edge_error, 0.5, 1e-9);
+  EXPECT_FALSE(strict_success(far));
+  EXPECT_TRUE(far.success);  // plain success does not look at the formation
+  // The start does not count: off by half for the first 1.5 s, exact after.
+  const EpisodeMetrics settled = scaled(1.5, kStrictSettleS - 0.5);
+  EXPECT_NEAR(settled.max_edge_error, 0.0, 1e-12);
+  EXPECT_TRUE(strict_success(settled));
+  // ... but the flight after it does: off only from 3 s to the end.
+  Builder late = straight_flight();
+  late.pos = [o = late.offsets](int k, int i) -> Vector3d {
+    return (k >= 30 ? 1.2 : 1.0) * o[i] + Vector3d(0.1 * k, 0, 10);
+  };
+  EXPECT_FALSE(strict_success(compute_episode(late.build())));
+  const AggregateMetrics a = aggregate({exact, near, off, far});
+  EXPECT_EQ(a.successes, 4);
+  EXPECT_EQ(a.strict_successes, 2);
+  EXPECT_DOUBLE_EQ(a.strict_success_rate, 0.5);
+}
+
+TEST(Metrics, PairedComparesTheScenariosBothComplete) {
+  // (obstacles, seed) -> value; the pairs are (10, 1) and (10, 2).
+  const std::map<ScenarioKey, double> a = {{{10, 1}, 1.0}, {{10, 2}, 2.0}, {{20, 3}, 5.0}, {{20, 5}, std::nan("")}};
+  const std::map<ScenarioKey, double> b = {{{10, 1}, 0.5}, {{10, 2}, 1.0}, {{10, 4}, 9.0}, {{20, 5}, 1.0}};
+  const Paired p = paired(a, b);
+  EXPECT_EQ(p.pairs, 2);
+  EXPECT_DOUBLE_EQ(p.mean_a, 1.5);
+  EXPECT_DOUBLE_EQ(p.mean_b, 0.75);
+  EXPECT_DOUBLE_EQ(p.diff.mean, 0.75);
+  // differences 0.5 and 1.0: s = sqrt(0.125), t(1) = 12.706.
+  EXPECT_NEAR(p.diff.ci95, 12.706 * std::sqrt(0.125) / std::sqrt(2.0), 1e-9);
+  // The pooled means over different episodes (1.0+2.0+5.0)/3 and (0.5+1+9+1)/4
+  // are not what it compares.
+  EXPECT_EQ(paired(a, {}).pairs, 0);
+  EXPECT_TRUE(std::isnan(paired(a, {}).diff.mean));
 }
 
 TEST(Metrics, MeanAndConfidenceInterval) {

@@ -130,23 +130,34 @@ TEST(Config, OutOfRangeValuesNameTheirKey) {
                        "key 'reward.progress_speed_frac' = '1.5'"));
   EXPECT_TRUE(contains(world_error("reward:\n  team_crash_penalty: -1\n"),
                        "key 'reward.team_crash_penalty' = '-1'"));
+  EXPECT_TRUE(contains(world_error("reward:\n  speed_term: heading\n"), "key 'reward.speed_term' = 'heading'"));
 }
 
 // The lever arms' worlds (configs/scenarios/levers/) are forest.yaml with one
-// reward key changed.
-TEST(Config, LeverWorldsChangeOneRewardKey) {
+// lever's reward keys changed.
+TEST(Config, LeverWorldsChangeOnlyTheirLeversRewardKeys) {
   const std::string root = COADM_SOURCE_DIR "/configs/scenarios/";
   const AirframeParams mr = multirotor_preset();
   const WorldConfig base = load_world_config(root + "forest.yaml", mr);
   const WorldConfig crash = load_world_config(root + "levers/forest-team-crash.yaml", mr);
   const WorldConfig cap = load_world_config(root + "levers/forest-progress-cap.yaml", mr);
+  // The straight-approach arm: the cap, and the speed term's optimum at the
+  // cap on the velocity (one lever: the fastest way to the goal is straight).
+  const WorldConfig straight = load_world_config(root + "levers/forest-straight-approach.yaml", mr);
+  EXPECT_FALSE(base.reward.speed_velocity);
+  EXPECT_FALSE(cap.reward.speed_velocity);
+  EXPECT_TRUE(straight.reward.speed_velocity);
+  EXPECT_DOUBLE_EQ(straight.reward.progress_speed_frac, 0.85);
+  EXPECT_DOUBLE_EQ(straight.reward.optimal_speed_frac, 0.85);
+  EXPECT_DOUBLE_EQ(cap.reward.optimal_speed_frac, base.reward.optimal_speed_frac);
+  EXPECT_DOUBLE_EQ(straight.reward.w_speed, base.reward.w_speed);
   EXPECT_DOUBLE_EQ(base.reward.team_crash_penalty, 0.0);
   EXPECT_DOUBLE_EQ(base.reward.progress_speed_frac, 1.0);
   EXPECT_DOUBLE_EQ(crash.reward.team_crash_penalty, 40.0);
   EXPECT_DOUBLE_EQ(crash.reward.progress_speed_frac, 1.0);
   EXPECT_DOUBLE_EQ(cap.reward.progress_speed_frac, 0.85);
   EXPECT_DOUBLE_EQ(cap.reward.team_crash_penalty, 0.0);
-  for (const WorldConfig* c : {&crash, &cap}) {
+  for (const WorldConfig* c : {&crash, &cap, &straight}) {
     EXPECT_EQ(c->scenario.obstacles, base.scenario.obstacles);
     EXPECT_EQ(c->episode.n_uav, base.episode.n_uav);
     EXPECT_DOUBLE_EQ(c->reward.crash_penalty, base.reward.crash_penalty);

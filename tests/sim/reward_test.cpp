@@ -79,6 +79,27 @@ TEST(Reward, TermsOfOneUavAndItsClearance) {
     reward_terms(slow, capped, tc);
     EXPECT_FLOAT_EQ(tc[kRProgress], static_cast<float>(rc.w_progress * 0.1 / (vmax * c.episode.decision_dt_s)));
   }
+  {
+    // The speed term on the velocity: at v* straight at the goal it scores
+    // as on speeds; at the same speed at right angles to the goal line
+    // |v - v*| = sqrt(2) v*, where the speed-only term still scores 1.
+    WorldConfig vel = c;
+    vel.reward.speed_velocity = true;
+    std::array<float, kNumRewardTerms> tv{};
+    reward_terms(in, vel, tv);
+    EXPECT_FLOAT_EQ(tv[kRSpeed], static_cast<float>(rc.w_speed));
+    RewardInput side = in;
+    side.vel = {0, rc.optimal_speed_frac * vmax, 0};
+    reward_terms(side, vel, tv);
+    EXPECT_FLOAT_EQ(tv[kRSpeed], static_cast<float>(rc.w_speed * std::exp(-std::sqrt(2.0))));
+    reward_terms(side, c, tv);
+    EXPECT_FLOAT_EQ(tv[kRSpeed], static_cast<float>(rc.w_speed));
+    // At the goal slot v* is 0: any motion scores less than hovering.
+    RewardInput there = side;
+    there.goal = there.pos;
+    reward_terms(there, vel, tv);
+    EXPECT_FLOAT_EQ(tv[kRSpeed], static_cast<float>(rc.w_speed * std::exp(-1.0)));
+  }
   // The neighbour (1.6 m off, inside d0) bends the force away from the flight direction.
   EXPECT_LT(t[kRObstacle], static_cast<float>(rc.w_obstacle));
   float sum = 0;

@@ -71,20 +71,46 @@ const std::string& eval_header() {
 }
 
 
+std::vector<std::string> split_commas(const std::string& line) {
+  std::vector<std::string> out;
+  size_t b = 0;
+  for (size_t e; (e = line.find(',', b)) != std::string::npos; b = e + 1) out.push_back(line.substr(b, e - b));
+  out.push_back(line.substr(b));
+  return out;
+}
+
 // Keeps the header and the rows whose env_steps (column 1) is at most limit.
+// A log written by another version (a column added since) is carried over
+// column by column under today's header, "nan" where it had no such column.
 void cut_log(const fs::path& path, const char* header, int64_t limit) {
   std::string out = std::string(header) + "\n";
   if (fs::exists(path)) {
     std::istringstream in(read_file(path));
     std::string line;
     std::getline(in, line);
+    const std::vector<std::string> old_cols = split_commas(line), new_cols = split_commas(header);
+    std::vector<int> from(new_cols.size(), -1);
+    for (size_t k = 0; k < new_cols.size(); ++k) {
+      const auto it = std::find(old_cols.begin(), old_cols.end(), new_cols[k]);
+      if (it != old_cols.end()) from[k] = static_cast<int>(it - old_cols.begin());
+    }
+    const bool same = old_cols == new_cols;
     while (std::getline(in, line)) {
-      const auto c1 = line.find(','), c2 = line.find(',', c1 + 1);
-      if (c1 == std::string::npos || c2 == std::string::npos) continue;  // torn row
+      const std::vector<std::string> c = split_commas(line);
+      if (c.size() != old_cols.size() || c.size() < 2) continue;  // torn row
       try {
-        if (std::stoll(line.substr(c1 + 1, c2 - c1 - 1)) <= limit) out += line + "\n";
+        if (std::stoll(c[1]) > limit) continue;
       } catch (const std::exception&) {
+        continue;
       }
+      if (same) {
+        out += line + "\n";
+        continue;
+      }
+      for (size_t k = 0; k < new_cols.size(); ++k) {
+        out += (k ? "," : "") + (from[k] >= 0 ? c[static_cast<size_t>(from[k])] : std::string("nan"));
+      }
+      out += "\n";
     }
   }
   write_text_atomic(path, out);
@@ -134,7 +160,7 @@ EvalResult evaluate_actor(const ActorModel& model, const sim::WorldConfig& world
     crashed += m.uavs_crashed;
     ret += episode_return / m.n_uav;
   }
-  r.metrics = metrics::aggregate_successful(all);
+  r.metrics = metrics::aggregate(all);
   r.success_rate = r.metrics.success_rate;
   r.uav_done_rate = static_cast<double>(done) / std::max(1, uavs);
   r.crash_rate = static_cast<double>(crashed) / std::max(1, uavs);
@@ -640,6 +666,8 @@ TrainSummary Job::run() {
                                                     {"team_arrival_bonus", run_.world.reward.team_arrival_bonus},
                                                     {"team_crash_penalty", run_.world.reward.team_crash_penalty}}},
                              {"progress_speed_frac", run_.world.reward.progress_speed_frac},
+                             {"speed_term", run_.world.reward.speed_velocity ? "velocity" : "speed"},
+                             {"optimal_speed_frac", run_.world.reward.optimal_speed_frac},
                              {"target_entropy", cfg_.target_entropy},
                              {"config", cfg_.source},
                              {"airframe", sim::to_string(run_.world.airframe.type)},

@@ -74,7 +74,7 @@ struct EvalResult {
   double uav_done_rate = 0;   // UAVs at their goal / all UAVs
   double crash_rate = 0;      // crashed UAVs / all UAVs
   double return_mean = 0;     // mean over UAVs and episodes of the summed reward
-  // Rates, crashes and the quality metrics (metrics::aggregate_successful:
+  // Rates, crashes and the quality metrics (metrics::aggregate:
   // CT, extra distance, curvature, VSSIM, ... over the successful episodes
   // only, n = successes), so that a swarm that crashes early cannot look good.
   metrics::AggregateMetrics metrics;

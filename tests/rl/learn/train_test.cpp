@@ -143,6 +143,29 @@ TEST(Train, SmokeRunWritesEverythingAndResumes) {
   }
   EXPECT_EQ(read_file(out / "checkpoint.bin"), ckpt_before);
 
+  // An eval.csv of an older version, before the max_edge_error column: the
+  // resume carries its rows over by column name, nan where it had none.
+  const auto eval_before = lines(out / "eval.csv");
+  auto drop_column = [](const std::string& line, size_t k) {
+    std::vector<std::string> c;
+    std::istringstream is(line);
+    for (std::string x; std::getline(is, x, ',');) c.push_back(x);
+    c.erase(c.begin() + static_cast<long>(k));
+    std::string r;
+    for (size_t q = 0; q < c.size(); ++q) r += (q ? "," : "") + c[q];
+    return r;
+  };
+  size_t edge_col = 0;
+  {
+    std::istringstream hs(eval_before.front());
+    std::string h;
+    while (std::getline(hs, h, ',') && h != "max_edge_error") ++edge_col;
+  }
+  {
+    std::ofstream old(out / "eval.csv", std::ios::trunc);
+    for (const auto& l : eval_before) old << drop_column(l, edge_col) << "\n";
+  }
+
   // Resume: counters continue, the log keeps growing in env_steps.
   TrainRun more = run;
   more.resume = true;
@@ -156,7 +179,16 @@ TEST(Train, SmokeRunWritesEverythingAndResumes) {
   for (size_t i = 2; i < log.size(); ++i) {
     EXPECT_GE(column_int(log[i], 1), column_int(log[i - 1], 1)) << log[i];
   }
-  EXPECT_EQ(lines(out / "eval.csv").size(), 3u);  // header + one evaluation per session
+  const auto eval_after = lines(out / "eval.csv");
+  ASSERT_EQ(eval_after.size(), 3u);  // header + one evaluation per session
+  EXPECT_EQ(eval_after[0], eval_before[0]);
+  EXPECT_EQ(drop_column(eval_after[1], edge_col), drop_column(eval_before[1], edge_col));
+  {
+    std::istringstream rs(eval_after[1]);
+    std::string c;
+    for (size_t k = 0; k <= edge_col; ++k) std::getline(rs, c, ',');
+    EXPECT_EQ(c, "nan") << eval_after[1];
+  }
   EXPECT_TRUE(Bundle::read(out / "checkpoint.bin", "checkpoint").has("replay"));
   // Resuming a checkpoint that carries the pool restores it (and goes on).
   TrainRun third = more;
