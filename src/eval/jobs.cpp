@@ -111,7 +111,10 @@ void run_train_jobs(const std::vector<TrainJob>& jobs, int parallel, double budg
     }
   }
   if (finished > 0) spdlog::info("{}: {} of {} runs finished already", label, finished, jobs.size());
-  const auto total = static_cast<uint64_t>(budget * static_cast<double>(jobs.size()));
+  // The line counts the runs this call trains: runs finished by an earlier
+  // call would count as instant work and make the rate and ETA a lie.
+  const int finished_before = finished;
+  const auto total = static_cast<uint64_t>(budget * static_cast<double>(pending.size()));
   const std::string unit = by_time ? "run-s" : "decisions";
   std::unique_ptr<Progress> own;
   Progress* bar = nullptr;
@@ -162,7 +165,7 @@ void run_train_jobs(const std::vector<TrainJob>& jobs, int parallel, double budg
     }
     if (bar && std::chrono::steady_clock::now() >= next_draw) {
       next_draw = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-      double done = budget * finished;
+      double done = budget * (finished - finished_before);
       for (const auto& [p, j] : running) {
         const auto [wall, steps] = last_log_row(fs::path(j->dir) / "train_log.csv");
         done += std::min(budget, by_time ? wall : steps);

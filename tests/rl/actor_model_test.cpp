@@ -438,3 +438,33 @@ TEST(ActorModel, DecisionsAllocateNothingOnceSized) {
 }
 
 }  // namespace coadm::rl
+
+namespace coadm::rl {
+
+// Every actor shipped in models/ loads, and its folder's name says how it
+// was trained: coadm-* learned with no planner (expert none), coadm-bc-*
+// from one; the airframe in the name is the file's, and the planner-free
+// actors carry their prediction network.
+TEST(ShippedActors, NamesSayHowTheyWereTrained) {
+  namespace fs = std::filesystem;
+  int seen = 0;
+  for (const auto& e : fs::directory_iterator(COADM_SOURCE_DIR "/models")) {
+    if (!e.is_directory() || !fs::exists(e.path() / "actor.pt")) continue;
+    const std::string name = e.path().filename().string();
+    SCOPED_TRACE(name);
+    const ActorModel a = ActorModel::load((e.path() / "actor.pt").string());
+    EXPECT_TRUE(fs::exists(e.path() / "run.json"));
+    const bool bc = name.rfind("coadm-bc-", 0) == 0;
+    ASSERT_TRUE(bc || name.rfind("coadm-", 0) == 0);
+    EXPECT_EQ(a.method(), bc ? "coadm-bc" : "coadm");
+    EXPECT_EQ(a.expert == "none", !bc);
+    EXPECT_NE(name.find(a.airframe), std::string::npos);
+    if (!bc) {
+      EXPECT_TRUE(a.predictor.has_value());
+    }
+    ++seen;
+  }
+  EXPECT_GE(seen, 4);
+}
+
+}  // namespace coadm::rl

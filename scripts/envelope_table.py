@@ -1,0 +1,88 @@
+#!/usr/bin/env python3
+"""Where the swarm flew relative to the obstacles: one row per method and
+obstacle count of a folder of trajectories (`coadm eval --save-trajectories`).
+
+For each successful episode: the largest lateral offset of any UAV from the
+start-goal line, against the forest's own lateral extent (the largest offset of
+any obstacle's edge), and the median altitude of the flying UAVs. A method
+whose UAVs pass beside the obstacles rather than between them shows offsets
+beyond the extent.
+
+Usage: scripts/envelope_table.py TRAJ_DIR [--methods a,b] [--out CSV]
+"""
+import argparse
+import csv
+import glob
+import os
+import re
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from plot_trajectory import read_ctraj  # noqa: E402
+
+NAME = re.compile(r"^(?P<method>[a-z0-9_-]+)_(?P<airframe>multirotor|fixedwing)_(?P<n>\d+)_(?P<ep>\d+)\.ctraj$")
+
+
+def lateral(points, start, goal):
+    """Unsigned horizontal distance of points (..., 3) from the start-goal line."""
+    d = np.asarray(goal[:2]) - np.asarray(start[:2])
+    d = d / max(np.linalg.norm(d), 1e-9)
+    rel = points[..., :2] - np.asarray(start[:2])
+    return np.abs(rel[..., 0] * d[1] - rel[..., 1] * d[0])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("traj_dir")
+    ap.add_argument("--methods", default="", help="comma-separated methods (default: every one in the folder)")
+    ap.add_argument("--out", default="", help="CSV of one row per episode")
+    a = ap.parse_args()
+    files = sorted(glob.glob(os.path.join(a.traj_dir, "*.ctraj")))
+    if not files:
+        sys.exit(f"error: {a.traj_dir}: no .ctraj files (run coadm eval with --save-trajectories)")
+    wanted = set(a.methods.split(",")) if a.methods else None
+    rows = []
+    for f in files:
+        m = NAME.match(os.path.basename(f))
+        if not m or (wanted and m["method"] not in wanted):
+            continue
+        h, _, data = read_ctraj(f)
+        sc = h["scenario"]
+        edges = [lateral(np.array(o["base"] if o["shape"] == "cylinder" else o.get("center", [0, 0, 0])),
+                         sc["start"], sc["goal"]) + o.get("radius_m", 0.0)
+                 for o in sc["obstacles"] if "base" in o or "center" in o]
+        # Every recorded point: a UAV that stopped keeps its last position.
+        off = lateral(data[:, :, 0:3], sc["start"], sc["goal"])
+        rows.append({"method": m["method"], "airframe": m["airframe"], "obstacles": int(m["n"]),
+                     "episode": int(m["ep"]), "success": bool(h["result"]["success"]),
+                     "max_offset_m": float(off.max()),
+                     "extent_m": float(max(edges)) if edges else float("nan"),
+                     "median_altitude_m": float(np.median(data[:, :, 2]))})
+    if not rows:
+        sys.exit(f"error: {a.traj_dir}: no trajectory of the methods asked for")
+    if a.out:
+        with open(a.out, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()))
+            w.writeheader()
+            w.writerows(rows)
+    print("| method | obstacles | successes | largest lateral offset, median [m] | obstacle extent, median [m] "
+          "| successes that left the extent | median altitude [m] |")
+    print("|---|---|---|---|---|---|---|")
+    keys = sorted({(r["method"], r["obstacles"]) for r in rows}, key=lambda k: (k[0], k[1]))
+    order = list(dict.fromkeys(r["method"] for r in rows))
+    for method in order:
+        for n in sorted({k[1] for k in keys if k[0] == method}):
+            ok = [r for r in rows if r["method"] == method and r["obstacles"] == n and r["success"]]
+            if not ok:
+                print(f"| {method} | {n} | 0 | - | - | - | - |")
+                continue
+            left = sum(r["max_offset_m"] > r["extent_m"] for r in ok)
+            print(f"| {method} | {n} | {len(ok)} | {np.median([r['max_offset_m'] for r in ok]):.1f} "
+                  f"| {np.median([r['extent_m'] for r in ok]):.1f} | {left}/{len(ok)} "
+                  f"| {np.median([r['median_altitude_m'] for r in ok]):.1f} |")
+
+
+if __name__ == "__main__":
+    main()
