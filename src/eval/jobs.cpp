@@ -121,7 +121,7 @@ void run_train_jobs(const std::vector<TrainJob>& jobs, int parallel, double budg
   if (shared) {
     shared->restart(label, total, unit);
     bar = shared;
-  } else if (progress) {
+  } else if (progress && !pending.empty()) {  // nothing left to train: no line
     own = std::make_unique<Progress>(label, total, unit);
     bar = own.get();
   }
