@@ -70,10 +70,8 @@ def main():
     print("| method | obstacles | successes | largest lateral offset, median [m] | obstacle extent, median [m] "
           "| successes that left the extent | median altitude [m] |")
     print("|---|---|---|---|---|---|---|")
-    keys = sorted({(r["method"], r["obstacles"]) for r in rows}, key=lambda k: (k[0], k[1]))
-    order = list(dict.fromkeys(r["method"] for r in rows))
-    for method in order:
-        for n in sorted({k[1] for k in keys if k[0] == method}):
+    for method in dict.fromkeys(r["method"] for r in rows):
+        for n in sorted({r["obstacles"] for r in rows if r["method"] == method}):
             ok = [r for r in rows if r["method"] == method and r["obstacles"] == n and r["success"]]
             if not ok:
                 print(f"| {method} | {n} | 0 | - | - | - | - |")

@@ -64,7 +64,7 @@ const PairedMetric kPairedMetrics[] = {
 constexpr int kPairsForAgreement = 10;
 
 using DoneMap =
-    std::map<std::pair<std::string, std::string>, std::map<metrics::ScenarioKey, metrics::EpisodeMetrics>>;
+    std::map<std::pair<std::string, std::string>, std::map<metrics::ScenarioKey, const metrics::EpisodeMetrics*>>;
 
 // paired.csv and the report's paired section: the first method of the spec
 // against each other one, on the scenarios both complete, per obstacle
@@ -88,7 +88,7 @@ void write_paired(const EvalSpec& s, const DoneMap& done, std::string& md) {
     const auto it = done.find({method, airframe});
     if (it == done.end()) return v;
     for (const auto& [key, m] : it->second) {
-      if (obstacles < 0 || key.first == obstacles) v[key] = m.*f;
+      if (obstacles < 0 || key.first == obstacles) v[key] = m->*f;
     }
     return v;
   };
@@ -132,7 +132,8 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
   std::map<std::tuple<std::string, std::string, int>, Group> groups;
   std::map<std::pair<std::string, std::string>, Group> overall;
   // Successful episodes by (method, airframe) and scenario, for the paired comparisons.
-  std::map<std::pair<std::string, std::string>, std::map<metrics::ScenarioKey, metrics::EpisodeMetrics>> done;
+  // (pointers into all_rows, which outlives the report).
+  std::map<std::pair<std::string, std::string>, std::map<metrics::ScenarioKey, const metrics::EpisodeMetrics*>> done;
   auto wanted = [&](const EpisodeRow& r) {
     auto in = [](const auto& v, const auto& x) { return std::find(v.begin(), v.end(), x) != v.end(); };
     return in(s.methods, r.method) && in(s.airframes, r.airframe) && in(s.obstacles, r.obstacles) &&
@@ -143,7 +144,7 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
     Group& g = groups[{r.method, r.airframe, r.obstacles}];
     g.eps.push_back(r.m);
     g.decision_us.push_back(r.decision_us_per_uav);
-    if (r.m.success) done[{r.method, r.airframe}][{r.obstacles, r.scenario_seed}] = r.m;
+    if (r.m.success) done[{r.method, r.airframe}][{r.obstacles, r.scenario_seed}] = &r.m;
     Group& o = overall[{r.method, r.airframe}];
     o.eps.push_back(r.m);
     o.decision_us.push_back(r.decision_us_per_uav);

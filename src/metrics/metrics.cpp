@@ -96,7 +96,9 @@ EpisodeMetrics compute_episode(const sim::Trajectory& t) {
     double path = 0;
     pts.assign(1, t.pos(0, i));
     tags.assign(1, 0);
+    size_t last = 0;  // the path's end: the UAV's last recorded point
     for (size_t k = 1; k < frames && included(k, i); ++k) {
+      last = k;
       const Vector3d b = t.pos(k, i);
       path += (b - t.pos(k - 1, i)).norm();
       // Keep a recorded point once it is at least ds from the last kept one.
@@ -105,8 +107,6 @@ EpisodeMetrics compute_episode(const sim::Trajectory& t) {
         tags.push_back(k);
       }
     }
-    size_t last = 0;  // the path's end: the UAV's last recorded point
-    while (last + 1 < frames && included(last + 1, i)) ++last;
     const double straight = (t.pos(last, i) - t.pos(0, i)).norm();
     m.path_length_m += path;
     m.extra_distance_m += path - straight;

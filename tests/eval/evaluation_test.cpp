@@ -466,18 +466,12 @@ TEST(Report, PairedComparisonOnTheScenariosBothComplete) {
   spec.plots = false;
   std::vector<EpisodeRow> rows;
   auto add = [&](const std::string& method, int obstacles, int e, bool success, double vssim, double ct) {
-    EpisodeRow r;
-    r.method = method;
-    r.airframe = "multirotor";
-    r.obstacles = obstacles;
-    r.episode = e;
-    r.scenario_seed = 100 + static_cast<uint64_t>(e);
-    r.m = episode(success, vssim, 0.01);
-    r.m.completion_time_s = success ? ct : std::nan("");
-    rows.push_back(r);
+    metrics::EpisodeMetrics m = episode(success, vssim, 0.01);
+    m.completion_time_s = success ? ct : std::nan("");
+    rows.push_back(row(method, obstacles, e, m));
   };
-  // 10 obstacles: the learned method completes seeds 100-102, the planner
-  // 100 and 101 only; pairs 100, 101. Pooled over different episodes the
+  // 10 obstacles: the learned method completes episodes 0-2, the planner
+  // 0 and 1 only; pairs 0, 1. Pooled over different episodes the
   // learned method's VSSIM would be 0.2, the planner's 0.4.
   add("learned", 10, 0, true, 0.1, 30);
   add("learned", 10, 1, true, 0.2, 32);
@@ -485,7 +479,7 @@ TEST(Report, PairedComparisonOnTheScenariosBothComplete) {
   add("planner", 10, 0, true, 0.3, 25);
   add("planner", 10, 1, true, 0.5, 26);
   add("planner", 10, 2, false, 0.001, 0);
-  // 20 obstacles: one pair (seed 101).
+  // 20 obstacles: one pair (episode 1).
   add("learned", 20, 0, false, 0.001, 0);
   add("learned", 20, 1, true, 0.4, 40);
   add("planner", 20, 0, true, 0.2, 30);
