@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cmath>
@@ -538,10 +539,19 @@ std::string command_output(const std::string& cmd) {
 // exports the C functions only (no C++ symbol, not even libstdc++'s).
 TEST(Onboard, LibraryIsTorchFreeAndExportsOnlyTheCInterface) {
   const std::string lib = COADM_ONBOARD_LIB;
-  const std::string deps = command_output("ldd '" + lib + "'");
-  ASSERT_NE(deps.find("libstdc++"), std::string::npos) << deps;  // ldd did run
+  const std::string ldd = command_output("ldd '" + lib + "'");
+  // Only the libraries' names and paths: the load addresses ldd prints in
+  // parentheses are random hex, and "0x...c10..." is not libc10.
+  std::string deps;
+  for (size_t pos = 0; pos < ldd.size();) {
+    const size_t nl = std::min(ldd.find('\n', pos), ldd.size());
+    const std::string line = ldd.substr(pos, nl - pos);
+    deps += line.substr(0, line.find(" (0x")) + '\n';
+    pos = nl + 1;
+  }
+  ASSERT_NE(deps.find("libstdc++"), std::string::npos) << ldd;  // ldd did run
   for (const char* torch : {"torch", "c10", "libgomp", "openblas"}) {
-    EXPECT_EQ(deps.find(torch), std::string::npos) << torch << " in\n" << deps;
+    EXPECT_EQ(deps.find(torch), std::string::npos) << torch << " in\n" << ldd;
   }
   const std::string syms = command_output("nm -D --defined-only '" + lib + "'");
   int c_functions = 0;
