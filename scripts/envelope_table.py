@@ -52,7 +52,7 @@ def main():
         sc = h["scenario"]
         edges = [lateral(np.array(o["base"] if o["shape"] == "cylinder" else o.get("center", [0, 0, 0])),
                          sc["start"], sc["goal"]) + o.get("radius_m", 0.0)
-                 for o in sc["obstacles"] if "base" in o or "center" in o]
+                 for o in sc["obstacles"] if ("base" in o or "center" in o) and not o.get("geofence")]
         # Every recorded point: a UAV that stopped keeps its last position.
         off = lateral(data[:, :, 0:3], sc["start"], sc["goal"])
         rows.append({"method": m["method"], "airframe": m["airframe"], "obstacles": int(m["n"]),

@@ -90,7 +90,9 @@ def main():
     ax.autoscale_view()
     ax.set_xlabel("x east [m]")
     ax.set_ylabel("y north [m]")
-    ax.set_title(f"{header['airframe']['type']} swarm in {sc['type']} ({len(sc['obstacles'])} obstacles, "
+    trees = sum(1 for o in sc["obstacles"] if not o.get("geofence"))
+    fence = f" within |y| = {sc['geofence_m']:.1f} m" if sc.get("geofence_m", 0) > 0 else ""
+    ax.set_title(f"{header['airframe']['type']} swarm in {sc['type']} ({trees} obstacles{fence}, "
                  f"seed {sc['seed']}): {res['end']} at {res['time_s']:.1f} s, "
                  f"{res['uavs_done']}/{header['n_uav']} at goal")
     ax.legend(fontsize=7, loc="upper left", ncol=2)

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -187,11 +188,17 @@ void add_traj_command(CLI::App& app) {
     for (const auto& f : *files) {
       const sim::Trajectory t = sim::read_trajectory(f);
       const auto& h = t.header;
-      fmt::print("{}: {} x {} in {} (seed {}), {} frames over {:.1f} s, {} obstacles, end: {}\n", f,
+      const auto& obs = h["scenario"]["obstacles"];
+      const auto walls = std::count_if(obs.begin(), obs.end(), [](const auto& o) {
+        return o.contains("geofence") && o["geofence"].is_boolean() && o["geofence"].template get<bool>();
+      });
+      const double fence = h["scenario"].value("geofence_m", 0.0);
+      fmt::print("{}: {} x {} in {} (seed {}), {} frames over {:.1f} s, {} obstacles{}, end: {}\n", f,
                  t.n_uav, h["airframe"]["type"].get<std::string>(),
                  h["scenario"]["type"].get<std::string>(), h["scenario"]["seed"].get<uint64_t>(),
-                 t.n_frames(), t.time.empty() ? 0.0 : t.time.back(),
-                 h["scenario"]["obstacles"].size(), h["result"]["end"].get<std::string>());
+                 t.n_frames(), t.time.empty() ? 0.0 : t.time.back(), obs.size() - static_cast<size_t>(walls),
+                 fence > 0 ? fmt::format(" within a geofence at |y| = {:.1f} m", fence) : std::string(),
+                 h["result"]["end"].get<std::string>());
     }
   });
 }

@@ -30,7 +30,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const char* kCauses[] = {"obstacle", "uav", "ground", "altitude", "numerical"};
+const char* kCauses[] = {"obstacle", "uav", "ground", "altitude", "numerical", "geofence"};
 
 std::string num(double v) {
   if (!std::isfinite(v)) return "nan";

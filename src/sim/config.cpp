@@ -74,6 +74,12 @@ WorldConfig default_world_config(AirframeType airframe, ScenarioType scenario) {
   return c;
 }
 
+double geofence_half_width(const ScenarioConfig& s) {
+  if (s.geofence_m >= 0) return s.geofence_m;
+  const bool bounded = s.type == ScenarioType::kForest || s.type == ScenarioType::kRuins;
+  return bounded ? 0.5 * s.width_m + s.max_radius_m + s.min_gap_m : 0.0;
+}
+
 namespace {
 
 void read_vec3(YamlMap& m, const std::string& key, Eigen::Vector3d& v) {
@@ -98,6 +104,7 @@ void read_scenario(YamlMap m, ScenarioConfig& s, const std::string& dir) {
   m.get("threat_margin_m", s.threat_margin_m, NonNegative{});
   m.get("clear_margin_m", s.clear_margin_m, NonNegative{});
   m.get("tunnel_height_m", s.tunnel_height_m, Positive{});
+  m.get("geofence_m", s.geofence_m, NonNegative{});
   for (auto& wp : m.child_list("waypoints")) {
     Eigen::Vector3d p;
     read_vec3(wp, "position", p);
@@ -320,8 +327,14 @@ void validate(const WorldConfig& c, const std::string& src) {
   if (s.altitude_m <= body + 0.5) {
     fail("scenario.altitude_m", fmt::format("{}", s.altitude_m), "too close to the ground");
   }
-  // Explicit obstacles must keep the start and goal areas clear.
+  // Explicit obstacles and the geofence must keep the start and goal areas clear.
   const double clear = formation_radius(slots) + s.clear_margin_m;
+  const double fence = geofence_half_width(s);
+  if (fence > 0 && fence <= clear) {
+    fail("scenario.geofence_m", fmt::format("{}", fence),
+         fmt::format("the flight area's walls would cut into the start and goal areas: keep it above "
+                     "{:.2f} m (formation radius + clear_margin_m), or 0 for none", clear));
+  }
   const Eigen::Vector3d start(0, 0, s.altitude_m), goal(s.length_m, 0, s.altitude_m);
   for (size_t i = 0; i < s.extra.size(); ++i) {
     const ObstacleSpec& o = s.extra[i];

@@ -43,9 +43,21 @@ struct ScenarioConfig {
   double threat_margin_m = 0.5;    // threat radius = geometry + margin [m]
   double clear_margin_m = 3.0;     // start/goal clear radius = formation radius + this [m]
   double tunnel_height_m = 16.0;   // mine: ceiling height [m]
+  // Lateral half-width of the flight area [m]: keep-out walls stand along
+  // both sides at |y| = geofence_m, sensed and avoided as obstacles, and a UAV
+  // that touches one has crashed (cause "geofence"), so the obstacles cannot be
+  // flown around. < 0: the default, width_m / 2 + max_radius_m + min_gap_m
+  // for the forest and the ruins, none for the mine (it has its own walls) and
+  // the open field; 0: none (the open flanks of results before 2026-12-22).
+  double geofence_m = -1.0;
   std::vector<Eigen::Vector3d> waypoints;  // intermediate formation centres [m]
   std::vector<ObstacleSpec> extra;         // explicit obstacles
 };
+
+// The flight area's lateral half-width a scenario config resolves to
+// (ScenarioConfig::geofence_m; 0: unbounded) [m].
+double geofence_half_width(const ScenarioConfig& s);
+
 
 enum class DoneMode { kAuto, kHold, kLoiter, kRemove };
 const char* to_string(DoneMode m);

@@ -101,6 +101,17 @@ void add_mine(const ScenarioConfig& s, Placer& pl, Rng& rng, geom::ObstacleField
   }
 }
 
+// The geofence's walls: thin boxes along both sides of the flight area from
+// behind the start to beyond the goal, up to above the airframe's ceiling.
+void add_geofence(const ScenarioConfig& s, double g, double clear, double top, geom::ObstacleField& f) {
+  const double wall = 1.0, len = s.length_m + 4.0 * clear, cx = 0.5 * s.length_m;
+  for (double side : {1.0, -1.0}) {
+    f.add(geom::Box{Vec3(cx, side * (g + 0.5 * wall), 0.5 * top), Vec3(0.5 * len, 0.5 * wall, 0.5 * top),
+                    0.0},
+          s.threat_margin_m);
+  }
+}
+
 void add_extra(const ScenarioConfig& s, const Placer& pl, geom::ObstacleField& f) {
   for (size_t i = 0; i < s.extra.size(); ++i) {
     const ObstacleSpec& o = s.extra[i];
@@ -151,6 +162,11 @@ Scenario generate_scenario(const WorldConfig& c, uint64_t seed) {
     case ScenarioType::kOpen: break;
   }
   add_extra(s, pl, sc.field);
+  sc.geofence_m = geofence_half_width(s);
+  if (sc.geofence_m > 0) {
+    add_geofence(s, sc.geofence_m, sc.clear_radius, c.airframe.max_altitude() + 2.0 * s.altitude_m,
+                 sc.field);
+  }
   sc.field.build(std::max(2.0, 4.0 * s.max_radius_m));
   return sc;
 }

@@ -21,6 +21,8 @@ struct Scenario {
   std::vector<Vec3> waypoints;    // formation centres in order, ending with goal
   double heading = 0.0;           // formation heading, start -> goal [rad]
   double clear_radius = 0.0;      // start/goal clear radius [m]
+  double geofence_m = 0.0;        // flight area |y| < this (0: unbounded) [m];
+                                  // its two walls are the field's last obstacles
   uint64_t seed = 0;
 };
 

@@ -17,12 +17,14 @@ constexpr char kMagic[8] = {'C', 'O', 'A', 'D', 'M', 'T', 'R', 'J'};
 
 json vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 
-json obstacles_json(const geom::ObstacleField& f) {
+// The last `walls` obstacles are the geofence's walls ("geofence": true).
+json obstacles_json(const geom::ObstacleField& f, size_t walls) {
   json out = json::array();
   for (size_t i = 0; i < f.size(); ++i) {
     const geom::Obstacle& o = f.obstacle(static_cast<int>(i));
     json e;
     e["shape"] = geom::to_string(o.kind);
+    if (i + walls >= f.size()) e["geofence"] = true;
     e["threat_margin_m"] = o.threat_margin;
     const auto k = static_cast<size_t>(o.shape_index);
     switch (o.kind) {
@@ -168,7 +170,8 @@ Trajectory TrajectoryRecorder::trajectory(const World& w) const {
                    {"waypoints", wps},
                    {"heading_rad", sc.heading},
                    {"clear_radius_m", sc.clear_radius},
-                   {"obstacles", obstacles_json(sc.field)}};
+                   {"geofence_m", sc.geofence_m},
+                   {"obstacles", obstacles_json(sc.field, sc.geofence_m > 0 ? 2 : 0)}};
   json offs = json::array(), goals = json::array();
   for (int i = 0; i < n_uav_; ++i) {
     offs.push_back(vec(w.offsets()[static_cast<size_t>(i)]));

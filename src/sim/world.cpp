@@ -28,6 +28,7 @@ const char* to_string(CrashCause c) {
     case CrashCause::kGround: return "ground";
     case CrashCause::kAltitude: return "altitude";
     case CrashCause::kNumerical: return "numerical";
+    case CrashCause::kGeofence: return "geofence";
   }
   return "?";
 }
@@ -449,6 +450,9 @@ void World::check_events(int i) {
     cause = CrashCause::kGround;
   } else if (p.z() > cfg_.airframe.max_altitude()) {
     cause = CrashCause::kAltitude;
+  } else if (scenario_->geofence_m > 0 &&
+             std::abs(p.y()) + cfg_.airframe.body_radius() >= scenario_->geofence_m) {
+    cause = CrashCause::kGeofence;  // touched the flight area's side wall
   } else if (scenario_->field.in_contact(p, cfg_.airframe.body_radius())) {
     cause = CrashCause::kObstacle;
   }

@@ -33,8 +33,9 @@
 namespace coadm::sim {
 
 enum class UavStatus : uint8_t { kFlying = 0, kDone = 1, kCrashed = 2 };
-enum class CrashCause : uint8_t { kNone = 0, kObstacle, kUav, kGround, kAltitude, kNumerical };
-inline constexpr int kNumCrashCauses = 6;
+// kGeofence: left the flight area's lateral bounds (ScenarioConfig::geofence_m).
+enum class CrashCause : uint8_t { kNone = 0, kObstacle, kUav, kGround, kAltitude, kNumerical, kGeofence };
+inline constexpr int kNumCrashCauses = 7;
 enum class EpisodeEnd : uint8_t { kRunning = 0, kSuccess, kCrash, kTimeout, kStopped };
 const char* to_string(UavStatus s);
 const char* to_string(CrashCause c);

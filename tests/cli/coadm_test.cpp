@@ -42,14 +42,16 @@ TEST(Coadm, SimWritesTrajectoryAndSummary) {
   }
   EXPECT_EQ(e["path_length_m"].size(), 7u);
   const auto t = coadm::sim::read_trajectory((out / "episode_0000.ctraj").string());
-  EXPECT_EQ(t.header["scenario"]["obstacles"].size(), 30u);
+  EXPECT_EQ(t.header["scenario"]["obstacles"].size(), 32u);  // and the geofence walls, marked
+  EXPECT_EQ(t.header["scenario"]["obstacles"][31]["geofence"], true);
+  EXPECT_FALSE(t.header["scenario"]["obstacles"][29].contains("geofence"));
   EXPECT_GT(t.n_frames(), 10u);
   // The trajectory's result equals the summary's.
   EXPECT_EQ(t.header["result"]["end"], e["end"]);
   EXPECT_TRUE(fs::exists(out / "episode_0000.png")) << r.output;  // the plot
   const Result info = run("traj " + (out / "episode_0000.ctraj").string());
   EXPECT_EQ(info.code, 0) << info.output;
-  EXPECT_NE(info.output.find("30 obstacles"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("30 obstacles within a geofence at |y| = 17.8 m"), std::string::npos) << info.output;
   // CSV export: a header plus one row per frame and UAV.
   const Result csv = run("traj " + (out / "episode_0000.ctraj").string() + " --csv " +
                          (out / "t.csv").string());

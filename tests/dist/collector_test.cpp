@@ -116,17 +116,22 @@ TEST(Collector, TheCurriculumRampsTheObstacleCountOfNewScenarios) {
   cc.curriculum_start = 0;
   cc.curriculum_steps = 40;
   Collector collector(world, cc, transport, transport);
+  // The trees of world 0's scenario (its geofence's two walls come last).
+  auto trees = [&] {
+    const sim::Scenario& sc = collector.env().world(0).scenario();
+    EXPECT_GT(sc.geofence_m, 0.0);
+    return sc.field.size() - 2;
+  };
   EXPECT_EQ(collector.obstacles(), 0);
-  EXPECT_EQ(collector.env().world(0).scenario().field.size(), 0u);
+  EXPECT_EQ(trees(), 0u);
   transport.publish({1, random_actor(collector.layout().obs_dim).to_bundle().serialize()});
   size_t most = 0;
   float team_sum = 0;
   for (int s = 0; s < 60; ++s) {
     ASSERT_TRUE(collector.step());
-    most = std::max(most, collector.env().world(0).scenario().field.size());
+    most = std::max(most, trees());
     team_sum += std::abs(collector.env().team_reward()[0]);
-    EXPECT_LE(collector.env().world(0).scenario().field.size(),
-              static_cast<size_t>(curriculum_obstacles_at(cc, 10, s + 1)));
+    EXPECT_LE(trees(), static_cast<size_t>(curriculum_obstacles_at(cc, 10, s + 1)));
   }
   EXPECT_EQ(collector.obstacles(), 10);
   EXPECT_GT(most, 0u);

@@ -121,6 +121,20 @@ TEST(Config, ObstacleInStartAreaIsRejected) {
   EXPECT_EQ(world_error("scenario:\n  extra_obstacles:\n    - {shape: cylinder, position: [40, 0, 0]}\n"), "");
 }
 
+TEST(Config, GeofenceIntoTheStartAreaIsRejected) {
+  // The default forest is bounded 2.8 m beyond its trees (15 + 0.8 + 2 m).
+  EXPECT_DOUBLE_EQ(geofence_half_width(load_world_config(write_tmp("g.yaml", "scenario:\n  type: forest\n"),
+                                                         multirotor_preset())
+                                           .scenario),
+                   17.8);
+  const std::string e = world_error("scenario:\n  geofence_m: 5\n");
+  EXPECT_TRUE(contains(e, "key 'scenario.geofence_m' = '5'")) << e;
+  EXPECT_TRUE(contains(e, "cut into the start and goal areas")) << e;
+  EXPECT_TRUE(contains(world_error("scenario:\n  geofence_m: -2\n"), "key 'scenario.geofence_m' = '-2'"));
+  EXPECT_EQ(world_error("scenario:\n  geofence_m: 0\n"), "");   // unbounded
+  EXPECT_EQ(world_error("scenario:\n  geofence_m: 25\n"), "");
+}
+
 TEST(Config, OutOfRangeValuesNameTheirKey) {
   EXPECT_TRUE(contains(world_error("comm:\n  packet_loss: 1.5\n"), "key 'comm.packet_loss' = '1.5'"));
   EXPECT_TRUE(contains(world_error("scenario:\n  obstacles: -3\n"), "key 'scenario.obstacles' = '-3'"));

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "core/error.hpp"
 
 namespace coadm::sim {
@@ -38,7 +41,7 @@ TEST(Scenario, CountsAndClearStartAndGoal) {
       const WorldConfig c = cfg(ScenarioType::kForest, a, n);
       for (uint64_t seed = 0; seed < 5; ++seed) {
         const Scenario s = generate_scenario(c, seed);
-        EXPECT_EQ(static_cast<int>(s.field.size()), n);
+        EXPECT_EQ(static_cast<int>(s.field.size()), n + 2);  // the trees, then the geofence's walls
         EXPECT_GE(clearance(s, s.start), s.clear_radius - 1e-9);
         EXPECT_GE(clearance(s, s.goal), s.clear_radius - 1e-9);
         // Every obstacle lies between the start and goal along the corridor.
@@ -59,6 +62,39 @@ TEST(Scenario, CountsAndClearStartAndGoal) {
   EXPECT_EQ(generate_scenario(cfg(ScenarioType::kOpen), 1).field.size(), 0u);
 }
 
+// The forest and the ruins are bounded beside their obstacles: two walls at
+// |y| = geofence_m, clear of every obstacle; the mine has its own walls and
+// the open field none; geofence_m: 0 leaves the flanks open.
+TEST(Scenario, GeofenceWallsBoundTheFlightArea) {
+  for (auto a : {AirframeType::kMultirotor, AirframeType::kFixedWing}) {
+    for (auto t : {ScenarioType::kForest, ScenarioType::kRuins}) {
+      WorldConfig c = cfg(t, a, 20);
+      const Scenario s = generate_scenario(c, 4);
+      const double g = 0.5 * c.scenario.width_m + c.scenario.max_radius_m + c.scenario.min_gap_m;
+      EXPECT_DOUBLE_EQ(s.geofence_m, g);
+      ASSERT_EQ(s.field.size(), 22u) << to_string(t);
+      for (int w : {20, 21}) {
+        const auto& b = s.field.obstacle(w).bounds;
+        const double inner = std::min(std::abs(b.lo.y()), std::abs(b.hi.y()));
+        EXPECT_NEAR(inner, g, 1e-9);
+        EXPECT_LT(b.lo.x(), s.start.x() - s.clear_radius);
+        EXPECT_GT(b.hi.x(), s.goal.x() + s.clear_radius);
+        EXPECT_GT(b.hi.z(), c.airframe.max_altitude());
+      }
+      for (int i = 0; i < 20; ++i) {
+        const auto& b = s.field.obstacle(i).bounds;
+        EXPECT_LT(std::max(std::abs(b.lo.y()), std::abs(b.hi.y())), g) << i;
+      }
+      c.scenario.geofence_m = 0;
+      const Scenario open = generate_scenario(c, 4);
+      EXPECT_EQ(open.geofence_m, 0.0);
+      EXPECT_EQ(open.field.size(), 20u);
+    }
+  }
+  EXPECT_EQ(generate_scenario(cfg(ScenarioType::kMine), 1).geofence_m, 0.0);
+  EXPECT_EQ(generate_scenario(cfg(ScenarioType::kOpen), 1).geofence_m, 0.0);
+}
+
 TEST(Scenario, MinimumGapBetweenTreesHolds) {
   const WorldConfig c = cfg(ScenarioType::kForest, AirframeType::kMultirotor, 50);
   const Scenario s = generate_scenario(c, 11);
@@ -74,7 +110,7 @@ TEST(Scenario, MinimumGapBetweenTreesHolds) {
 TEST(Scenario, DensityOverridesCountAndImpossibleRequestsFailClearly) {
   WorldConfig c = cfg(ScenarioType::kForest);
   c.scenario.density_per_1000m2 = 10;  // 80 x 30 m -> 24
-  EXPECT_EQ(generate_scenario(c, 1).field.size(), 24u);
+  EXPECT_EQ(generate_scenario(c, 1).field.size(), 24u + 2u);  // and the geofence walls
   c.scenario.density_per_1000m2 = 0;
   c.scenario.obstacles = 5000;
   try {

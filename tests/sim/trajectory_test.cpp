@@ -40,7 +40,7 @@ TEST(Trajectory, RoundTripsExactly) {
   EXPECT_EQ(r.n_uav, 7);
   EXPECT_EQ(r.time, t.time);
   EXPECT_EQ(r.data, t.data);
-  EXPECT_EQ(r.header["scenario"]["obstacles"].size(), 10u);
+  EXPECT_EQ(r.header["scenario"]["obstacles"].size(), 12u);  // 10 trees, the two geofence walls
   EXPECT_EQ(r.header["scenario"]["seed"].get<uint64_t>(), 9u);
   EXPECT_EQ(r.header["result"], t.header["result"]);
   EXPECT_EQ(r.header["n_frames"].get<size_t>(), t.n_frames());

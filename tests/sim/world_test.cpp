@@ -81,6 +81,25 @@ TEST(World, CrashesOnEachObstacleShapeWithCause) {
   }
 }
 
+// A UAV that leaves the flight area sideways touches the geofence's wall:
+// a crash of its own cause, at the wall's face.
+TEST(World, LeavingTheFlightAreaIsAGeofenceCrash) {
+  WorldConfig c = single();
+  c.scenario.geofence_m = 6.0;
+  World w(c, 1);
+  fly(w, {0, 1, 0, 0});
+  ASSERT_EQ(w.state().status[0], UavStatus::kCrashed);
+  EXPECT_EQ(w.state().cause[0], CrashCause::kGeofence);
+  EXPECT_STREQ(to_string(CrashCause::kGeofence), "geofence");
+  EXPECT_NEAR(w.state().pos[0].y(), 6.0 - c.airframe.body_radius(), 0.1);
+  // Unbounded, the same flight goes on to the time limit.
+  c.scenario.geofence_m = 0.0;
+  World free(c, 1);
+  fly(free, {0, 1, 0, 0}, 100);
+  EXPECT_EQ(free.state().status[0], UavStatus::kFlying);
+  EXPECT_GT(free.state().pos[0].y(), 6.0);
+}
+
 TEST(World, GroundAltitudeAndTimeout) {
   {
     World w(single(), 1);

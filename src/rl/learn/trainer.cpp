@@ -50,12 +50,12 @@ const char* kLogHeader =
     "return_mean,crash_rate,critic_loss,actor_loss,alpha_loss,alpha,entropy,q_mean,td_mean,"
     "replay_safe,replay_danger,policy_lag,bc_loss,bc_weight,local_loss,credit_spread,blowups,"
     "dropped_items,predictor_loss,predictor_cv_loss,predictor_windows,credit_local,team_reward,"
-    "crash_obstacle,crash_uav,crash_ground,obstacles";
+    "crash_obstacle,crash_uav,crash_ground,obstacles,crash_geofence";
 const char* kEdgesHeader =
     "wall_s,env_steps,edge,edge_env_steps,steps_per_s,messages,policy_lag,staleness_s,dropped_messages";
 // eval.csv: the evaluation's counters, then one column per aggregated metric
 // (metrics::metric_fields(): the harness's names).
-constexpr const char* kEvalCauses[] = {"obstacle", "uav", "ground", "altitude", "timeout"};
+constexpr const char* kEvalCauses[] = {"obstacle", "uav", "ground", "altitude", "geofence", "timeout"};
 
 const std::string& eval_header() {
   static const std::string h = [] {
@@ -307,10 +307,10 @@ class Job {
     return o;
   }
   // Success rate, mean return, crashed share and the crashed shares by cause
-  // (obstacle, UAV, ground) of the recent training
+  // (obstacle, UAV, ground, geofence) of the recent training
   // episodes (NaN before the first one ends).
-  std::array<double, 6> recent_means() const {
-    std::array<double, 6> m{};
+  std::array<double, 7> recent_means() const {
+    std::array<double, 7> m{};
     for (const auto& r : recent_) {
       for (size_t k = 0; k < m.size(); ++k) m[k] += r[k];
     }
@@ -358,7 +358,7 @@ class Job {
   Clock::time_point start_ = Clock::now();
   uint64_t collected_version_ = 0;
   // Recent training episodes: success, return, crashed share, crashed shares by cause.
-  std::deque<std::array<double, 6>> recent_;
+  std::deque<std::array<double, 7>> recent_;
   UpdateStats last_{};
   UpdateOptions last_options_{};
   int64_t blowups_ = 0, dropped_items_ = 0;  // numerical blow-ups in worlds; non-finite items
@@ -428,7 +428,8 @@ void Job::ingest(ExperienceChunk&& chunk) {
     auto share = [&](sim::CrashCause c) { return static_cast<double>(e.crashes[static_cast<size_t>(c)]) / n; };
     recent_.push_back({e.end == sim::EpisodeEnd::kSuccess ? 1.0 : 0.0, e.return_mean,
                        static_cast<double>(e.uavs_crashed) / n, share(sim::CrashCause::kObstacle),
-                       share(sim::CrashCause::kUav), share(sim::CrashCause::kGround)});
+                       share(sim::CrashCause::kUav), share(sim::CrashCause::kGround),
+                       share(sim::CrashCause::kGeofence)});
     if (recent_.size() > 100) recent_.pop_front();
   }
 }
@@ -469,7 +470,7 @@ void Job::learn_once() {
 }
 
 void Job::write_log_row(double wall_s, double steps_rate, double upd_rate) {
-  const std::array<double, 6> recent = recent_means();
+  const std::array<double, 7> recent = recent_means();
   double m[7];
   for (int k = 0; k < 7; ++k) m[k] = loss_n_ ? loss_acc_[k] / loss_n_ : std::nan("");
   std::ofstream f(dir_ / "train_log.csv", std::ios::app);
@@ -485,9 +486,9 @@ void Job::write_log_row(double wall_s, double steps_rate, double upd_rate) {
                    num(pred_n_ ? pred_cv_acc_ / pred_n_ : std::nan("")),
                    predictor_ ? predictor_->samples().count : 0);
   // Size of the credit allocation, team reward, training crashes by cause, curriculum.
-  f << fmt::format(",{},{},{},{},{},{}\n", num(loss_n_ ? credit_local_acc_ / loss_n_ : std::nan("")),
+  f << fmt::format(",{},{},{},{},{},{},{}\n", num(loss_n_ ? credit_local_acc_ / loss_n_ : std::nan("")),
                    num(loss_n_ ? team_acc_ / loss_n_ : std::nan("")), num(recent[3]), num(recent[4]),
-                   num(recent[5]), curriculum_obstacles());
+                   num(recent[5]), curriculum_obstacles(), num(recent[6]));
   bc_acc_ = local_acc_ = spread_acc_ = pred_acc_ = pred_cv_acc_ = credit_local_acc_ = team_acc_ = 0;
   pred_n_ = 0;
   for (double& a : loss_acc_) a = 0;
@@ -816,7 +817,7 @@ TrainSummary Job::run() {
       }
       if (run_.progress && (now - last_progress > std::chrono::milliseconds(250) || !stop_reason.empty())) {
         last_progress = now;
-        const std::array<double, 6> recent = recent_means();
+        const std::array<double, 7> recent = recent_means();
         const double session_s = std::chrono::duration<double>(now - start_).count();
         progress.update(by_time ? static_cast<uint64_t>(w - wall0)
                                 : static_cast<uint64_t>(std::max<int64_t>(0, c_.env_steps - start_steps)),
