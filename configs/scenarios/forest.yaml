@@ -6,6 +6,9 @@ description: "forest scenario"
 scenario:
   type: forest
   obstacles: 30          # N_obs; the paper sweeps 10..50
+  # geofence_m: the flight area's walls at |y| = this (default width_m / 2 +
+  # max_radius_m + min_gap_m, beside the trees; 0: open flanks that let a
+  # swarm fly around the forest)
 episode:
   n_uav: 7
   sim_dt_s: 0.01          # Table 4 simulation_stepsize
