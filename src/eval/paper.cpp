@@ -37,6 +37,8 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // curvature are shown but not compared (ranks, "lowest", gains).
 constexpr int kMinSuccesses = 5;
 bool comparable(const metrics::MeanCi& m) { return m.n >= kMinSuccesses && std::isfinite(m.mean); }
+// Paired comparisons with fewer pairs than this are not put into words.
+constexpr int kPairsForWords = 10;
 
 // The paper's numbers: Table 5 (VSSIM) and the gains of its text, in the
 // order APFCP, APPATT, MA2D3QN, PICO, QMIX, MATD3, MADDPG (COADM's own VSSIM last).
@@ -231,6 +233,23 @@ void write_paper_report(const PaperPlan& plan) {
     const auto it = agg.find({m, u});
     return it == agg.end() ? nullptr : &it->second;
   };
+  // Each successful episode by scenario, for the paired comparisons.
+  std::map<std::pair<std::string, std::string>, std::map<metrics::ScenarioKey, const metrics::EpisodeMetrics*>> done;
+  for (const EpisodeRow& r : all) {
+    if (r.episode < plan.episodes && r.m.success) done[{r.method, r.airframe}][{r.obstacles, r.scenario_seed}] = &r.m;
+  }
+  auto done_values = [&](const std::string& m, const std::string& u, int n, double metrics::EpisodeMetrics::*f) {
+    std::map<metrics::ScenarioKey, double> v;
+    const auto it = done.find({m, u});
+    if (it == done.end()) return v;
+    for (const auto& [key, e] : it->second) {
+      if (key.first == n) v[key] = e->*f;
+    }
+    return v;
+  };
+  auto done_vssim = [&](const std::string& m, const std::string& u, int n) {
+    return done_values(m, u, n, &metrics::EpisodeMetrics::vssim);
+  };
 
   // table5.csv, gains.csv, training.csv
   std::ostringstream t5, gains, training;
@@ -241,6 +260,51 @@ void write_paper_report(const PaperPlan& plan) {
   training << "airframe,algo,evaluations,wall_s,env_steps,updates,final_success,best_success\n";
   std::ostringstream md;
   md << "# COADM against the paper's baselines\n\n";
+  // What each method was given, first: the reader sees it before any number.
+  md << "## What each method was given\n\n"
+        "| Airframe | Method | Planner in training | Curriculum (obstacles) | Prediction network | Credit "
+        "allocation | Dual pool | Wall time | World decisions | Updates | Validation success, last / best |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const std::string& u : paper_airframes()) {
+    for (const std::string& a : rl::algorithms()) {
+      const fs::path dir = train_dir(plan, a, u);
+      const fs::path csv = dir / "eval.csv";
+      if (!fs::exists(csv)) continue;
+      const RunOutcome o = read_run_outcome(csv.string(), 0.8);
+      training << fmt::format("{},{},{},{},{},{},{},{}\n", u, a, o.evaluations, csv_num(o.wall_s), o.env_steps,
+                              o.updates, csv_num(o.final_success), csv_num(o.best_success));
+      const nlohmann::json rj = fs::exists(dir / "run.json")
+                                    ? nlohmann::json::parse(read_file((dir / "run.json").string()), nullptr, false)
+                                    : nlohmann::json();
+      auto field = [&](const char* k) -> nlohmann::json {
+        return rj.is_object() && rj.contains(k) ? rj[k] : nlohmann::json();
+      };
+      auto yes_no = [](const nlohmann::json& v) {
+        return v.is_boolean() ? (v.get<bool>() ? "yes" : "no") : v.is_number() ? (v.get<double>() > 0 ? "yes" : "no") : "?";
+      };
+      const nlohmann::json expert = field("expert"), cur = field("curriculum");
+      std::string curriculum = "?";
+      if (cur.is_object() && cur.value("steps", 0) > 0 && cur.value("obstacles_start", 0) != cur.value("obstacles_target", 0)) {
+        curriculum = fmt::format("{} to {} over {} decisions", cur.value("obstacles_start", 0),
+                                 cur.value("obstacles_target", 0), cur.value("steps", 0));
+      } else if (cur.is_object()) {
+        curriculum = "none";
+      }
+      const bool own = a == "coadm";  // COADM's own parts; the baselines have none of them
+      md << fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} min | {} | {} | {:.0f}% / {:.0f}% |\n", u,
+                        field("method").is_string() ? field("method").get<std::string>() : a,
+                        expert.is_string() ? (expert.get<std::string>() == "none" ? std::string("none")
+                                                                                  : expert.get<std::string>())
+                                           : std::string("?"),
+                        curriculum, own ? yes_no(field("predictor")) : "no", own ? yes_no(field("credit_weight")) : "no",
+                        own ? yes_no(field("dual_pool")) : "no", fixed(o.wall_s / 60.0, 1), o.env_steps, o.updates,
+                        100 * o.final_success, 100 * o.best_success);
+    }
+  }
+  md << "| multirotor, fixedwing | apfcp, appatt, pico, orca | (the planners themselves: no training) | | | | | "
+        "| | | |\n\n"
+        "The world is the same for every method: the scenario, its flight area, the reward each learned method "
+        "trains on and the validation seeds it chooses its actor on.\n\n";
   md << fmt::format(
       "Reproduces Table 5, the gains of the paper's text and Fig. 7-10 (Zhao et al., Drones 2024, 8, 461). "
       "Every learned method trained {} per airframe ({} preset demo, seed {}, {} obstacles "
@@ -261,28 +325,40 @@ void write_paper_report(const PaperPlan& plan) {
                     "them; positive means COADM is better.\n\n",
                     kMinSuccesses);
 
-  md << "## Training\n\n| Airframe | Algorithm | Validation success, last / best | World decisions | Updates |\n"
-        "|---|---|---|---|---|\n";
+  // Paired per obstacle count: the comparison that can be read.
+  md << fmt::format("## COADM paired with each method, per obstacle count\n\n"
+                    "On the scenario seeds both flew to success; difference = COADM - other, mean ± 95% "
+                    "half-width over the pairs (Student t); fewer than {} pairs are not put into words.\n\n"
+                    "| Airframe | Obstacles | Other | Pairs | VSSIM difference | CT difference [s] | Extra distance "
+                    "per UAV difference [m] | Curvature difference [1/m] |\n|---|---|---|---|---|---|---|---|\n",
+                    kPairsForWords);
   for (const std::string& u : paper_airframes()) {
-    for (const std::string& a : rl::algorithms()) {
-      const fs::path csv = fs::path(train_dir(plan, a, u)) / "eval.csv";
-      if (!fs::exists(csv)) continue;
-      const RunOutcome o = read_run_outcome(csv.string(), 0.8);
-      training << fmt::format("{},{},{},{},{},{},{},{}\n", u, a, o.evaluations, csv_num(o.wall_s), o.env_steps,
-                              o.updates, csv_num(o.final_success), csv_num(o.best_success));
-      md << fmt::format("| {} | {} | {:.0f}% / {:.0f}% | {} | {} |\n", u, a, 100 * o.final_success,
-                        100 * o.best_success, o.env_steps, o.updates);
+    for (int n : plan.obstacles) {
+      for (const std::string& m : paper_methods()) {
+        if (m == "coadm") continue;
+        std::string cells;
+        int pairs = 0;
+        for (const auto& [f, prec] : {std::pair{&metrics::EpisodeMetrics::vssim, 3},
+                                      std::pair{&metrics::EpisodeMetrics::completion_time_s, 1},
+                                      std::pair{&metrics::EpisodeMetrics::extra_distance_per_uav_m, 1},
+                                      std::pair{&metrics::EpisodeMetrics::curvature_mean_inv_m, 4}}) {
+          const metrics::Paired pr = metrics::paired(done_values("coadm", u, n, f), done_values(m, u, n, f));
+          pairs = std::max(pairs, pr.pairs);
+          cells += pr.pairs == 0 ? " - |" : fmt::format(" {:+.{}f} ± {:.{}f} |", pr.diff.mean, prec, pr.diff.ci95, prec);
+        }
+        md << fmt::format("| {} | {} | {} | {} |{}\n", u, n, m, pairs, cells);
+      }
     }
   }
-
   md << "\n## Table 5: formation similarity VSSIM\n\n"
+        "The paper's layout: pooled over the obstacle counts, so each method's mean averages its own successful "
+        "episodes (different scenarios per method); the paired table above compares methods.\n\n"
         "| Airframe | Method | VSSIM measured (95% CI, n) | Table 5 | Success | UAVs crashed |\n"
         "|---|---|---|---|---|---|\n";
   std::map<std::string, std::vector<std::string>> words;  // per airframe
   for (const std::string& u : paper_airframes()) {
     const metrics::AggregateMetrics* c = find("coadm", u);
     std::vector<double> measured, paper;
-    std::vector<std::string> below;  // methods measured more similar than COADM
     for (const std::string& m : paper_methods()) {
       const metrics::AggregateMetrics* a = find(m, u);
       if (!a) continue;
@@ -297,27 +373,49 @@ void write_paper_report(const PaperPlan& plan) {
         measured.push_back(a->vssim.mean);
         paper.push_back(paper_vssim(m, u));
       }
-      if (m != "coadm" && c && comparable(c->vssim) && comparable(a->vssim) && a->vssim.mean < c->vssim.mean) {
-        below.push_back(m);
-      }
     }
-    // In words.
-    if (!c || !comparable(c->vssim)) {
-      words[u].push_back(fmt::format("**{}**: COADM had fewer than {} successful episodes, so its similarity cannot "
-                                  "be compared (the paper reports the lowest VSSIM of all methods, {:.3f}).",
-                                  u, kMinSuccesses, paper_vssim("coadm", u)));
-    } else if (below.empty()) {
-      words[u].push_back(fmt::format("**{}**: agrees with the paper: COADM's VSSIM ({:.3f}, n={}) is the lowest of "
-                                  "the methods with at least {} successful episodes (paper {:.3f}).",
-                                  u, c->vssim.mean, c->vssim.n, kMinSuccesses, paper_vssim("coadm", u)));
-    } else {
-      words[u].push_back(fmt::format("**{}**: disagrees with the paper: {} measured a lower VSSIM than COADM "
-                                  "({:.3f}, n={}); the paper has COADM lowest ({:.3f}).",
-                                  u, fmt::join(below, ", "), c->vssim.mean, c->vssim.n, paper_vssim("coadm", u)));
+    // In words, from paired comparisons only: COADM against each other
+    // method on the scenarios both complete, per obstacle count.
+    for (int n : plan.obstacles) {
+      std::vector<std::string> lower, alike, higher, few;
+      int compared = 0;
+      for (const std::string& m : paper_methods()) {
+        if (m == "coadm") continue;
+        const metrics::Paired pr = metrics::paired(done_vssim("coadm", u, n), done_vssim(m, u, n));
+        if (pr.pairs < kPairsForWords) {
+          few.push_back(fmt::format("{} ({} pairs)", m, pr.pairs));
+          continue;
+        }
+        ++compared;
+        const std::string d = fmt::format("{} ({:+.3f} ± {:.3f}, {} pairs)", m, pr.diff.mean, pr.diff.ci95, pr.pairs);
+        if (pr.diff.mean + pr.diff.ci95 < 0) {
+          lower.push_back(d);
+        } else if (pr.diff.mean - pr.diff.ci95 > 0) {
+          higher.push_back(d);
+        } else {
+          alike.push_back(d);
+        }
+      }
+      std::string w = fmt::format("**{}, {} obstacles** (VSSIM paired on the scenarios both complete, COADM - other): ", u, n);
+      if (compared == 0) {
+        w += fmt::format("no method shares {} successful scenarios with COADM, so nothing is compared", kPairsForWords);
+      } else if (lower.size() == static_cast<size_t>(compared) && few.empty()) {
+        w += fmt::format("agrees with the paper: COADM's formation is closer to the reference than every other "
+                         "method's: {}", fmt::join(lower, "; "));
+      } else {
+        if (!lower.empty()) w += fmt::format("COADM lower (better) than {}. ", fmt::join(lower, "; "));
+        if (!alike.empty()) w += fmt::format("Indistinguishable from {}. ", fmt::join(alike, "; "));
+        if (!higher.empty()) w += fmt::format("COADM higher (worse) than {}. ", fmt::join(higher, "; "));
+        w += lower.size() == static_cast<size_t>(compared) ? "Agreement with the paper cannot be told"
+                                                           : "Does not agree with the paper (COADM lowest against every method)";
+      }
+      if (!few.empty()) w += fmt::format("; too few pairs (< {}) with {}", kPairsForWords, fmt::join(few, ", "));
+      words[u].push_back(w + ".");
     }
     const double rho = spearman(measured, paper);
     if (std::isfinite(rho)) {
-      words[u].push_back(fmt::format("**{}**: the ranking of the {} paper methods with a comparable VSSIM (n >= 5) has Spearman "
+      words[u].push_back(fmt::format("**{}** (pooled over the counts, so over different episodes per method): the "
+                                  "ranking of the {} paper methods with a comparable VSSIM (n >= 5) has Spearman "
                                   "rho = {:.2f} against Table 5's ({}).",
                                   u, measured.size(), rho,
                                   rho > 0.5 ? "similar order" : rho < -0.5 ? "reversed order" : "little relation"));
@@ -380,8 +478,9 @@ void write_paper_report(const PaperPlan& plan) {
       }
     }
     if (compared > 0) {
-      words[u].push_back(fmt::format("**{}**: {} of {} gains have the paper's sign (COADM better); the paper's "
-                                  "magnitudes are not reproduced where the signs differ.",
+      words[u].push_back(fmt::format("**{}** (pooled, as the paper computes its gains): {} of {} gains have the "
+                                  "paper's sign (COADM better); the paired comparisons above say which differences "
+                                  "hold on the same scenarios.",
                                   u, agree, compared));
     }
   }

@@ -322,6 +322,17 @@ TEST(Coadm, ExperimentPaperQuickRunsThePipelineAndResumes) {
     EXPECT_NE(report.find(want), std::string::npos) << want;
   }
   EXPECT_NE(report.find("## Where the measurement agrees with the paper and where it does not"), std::string::npos);
+  // It opens with what each method was given, before any number; COADM had no planner.
+  const size_t given = report.find("## What each method was given");
+  ASSERT_NE(given, std::string::npos) << report;
+  EXPECT_LT(given, report.find("## Table 5"));
+  EXPECT_NE(report.find("| multirotor | coadm | none |"), std::string::npos) << report;
+  EXPECT_NE(report.find("| multirotor | qmix | none |"), std::string::npos) << report;
+  // Comparisons in words come from pairs: with 1 episode per count there are
+  // never 10, so nothing is said to agree.
+  EXPECT_NE(report.find("## COADM paired with each method, per obstacle count"), std::string::npos);
+  EXPECT_EQ(report.find("agrees with the paper:"), std::string::npos) << report;
+  EXPECT_NE(report.find("multirotor, 50 obstacles** (VSSIM paired"), std::string::npos) << report;
   const Result again = run(base);
   ASSERT_EQ(again.code, 0) << again.output;
   EXPECT_NE(again.output.find("10 of 10 runs finished already"), std::string::npos) << again.output;

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "core/error.hpp"
+#include "eval/paper.hpp"
 #include "eval/registry.hpp"
 
 namespace coadm::eval {
@@ -499,6 +500,50 @@ TEST(Report, PairedComparisonOnTheScenariosBothComplete) {
   EXPECT_NE(md.find("Strict success rate"), std::string::npos) << md;
   const std::string agg = read(dir / "aggregate.csv");
   EXPECT_NE(agg.find("strict_success_rate"), std::string::npos) << agg;
+  fs::remove_all(dir);
+}
+
+// paper.md says "agrees with the paper" only from paired comparisons with at
+// least 10 pairs per obstacle count, and only when COADM's formation is better
+// than every other method's on them.
+TEST(PaperReport, WordsComeFromPairsOfTenOrMore) {
+  const fs::path dir = fs::temp_directory_path() / "coadm_paper_words_test";
+  auto report = [&](int episodes, double pico_vssim) {
+    fs::remove_all(dir);
+    fs::create_directories(dir / "eval");
+    std::string csv = episodes_csv_header() + "\n";
+    for (const std::string& m : paper_methods()) {
+      for (int e = 0; e < episodes; ++e) {
+        // COADM 0.10 +- 0.01, PICO as given, the others 0.30.
+        const double v = m == "coadm" ? 0.10 + 0.01 * (e % 3) : m == "pico" ? pico_vssim + 0.01 * (e % 2) : 0.30;
+        csv += to_csv(row(m, 20, e, episode(true, v, 0.01))) + "\n";
+      }
+    }
+    std::ofstream(dir / "eval" / "episodes.csv") << csv;
+    PaperPlan plan;
+    plan.out = dir.string();
+    plan.episodes = episodes;
+    plan.obstacles = {20};
+    plan.plots = false;
+    write_paper_report(plan);
+    return read(dir / "paper.md");
+  };
+  const std::string better = report(12, 0.30);
+  EXPECT_NE(better.find("**multirotor, 20 obstacles** (VSSIM paired on the scenarios both complete, COADM - other): "
+                        "agrees with the paper"),
+            std::string::npos)
+      << better;
+  EXPECT_NE(better.find("pico (-0.195 ± "), std::string::npos) << better;
+  EXPECT_NE(better.find("| multirotor | 20 | pico | 12 | -0.195 ±"), std::string::npos) << better;
+  // PICO's formation as good as COADM's: no agreement, PICO named as alike.
+  const std::string alike = report(12, 0.10);
+  EXPECT_EQ(alike.find("agrees with the paper:"), std::string::npos) << alike;
+  EXPECT_NE(alike.find("Indistinguishable from pico"), std::string::npos) << alike;
+  EXPECT_NE(alike.find("Does not agree with the paper"), std::string::npos) << alike;
+  // Nine pairs are too few for words, however large the difference.
+  const std::string few = report(9, 0.30);
+  EXPECT_EQ(few.find("agrees with the paper:"), std::string::npos) << few;
+  EXPECT_NE(few.find("no method shares 10 successful scenarios with COADM"), std::string::npos) << few;
   fs::remove_all(dir);
 }
 
