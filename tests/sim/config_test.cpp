@@ -133,6 +133,14 @@ TEST(Config, GeofenceIntoTheStartAreaIsRejected) {
   EXPECT_TRUE(contains(world_error("scenario:\n  geofence_m: -2\n"), "key 'scenario.geofence_m' = '-2'"));
   EXPECT_EQ(world_error("scenario:\n  geofence_m: 0\n"), "");   // unbounded
   EXPECT_EQ(world_error("scenario:\n  geofence_m: 25\n"), "");
+  // The world of the results before the geofence: forest.yaml with open flanks.
+  const std::string root = COADM_SOURCE_DIR "/configs/scenarios/";
+  const WorldConfig open = load_world_config(root + "forest-open-flanks.yaml", multirotor_preset());
+  const WorldConfig forest = load_world_config(root + "forest.yaml", multirotor_preset());
+  EXPECT_EQ(geofence_half_width(open.scenario), 0.0);
+  EXPECT_EQ(open.scenario.obstacles, forest.scenario.obstacles);
+  EXPECT_EQ(open.scenario.width_m, forest.scenario.width_m);
+  EXPECT_EQ(open.formation.shape, forest.formation.shape);
 }
 
 TEST(Config, OutOfRangeValuesNameTheirKey) {
