@@ -36,8 +36,7 @@ std::string train_config_path(const TrainOptions& o) {
 
 void add_train_options(CLI::App* cmd, const std::shared_ptr<TrainOptions>& o) {
   cmd->add_option("--config", o->config,
-                  "training YAML (default: configs/train/coadm-<uav>.yaml for coadm, "
-                  "configs/train/<algo>.yaml for a baseline)")
+                  "training YAML (default: configs/train/<algo>-<uav>.yaml)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--algo", o->algo,
                   fmt::format("algorithm: {} (default: the config's algo key)", fmt::join(rl::algorithms(), ", ")))

@@ -78,7 +78,7 @@ void check_algorithm(const std::string& algo) {
 
 std::string default_train_config(const std::string& algo, const std::string& uav) {
   check_algorithm(algo);
-  return find_project_file("configs/train/" + (algo == "coadm" ? "coadm-" + uav : algo) + ".yaml");
+  return find_project_file("configs/train/" + algo + "-" + uav + ".yaml");
 }
 
 std::string find_project_file(const std::string& rel) {

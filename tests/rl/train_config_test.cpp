@@ -50,11 +50,22 @@ TEST(TrainConfig, RepositoryFilesCarryTable4) {
 
 TEST(TrainConfig, TheBaselineFilesCarryTable4WhereItAppliesAndNothingOfCoadm) {
   for (const std::string algo : {"qmix", "ma2d3qn", "matd3", "maddpg"}) {
-    SCOPED_TRACE(algo);
-    const std::string f = std::string(COADM_SOURCE_DIR) + "/configs/train/" + algo + ".yaml";
-    EXPECT_TRUE(std::filesystem::equivalent(default_train_config(algo, "fixedwing"), f));
+   for (const std::string uav : {"multirotor", "fixedwing"}) {
+    SCOPED_TRACE(algo + "-" + uav);
+    const std::string f = std::string(COADM_SOURCE_DIR) + "/configs/train/" + algo + "-" + uav + ".yaml";
+    EXPECT_TRUE(std::filesystem::equivalent(default_train_config(algo, uav), f));
     const TrainConfig c = load_train_config(f);
-    const TrainConfig coadm = load_train_config(std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-multirotor.yaml");
+    const TrainConfig coadm = load_train_config(default_train_config("coadm", uav));
+    // The levers of the planner-free COADM that are not its own parts, shared:
+    // the world and its reward, the curriculum, n-step targets, the length
+    // of the exploration schedule.
+    EXPECT_TRUE(std::filesystem::equivalent(c.scenario, coadm.scenario));
+    EXPECT_TRUE(std::filesystem::equivalent(c.airframe, coadm.airframe));
+    EXPECT_EQ(c.curriculum_obstacles, coadm.curriculum_obstacles);
+    EXPECT_EQ(c.curriculum_steps, coadm.curriculum_steps);
+    EXPECT_EQ(c.n_step, coadm.n_step);
+    EXPECT_EQ(c.team_reward, coadm.team_reward);
+    EXPECT_EQ(is_value_based(algo) ? c.epsilon_decay_steps : c.noise_decay_steps, coadm.noise_decay_steps);
     EXPECT_EQ(c.algo, algo);
     EXPECT_DOUBLE_EQ(c.actor_learning_rate, 3e-4);
     EXPECT_DOUBLE_EQ(c.critic_learning_rate, 3e-4);
@@ -79,6 +90,7 @@ TEST(TrainConfig, TheBaselineFilesCarryTable4WhereItAppliesAndNothingOfCoadm) {
     EXPECT_EQ(c.network_noise > 0, !is_value_based(algo));
     const sim::WorldConfig w = sim::resolve_world_config(c.airframe, c.scenario);
     EXPECT_NO_THROW(validate(c, w));
+   }
   }
   EXPECT_THROW(default_train_config("dqn", "multirotor"), UserError);
 }

@@ -2,11 +2,15 @@
 # (rl/learn/baselines.hpp). A learned baseline of the paper: the same worlds,
 # budget presets and training infrastructure as COADM, none of COADM's parts
 # (no prediction network, credit allocation, dual pool or expert).
-# coadm train --algo qmix [--uav fixedwing] uses this file.
-description: "qmix (learned baseline)"
+# coadm train --algo qmix uses this file (--uav fixedwing: qmix-fixedwing.yaml).
+# The levers of the planner-free COADM that are not COADM's own parts are
+# shared through this algorithm (marked 'as COADM'): the world and its reward
+# (coadm-<airframe>.yaml's scenario), the curriculum over obstacle density,
+# n-step targets and the exploration schedule's length.
+description: "qmix (learned baseline), fixedwing"
 algo: qmix
-airframe: multirotor       # --uav fixedwing flies the other airframe
-scenario: ../scenarios/forest.yaml
+airframe: ../airframes/fixedwing.yaml
+scenario: ../scenarios/forest.yaml  # as COADM's fixed-wing configuration
 # --- Table 4, where it applies ---
 actor_learning_rate: 0.0003
 critic_learning_rate: 0.0003   # the Q-networks' rate for the value-based methods
@@ -15,6 +19,7 @@ safety_buffer: 50000       # the one experience pool
 rnn_hidden_dim: 128
 qmix_hidden_dim: 128
 gamma: 0.99
+n_step: 5                  # as COADM: 5-step TD targets
 episodes: 60000
 net_update_rate: 0.001     # tau (the demo preset raises it to 0.005)
 stepsize: 3000000
@@ -40,4 +45,7 @@ network_noise: 0
 random_steps: 0
 epsilon_start: 1.0
 epsilon_final: 0.05        # QMIX (Rashid et al. 2018) anneals epsilon 1 -> 0.05
-epsilon_decay_steps: 500000   # as COADM's noise decay
+epsilon_decay_steps: 300000   # as COADM: the exploration schedule's length (noise_decay_steps)
+# --- as COADM: curriculum over obstacle density (0 -> the scenario's count) ---
+curriculum_obstacles: 0
+curriculum_steps: 300000

@@ -2,11 +2,15 @@
 # (rl/learn/baselines.hpp). A learned baseline of the paper: the same worlds,
 # budget presets and training infrastructure as COADM, none of COADM's parts
 # (no prediction network, credit allocation, dual pool or expert).
-# coadm train --algo matd3 [--uav fixedwing] uses this file.
-description: "matd3 (learned baseline)"
+# coadm train --algo matd3 uses this file (--uav fixedwing: matd3-fixedwing.yaml).
+# The levers of the planner-free COADM that are not COADM's own parts are
+# shared through this algorithm (marked 'as COADM'): the world and its reward
+# (coadm-<airframe>.yaml's scenario), the curriculum over obstacle density,
+# n-step targets and the exploration schedule's length.
+description: "matd3 (learned baseline), fixedwing"
 algo: matd3
-airframe: multirotor       # --uav fixedwing flies the other airframe
-scenario: ../scenarios/forest.yaml
+airframe: ../airframes/fixedwing.yaml
+scenario: ../scenarios/forest.yaml  # as COADM's fixed-wing configuration
 # --- Table 4, where it applies ---
 actor_learning_rate: 0.0003
 critic_learning_rate: 0.0003   # the Q-networks' rate for the value-based methods
@@ -15,6 +19,7 @@ safety_buffer: 50000       # the one experience pool
 rnn_hidden_dim: 128
 qmix_hidden_dim: 128
 gamma: 0.99
+n_step: 5                  # as COADM: 5-step TD targets
 episodes: 60000
 net_update_rate: 0.001     # tau (the demo preset raises it to 0.005)
 stepsize: 3000000
@@ -39,9 +44,12 @@ expert: none
 # scale; Table 4's 0.8 would make the behaviour nearly uniform) ---
 policy_sampling: false
 network_noise: 0.2
-noise_decay_steps: 500000
+noise_decay_steps: 300000  # as COADM
 random_steps: 4000
 action_l2: 0.001           # the MADDPG reference code penalizes the pre-activation by 1e-3
 policy_noise: 0.2          # target policy smoothing (TD3 paper)
 noise_clip: 0.5             # TD3
 policy_delay: 2             # TD3 (Fujimoto et al. 2018)
+# --- as COADM: curriculum over obstacle density (0 -> the scenario's count) ---
+curriculum_obstacles: 0
+curriculum_steps: 300000
