@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fmt/format.h>
 #include <fstream>
+#include <iterator>
 #include <malloc.h>
 #include <map>
 #include <cstdlib>
@@ -531,11 +532,11 @@ void Job::run_eval(double wall_s) {
                                 learner_->updates(), r.episodes, num(r.success_rate), num(r.uav_done_rate),
                                 num(r.crash_rate), num(r.return_mean));
   for (const metrics::MetricField& m : metrics::metric_fields()) {
-    if (m.mean) row += "," + num((r.metrics.*m.mean).mean);
+    if (m.mean) fmt::format_to(std::back_inserter(row), ",{}", num((r.metrics.*m.mean).mean));
   }
   for (const char* c : kEvalCauses) {
     const auto it = r.metrics.crash_rate.find(c);
-    row += "," + num(it == r.metrics.crash_rate.end() ? 0.0 : it->second);
+    fmt::format_to(std::back_inserter(row), ",{}", num(it == r.metrics.crash_rate.end() ? 0.0 : it->second));
   }
   f << row << "\n";
 }
