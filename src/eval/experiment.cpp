@@ -19,6 +19,7 @@
 #include "eval/jobs.hpp"
 #include "metrics/metrics.hpp"
 #include "rl/train_config.hpp"
+#include "sim/config.hpp"
 
 #ifndef COADM_SCRIPTS_DIR
 #define COADM_SCRIPTS_DIR "scripts"
@@ -34,12 +35,21 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // The paper's Fig. 6 claims for the dual experience pool.
 constexpr double kPaperTimeSavedPct = 25.71, kPaperRewardGainPct = 64.71;
 
+// The flight area of a training config's world: a world decision that the
+// config file's content does not hold (the geofence became the default
+// under unchanged files).
+double world_geofence_m(const std::string& config) {
+  const rl::TrainConfig c = rl::load_train_config(config, rl::Preset::kDemo);
+  return sim::geofence_half_width(sim::resolve_world_config(c.airframe, c.scenario).scenario);
+}
+
 // The plan's training-relevant part: a directory trained under another plan
 // is refused. The configuration counts by its content (the experiment
-// directory and the checkout may move).
+// directory and the checkout may move), and by its world's flight area.
 nlohmann::json plan_identity(const AblationPlan& p) {
   nlohmann::json id = {{"config", fs::path(p.config).filename().string()},
                        {"config_fnv1a", fmt::format("{:016x}", fnv1a(read_file(p.config)))},
+                       {"geofence_m", world_geofence_m(p.config)},
                        {"preset", p.preset}, {"minutes", p.minutes}, {"steps", p.steps},
                        {"obstacles", p.obstacles}, {"envs", p.envs}, {"eval_every", p.eval_every},
                        {"parts", p.parts}};
@@ -48,7 +58,8 @@ nlohmann::json plan_identity(const AblationPlan& p) {
   for (const LeverArm& a : p.levers) {
     id["levers"].push_back({{"name", a.name},
                             {"config", fs::path(a.config).filename().string()},
-                            {"config_fnv1a", fmt::format("{:016x}", fnv1a(read_file(a.config)))}});
+                            {"config_fnv1a", fmt::format("{:016x}", fnv1a(read_file(a.config)))},
+                            {"geofence_m", world_geofence_m(a.config)}});
   }
   return id;
 }

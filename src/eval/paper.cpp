@@ -21,6 +21,7 @@
 #include "eval/experiment.hpp"
 #include "eval/jobs.hpp"
 #include "rl/train_config.hpp"
+#include "sim/config.hpp"
 
 #ifndef COADM_SCRIPTS_DIR
 #define COADM_SCRIPTS_DIR "scripts"
@@ -81,8 +82,14 @@ nlohmann::json plan_identity(const PaperPlan& p) {
       configs[a + "-" + u] = fmt::format("{:016x}", fnv1a(read_file(config_of(a, u))));
     }
   }
-  return {{"minutes_per_run", p.minutes_per_run}, {"steps_per_run", p.steps_per_run}, {"seed", p.seed},          {"train_obstacles", p.train_obstacles},
-          {"scenario", scenario_of(p)},          {"quick", p.quick},         {"configs", configs}};
+  // The evaluation world's flight area (a world decision the files' hashes do not hold).
+  nlohmann::json geofence = nlohmann::json::object();
+  for (const std::string& u : paper_airframes()) {
+    geofence[u] = sim::geofence_half_width(sim::resolve_world_config(u, scenario_of(p)).scenario);
+  }
+  return {{"minutes_per_run", p.minutes_per_run}, {"steps_per_run", p.steps_per_run}, {"seed", p.seed},
+          {"train_obstacles", p.train_obstacles},   {"scenario", scenario_of(p)},       {"quick", p.quick},
+          {"configs", configs},                     {"geofence_m", geofence}};
 }
 
 std::string csv_num(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : ""; }
