@@ -297,14 +297,13 @@ void write_paper_report(const PaperPlan& plan) {
       } else if (cur.is_object()) {
         curriculum = "none";
       }
-      const bool own = a == "coadm";  // COADM's own parts; the baselines have none of them
       md << fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} min | {} | {} | {:.0f}% / {:.0f}% |\n", u,
                         field("method").is_string() ? field("method").get<std::string>() : a,
                         expert.is_string() ? (expert.get<std::string>() == "none" ? std::string("none")
                                                                                   : expert.get<std::string>())
                                            : std::string("?"),
-                        curriculum, own ? yes_no(field("predictor")) : "no", own ? yes_no(field("credit_weight")) : "no",
-                        own ? yes_no(field("dual_pool")) : "no", fixed(o.wall_s / 60.0, 1), o.env_steps, o.updates,
+                        curriculum, yes_no(field("predictor")), yes_no(field("credit_weight")),
+                        yes_no(field("dual_pool")), fixed(o.wall_s / 60.0, 1), o.env_steps, o.updates,
                         100 * o.final_success, 100 * o.best_success);
     }
   }

@@ -62,6 +62,8 @@ const PairedMetric kPairedMetrics[] = {
     {"curvature_mean_inv_m", &metrics::EpisodeMetrics::curvature_mean_inv_m, "curvature [1/m]", 4},
 };
 constexpr int kPairsForAgreement = 10;
+// The crash causes of aggregate.csv, then the UAVs still flying at the time limit.
+constexpr const char* kReportCauses[] = {"obstacle", "uav", "ground", "altitude", "geofence", "numerical", "timeout"};
 
 using DoneMap =
     std::map<std::pair<std::string, std::string>, std::map<metrics::ScenarioKey, const metrics::EpisodeMetrics*>>;
@@ -154,7 +156,7 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
   std::string csv =
       "method,airframe,obstacles,episodes,successes,success_rate,strict_successes,strict_success_rate,"
       "crash_episode_rate";
-  for (const char* c : {"obstacle", "uav", "ground", "altitude", "geofence", "numerical", "timeout"}) {
+  for (const char* c : kReportCauses) {
     csv += std::string(",crash_rate_") + c;
   }
   for (const metrics::MetricField& d : report_metrics()) csv += fmt::format(",{0}_mean,{0}_ci95,{0}_n", d.key);
@@ -168,7 +170,7 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
         csv += fmt::format("{},{},{},{},{},{},{},{},{}", m, a, n, ag.episodes, ag.successes,
                            num(ag.success_rate), ag.strict_successes, num(ag.strict_success_rate),
                            num(ag.crash_episode_rate));
-        for (const char* c : {"obstacle", "uav", "ground", "altitude", "geofence", "numerical", "timeout"}) {
+        for (const char* c : kReportCauses) {
           const auto r = ag.crash_rate.find(c);
           csv += "," + num(r == ag.crash_rate.end() ? 0.0 : r->second);
         }

@@ -82,15 +82,26 @@ void add_ruins(const ScenarioConfig& s, Placer& pl, Rng& rng, geom::ObstacleFiel
   }
 }
 
+// Two walls 1 m thick whose inner faces stand at |y| = half_width, from
+// behind the start to beyond the goal and from the ground up to top: the
+// mine's tunnel sides and the geofence.
+constexpr double kWall = 1.0;
+void add_side_walls(const ScenarioConfig& s, double half_width, double clear, double top,
+                    geom::ObstacleField& f) {
+  const double len = s.length_m + 4.0 * clear, cx = 0.5 * s.length_m;
+  for (double side : {1.0, -1.0}) {
+    f.add(geom::Box{Vec3(cx, side * (half_width + 0.5 * kWall), 0.5 * top),
+                    Vec3(0.5 * len, 0.5 * kWall, 0.5 * top), 0.0},
+          s.threat_margin_m);
+  }
+}
+
 void add_mine(const ScenarioConfig& s, Placer& pl, Rng& rng, geom::ObstacleField& f) {
   // Tunnel: side walls and a ceiling along the whole route, pillars inside.
-  const double wall = 1.0, len = s.length_m + 4.0 * pl.clear;
+  const double len = s.length_m + 4.0 * pl.clear;
   const double cx = 0.5 * s.length_m, hw = 0.5 * s.width_m, top = s.tunnel_height_m;
-  f.add(geom::Box{Vec3(cx, hw + 0.5 * wall, 0.5 * top), Vec3(0.5 * len, 0.5 * wall, 0.5 * top), 0.0},
-        s.threat_margin_m);
-  f.add(geom::Box{Vec3(cx, -hw - 0.5 * wall, 0.5 * top), Vec3(0.5 * len, 0.5 * wall, 0.5 * top), 0.0},
-        s.threat_margin_m);
-  f.add(geom::Box{Vec3(cx, 0.0, top + 0.5 * wall), Vec3(0.5 * len, hw + wall, 0.5 * wall), 0.0},
+  add_side_walls(s, hw, pl.clear, top, f);
+  f.add(geom::Box{Vec3(cx, 0.0, top + 0.5 * kWall), Vec3(0.5 * len, hw + kWall, 0.5 * kWall), 0.0},
         s.threat_margin_m);
   const int n = obstacle_count(s);
   for (int i = 0; i < n; ++i) {
@@ -98,17 +109,6 @@ void add_mine(const ScenarioConfig& s, Placer& pl, Rng& rng, geom::ObstacleField
     double x, y;
     if (!pl.sample(rng, r, hw - r - s.min_gap_m, x, y)) cannot_place(s, i, n);
     f.add(geom::Cylinder{Vec3(x, y, 0.0), r, top}, s.threat_margin_m);
-  }
-}
-
-// The geofence's walls: thin boxes along both sides of the flight area from
-// behind the start to beyond the goal, up to above the airframe's ceiling.
-void add_geofence(const ScenarioConfig& s, double g, double clear, double top, geom::ObstacleField& f) {
-  const double wall = 1.0, len = s.length_m + 4.0 * clear, cx = 0.5 * s.length_m;
-  for (double side : {1.0, -1.0}) {
-    f.add(geom::Box{Vec3(cx, side * (g + 0.5 * wall), 0.5 * top), Vec3(0.5 * len, 0.5 * wall, 0.5 * top),
-                    0.0},
-          s.threat_margin_m);
   }
 }
 
@@ -164,8 +164,9 @@ Scenario generate_scenario(const WorldConfig& c, uint64_t seed) {
   add_extra(s, pl, sc.field);
   sc.geofence_m = geofence_half_width(s);
   if (sc.geofence_m > 0) {
-    add_geofence(s, sc.geofence_m, sc.clear_radius, c.airframe.max_altitude() + 2.0 * s.altitude_m,
-                 sc.field);
+    // Up to above the airframe's ceiling: the walls cannot be flown over.
+    add_side_walls(s, sc.geofence_m, sc.clear_radius, c.airframe.max_altitude() + 2.0 * s.altitude_m,
+                   sc.field);
   }
   sc.field.build(std::max(2.0, 4.0 * s.max_radius_m));
   return sc;

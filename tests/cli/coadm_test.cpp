@@ -327,7 +327,13 @@ TEST(Coadm, ExperimentPaperQuickRunsThePipelineAndResumes) {
   ASSERT_NE(given, std::string::npos) << report;
   EXPECT_LT(given, report.find("## Table 5"));
   EXPECT_NE(report.find("| multirotor | coadm | none |"), std::string::npos) << report;
-  EXPECT_NE(report.find("| multirotor | qmix | none |"), std::string::npos) << report;
+  // Read from each run's run.json: the shared curriculum, COADM's parts on for COADM only.
+  EXPECT_NE(report.find("| multirotor | coadm | none | 0 to 20 over 300000 decisions | yes | yes | yes |"),
+            std::string::npos)
+      << report;
+  EXPECT_NE(report.find("| multirotor | qmix | none | 0 to 20 over 300000 decisions | no | no | no |"),
+            std::string::npos)
+      << report;
   // Comparisons in words come from pairs: with 1 episode per count there are
   // never 10, so nothing is said to agree.
   EXPECT_NE(report.find("## COADM paired with each method, per obstacle count"), std::string::npos);
