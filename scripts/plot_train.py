@@ -46,6 +46,10 @@ def main():
     if ev:
         a.plot(col(ev, "env_steps"), col(ev, "success_rate"), "o-", color="C1", label="evaluation (swarm)")
         a.plot(col(ev, "env_steps"), col(ev, "uav_done_rate"), "s--", color="C2", label="evaluation (UAVs at goal)")
+    ema = [r for r in ev if math.isfinite(r.get("ema_success_rate", math.nan))]
+    if ema:
+        a.plot(col(ema, "env_steps"), col(ema, "ema_success_rate"), "^-", color="C3",
+               label="evaluation, weight-averaged actor (swarm)")
     a.set_xlabel("world decisions")
     a.set_ylabel("success rate")
     a.set_ylim(-0.02, 1.02)
@@ -56,6 +60,9 @@ def main():
         a.plot([w / 60 for w in col(ev, "wall_s")], col(ev, "success_rate"), "o-", color="C1", label="evaluation (swarm)")
         a.plot([w / 60 for w in col(ev, "wall_s")], col(ev, "uav_done_rate"), "s--", color="C2",
                label="evaluation (UAVs at goal)")
+    if ema:
+        a.plot([w / 60 for w in col(ema, "wall_s")], col(ema, "ema_success_rate"), "^-", color="C3",
+               label="evaluation, weight-averaged actor (swarm)")
     if log:
         a.plot([w / 60 for w in col(log, "wall_s")], col(log, "success_rate"), color="C0", label="training")
     a.set_xlabel("wall time [min]")

@@ -145,6 +145,12 @@ void add_train_command(CLI::App& app) {
                  "crashed {:.0f}%, return {:.1f}\n",
                  e.episodes, 100 * e.success_rate, 100 * e.uav_done_rate, 100 * e.crash_rate, e.return_mean);
     }
+    if (!s.ema_evals.empty()) {
+      const rl::EvalResult& e = s.ema_evals.back();
+      fmt::print("weight-averaged actor on the same episodes: success {:.0f}%, UAVs at goal {:.0f}%, "
+                 "crashed {:.0f}%, return {:.1f} ({})\n",
+                 100 * e.success_rate, 100 * e.uav_done_rate, 100 * e.crash_rate, e.return_mean, s.ema_actor_path);
+    }
     fmt::print("actor: {}\ncheckpoint: {}\nlogs: {}/train_log.csv, {}/eval.csv\n", s.actor_path,
                s.checkpoint_path, run.out_dir, run.out_dir);
   });

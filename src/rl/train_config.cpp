@@ -169,6 +169,7 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
                       "demo_steps, expert_share, bc_weight and bc_pretrain_updates need an expert planner "
                       "(apfcp, appatt, orca or pico)");
   }
+  m.get("actor_ema", c.actor_ema, Range{0.0, 0.99999});
   m.get("publish_every", c.publish_every, Range{1, 1e9});
   m.get("eval_episodes", c.eval_episodes, Range{1, 1e6});
   m.get("checkpoint_every_s", c.checkpoint_every_s, Positive{});

@@ -76,6 +76,11 @@ struct TrainConfig {
                                    // (exploration warm-up; not used while demo_steps run)
   int64_t noise_decay_steps = 200000;  // world decisions over which network_noise decays to 0
                                        // (0: constant)
+  double actor_ema = 0.0;          // decay per update of an exponential average of the actor's
+                                   // weights, evaluated beside the live actor at every evaluation
+                                   // (eval.csv ema_*; actor_best.pt is the better of the two,
+                                   // actor_ema.pt the last average). 0: off. Collection always
+                                   // flies the live actor.
   int publish_every = 10;          // learner updates between actor publications
   int64_t eval_every = 20000;      // world decisions between evaluations (0: only at the end)
   int eval_episodes = 10;          // deterministic evaluation episodes on fixed seeds

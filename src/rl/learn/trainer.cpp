@@ -13,7 +13,9 @@
 #include <malloc.h>
 #include <map>
 #include <cstdlib>
+#include <cstring>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -66,6 +68,8 @@ const std::string& eval_header() {
     }
     // Crashed UAVs by cause and those still flying at the time limit, over all UAVs.
     for (const char* c : kEvalCauses) r += std::string(",crash_") + c;
+    // The exponential average of the actor's weights on the same episodes (nan when off).
+    r += ",ema_success_rate,ema_uav_done_rate,ema_crash_rate,ema_return_mean";
     return r;
   }();
   return h;
@@ -269,6 +273,26 @@ class Job {
     }
     return m;
   }
+  // The actor with the exponential average of its weights (actor_ema), the
+  // live actor's normalizer and prediction network.
+  ActorModel ema_actor() const {
+    ActorModel m = current_actor();
+    m.set_parameters(ema_);
+    m.info["weights"] = fmt::format("exponential average over updates, decay {}", cfg_.actor_ema);
+    return m;
+  }
+  // ema <- d ema + (1 - d) theta after every update (the first one copies).
+  void update_ema() {
+    if (!ema_scratch_) ema_scratch_.emplace(learner_->actor_shape());
+    learner_->export_actor(*ema_scratch_);
+    const std::vector<float>& p = ema_scratch_->parameters();
+    if (ema_.size() != p.size()) {
+      ema_ = p;
+      return;
+    }
+    const float d = static_cast<float>(cfg_.actor_ema);
+    for (size_t i = 0; i < p.size(); ++i) ema_[i] = d * ema_[i] + (1.0f - d) * p[i];
+  }
   void publish(bool final = false) {
     PolicySnapshot snap;
     snap.version = learner_->updates();
@@ -373,6 +397,9 @@ class Job {
   int pred_n_ = 0;
   int loss_n_ = 0;
   std::vector<float> batch_, td_;
+  // Exponential average of the actor's weights (empty when actor_ema is 0).
+  std::vector<float> ema_;
+  std::optional<ActorModel> ema_scratch_;
   TrainSummary summary_;
 };
 
@@ -458,6 +485,7 @@ void Job::learn_once() {
     credit_local_acc_ += last_.credit_local;
     team_acc_ += last_.team_reward;
     ++loss_n_;
+    if (cfg_.actor_ema > 0) update_ema();
   }
   if (predictor_ && learner_->updates() % static_cast<uint64_t>(cfg_.predictor_every) == 0) {
     last_predictor_ = predictor_->update(cfg_.predictor_batch, predictor_rng_);
@@ -517,15 +545,26 @@ void Job::run_eval(double wall_s) {
   r.wall_s = wall_s;
   ++c_.evals;
   summary_.evals.push_back(r);
-  // Model selection on the validation seeds: the best actor so far is kept
-  // beside the last one.
-  if (r.success_rate > c_.best_success ||
-      (r.success_rate == c_.best_success && r.return_mean > c_.best_return)) {
-    c_.best_success = r.success_rate;
-    c_.best_return = r.return_mean;
-    actor.info["validation"] = {{"success_rate", r.success_rate}, {"return_mean", r.return_mean},
-                                {"episodes", r.episodes}, {"wall_s", wall_s}};
-    actor.save(dir_ / "actor_best.pt");
+  // Model selection on the validation seeds: the best actor so far (live or
+  // averaged) is kept beside the last one.
+  auto keep_if_best = [&](ActorModel& a, const EvalResult& e) {
+    if (e.success_rate > c_.best_success || (e.success_rate == c_.best_success && e.return_mean > c_.best_return)) {
+      c_.best_success = e.success_rate;
+      c_.best_return = e.return_mean;
+      a.info["validation"] = {{"success_rate", e.success_rate}, {"return_mean", e.return_mean},
+                              {"episodes", e.episodes}, {"wall_s", wall_s}};
+      a.save(dir_ / "actor_best.pt");
+    }
+  };
+  keep_if_best(actor, r);
+  std::optional<EvalResult> ema;
+  if (!ema_.empty()) {
+    ActorModel averaged = ema_actor();
+    ema = evaluate_actor(averaged, run_.world, cfg_.eval_episodes, kValidationSeed0);
+    ema->env_steps = c_.env_steps;
+    ema->wall_s = wall_s;
+    summary_.ema_evals.push_back(*ema);
+    keep_if_best(averaged, *ema);
   }
   std::ofstream f(dir_ / "eval.csv", std::ios::app);
   std::string row = fmt::format("{:.2f},{},{},{},{},{},{},{},{}", wall_s, c_.env_steps, c_.episodes,
@@ -538,6 +577,10 @@ void Job::run_eval(double wall_s) {
     const auto it = r.metrics.crash_rate.find(c);
     fmt::format_to(std::back_inserter(row), ",{}", num(it == r.metrics.crash_rate.end() ? 0.0 : it->second));
   }
+  const double nan = std::nan("");
+  fmt::format_to(std::back_inserter(row), ",{},{},{},{}", num(ema ? ema->success_rate : nan),
+                 num(ema ? ema->uav_done_rate : nan), num(ema ? ema->crash_rate : nan),
+                 num(ema ? ema->return_mean : nan));
   f << row << "\n";
 }
 
@@ -567,6 +610,9 @@ void Job::write_checkpoint() {
     b.sections["meta"] = meta.dump();
   }
   if (cfg_.save_replay) b.sections["replay"] = replay_.save();
+  if (!ema_.empty()) {
+    b.sections["actor_ema"] = std::string(reinterpret_cast<const char*>(ema_.data()), ema_.size() * sizeof(float));
+  }
   b.write(dir_ / "checkpoint.bin");
   // Everything ingested is in the checkpoint now: a durable transport may forget it.
   source_.commit();
@@ -632,6 +678,19 @@ void Job::load_checkpoint() {
     }
   }
   if (b.has("replay")) replay_.load(b.at("replay", origin), origin);
+  // The weight average goes on where it stopped; a run that turns it on at a
+  // resume starts it from the live weights.
+  ema_.clear();
+  if (cfg_.actor_ema > 0 && b.has("actor_ema")) {
+    const std::string& raw = b.at("actor_ema", origin);
+    const size_t want = ActorModel(learner_->actor_shape()).parameters().size();
+    if (raw.size() != want * sizeof(float)) {
+      throw UserError(fmt::format("{}: checkpoint's actor_ema holds {} bytes, the actor has {} parameters",
+                                  origin, raw.size(), want));
+    }
+    ema_.resize(want);
+    std::memcpy(ema_.data(), raw.data(), raw.size());
+  }
 }
 
 TrainSummary Job::run() {
@@ -706,7 +765,8 @@ TrainSummary Job::run() {
                                {"every", cfg_.predictor_every}, {"reward", cfg_.predictor_reward},
                                {"reward_blend", cfg_.predictor_reward_blend},
                                {"embedding", cfg_.predictor_embedding}}},
-                             {"net_update_rate", cfg_.net_update_rate}};
+                             {"net_update_rate", cfg_.net_update_rate},
+                             {"actor_ema", cfg_.actor_ema}};
   if (cfg_.algo != "coadm") {
     run_json["baseline_settings"] = {{"epsilon_start", cfg_.epsilon_start}, {"epsilon_final", cfg_.epsilon_final},
                                      {"epsilon_decay_steps", cfg_.epsilon_decay_steps},
@@ -866,6 +926,10 @@ TrainSummary Job::run() {
   write_checkpoint();
   const ActorModel actor = current_actor();
   actor.save(dir_ / "actor.pt");
+  if (!ema_.empty()) {
+    ema_actor().save(dir_ / "actor_ema.pt");
+    summary_.ema_actor_path = (dir_ / "actor_ema.pt").string();
+  }
   if (remote_) publish(/*final=*/true);  // the edges stop
   progress.finish(fmt::format("{}: {} steps, {} episodes, {} updates ({} skipped), {} numerical "
                               "blow-ups, {} non-finite items dropped", stop_reason, c_.env_steps,

@@ -84,7 +84,10 @@ struct TrainSummary {
   int64_t env_steps = 0, episodes = 0, updates = 0, skipped = 0;
   double wall_s = 0;
   std::vector<EvalResult> evals;
+  // The weight-averaged actor's evaluations on the same episodes (actor_ema > 0).
+  std::vector<EvalResult> ema_evals;
   std::string actor_path, checkpoint_path;
+  std::string ema_actor_path;  // actor_ema.pt, when actor_ema > 0
 };
 
 TrainSummary train(const TrainRun& run, const std::atomic<bool>* interrupt = nullptr);

@@ -242,6 +242,73 @@ TEST(Train, SmokeRunWritesEverythingAndResumes) {
   }
 }
 
+// actor_ema: the exponential average of the actor's weights is evaluated on
+// the same validation episodes as the live actor, written beside it, kept in
+// the checkpoint and averaged on after a resume.
+TEST(Train, TheWeightAverageIsEvaluatedBesideTheLiveActorAndResumes) {
+  const fs::path out = fresh_dir("ema");
+  TrainRun run = smoke_run(out);
+  run.cfg.actor_ema = 0.5;
+  const TrainSummary s = train(run);
+  ASSERT_EQ(s.evals.size(), 1u);
+  ASSERT_EQ(s.ema_evals.size(), 1u);
+  EXPECT_EQ(s.ema_evals[0].episodes, s.evals[0].episodes);
+  ASSERT_TRUE(fs::exists(out / "actor_ema.pt"));
+  const ActorModel live = ActorModel::load(out / "actor.pt"), avg = ActorModel::load(out / "actor_ema.pt");
+  ASSERT_EQ(live.parameters().size(), avg.parameters().size());
+  double diff = 0;
+  for (size_t i = 0; i < live.parameters().size(); ++i) {
+    diff = std::max(diff, static_cast<double>(std::abs(live.parameters()[i] - avg.parameters()[i])));
+  }
+  EXPECT_GT(diff, 0.0) << "the average is a copy of the live weights";
+  EXPECT_NE(avg.info.at("weights").get<std::string>().find("exponential average"), std::string::npos);
+  EXPECT_EQ(avg.version, live.version);
+  // eval.csv: the averaged actor's columns are filled (nan when it is off).
+  {
+    const auto rows = lines(out / "eval.csv");
+    ASSERT_EQ(rows.size(), 2u);
+    std::istringstream hs(rows[0]), rs(rows[1]);
+    std::string h, c;
+    int seen = 0;
+    while (std::getline(hs, h, ',') && std::getline(rs, c, ',')) {
+      if (h.rfind("ema_", 0) == 0) {
+        EXPECT_TRUE(std::isfinite(std::stod(c))) << h << " = " << c;
+        ++seen;
+      }
+      if (h == "ema_success_rate") {
+        EXPECT_DOUBLE_EQ(std::stod(c), s.ema_evals[0].success_rate);
+      }
+    }
+    EXPECT_EQ(seen, 4);
+  }
+  EXPECT_EQ(nlohmann::json::parse(read_file(out / "run.json")).at("actor_ema").get<double>(), 0.5);
+  const Bundle ckpt = Bundle::read(out / "checkpoint.bin", "checkpoint");
+  ASSERT_TRUE(ckpt.has("actor_ema"));
+  EXPECT_EQ(ckpt.at("actor_ema", "test").size(), avg.parameters().size() * sizeof(float));
+
+  // Resume: the average goes on from the checkpoint's (it moves again).
+  TrainRun more = run;
+  more.resume = true;
+  more.cfg.stepsize = s.env_steps + 400;
+  const TrainSummary s2 = train(more);
+  ASSERT_EQ(s2.ema_evals.size(), 1u);
+  const ActorModel avg2 = ActorModel::load(out / "actor_ema.pt");
+  EXPECT_NE(avg2.parameters(), avg.parameters());
+  EXPECT_GT(avg2.version, avg.version);
+
+  // A checkpoint whose average does not fit the actor is refused by name.
+  Bundle bad = Bundle::read(out / "checkpoint.bin", "checkpoint");
+  bad.sections["actor_ema"] = std::string(12, '\0');
+  bad.write(out / "checkpoint.bin");
+  more.cfg.stepsize = s2.env_steps + 200;
+  try {
+    train(more);
+    FAIL() << "an actor_ema of the wrong size loaded";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("actor_ema"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Train, ExpertLabelsDemonstrationsAndBehaviourCloningRun) {
   const fs::path out = fresh_dir("expert");
   TrainRun run = smoke_run(out, /*bc=*/true);
