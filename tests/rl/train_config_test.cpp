@@ -6,8 +6,23 @@
 #include <fstream>
 
 #include "core/error.hpp"
+#include "sim/config.hpp"
 
 namespace coadm::rl {
+
+// Every training file the repository ships (method configs, lever and tuning
+// arms, ablation arms) loads and names a world that resolves.
+TEST(TrainConfig, EveryRepositoryTrainFileLoadsWithItsWorld) {
+  int files = 0;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(COADM_SOURCE_DIR "/configs/train")) {
+    if (e.path().extension() != ".yaml") continue;
+    SCOPED_TRACE(e.path().string());
+    const TrainConfig c = load_train_config(e.path().string(), Preset::kDemo);
+    EXPECT_NO_THROW(sim::resolve_world_config(c.airframe, c.scenario, 20));
+    ++files;
+  }
+  EXPECT_GE(files, 30);
+}
 
 TEST(TrainConfig, RepositoryFilesCarryTable4) {
   // The paper-faithful files carry Table 4 as it is; the planner-free COADM
