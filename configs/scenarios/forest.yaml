@@ -9,6 +9,9 @@ scenario:
   # geofence_m: the flight area's walls at |y| = this (default width_m / 2 +
   # max_radius_m + min_gap_m, beside the trees; 0: open flanks that let a
   # swarm fly around the forest)
+  # tree_height: ceiling (default: every trunk rises to the flight area's top,
+  # so trees are flown around, never over) | drawn (16-24 m at the
+  # multi-rotor's 10 m altitude: a swarm can climb over the shorter ones)
 episode:
   n_uav: 7
   sim_dt_s: 0.01          # Table 4 simulation_stepsize

@@ -35,12 +35,13 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // The paper's Fig. 6 claims for the dual experience pool.
 constexpr double kPaperTimeSavedPct = 25.71, kPaperRewardGainPct = 64.71;
 
-// The flight area of a training config's world: a world decision that the
-// config file's content does not hold (the geofence became the default
-// under unchanged files).
-double world_geofence_m(const std::string& config) {
+// The world decisions of a training config's world that the config file's
+// content does not hold (defaults that changed under unchanged files): the
+// flight area's walls and how tall the trees are.
+nlohmann::json world_decisions(const std::string& config) {
   const rl::TrainConfig c = rl::load_train_config(config, rl::Preset::kDemo);
-  return sim::geofence_half_width(sim::resolve_world_config(c.airframe, c.scenario).scenario);
+  const sim::ScenarioConfig s = sim::resolve_world_config(c.airframe, c.scenario).scenario;
+  return {{"geofence_m", sim::geofence_half_width(s)}, {"tree_height", s.tree_height}};
 }
 
 // The plan's training-relevant part: a directory trained under another plan
@@ -49,7 +50,7 @@ double world_geofence_m(const std::string& config) {
 nlohmann::json plan_identity(const AblationPlan& p) {
   nlohmann::json id = {{"config", fs::path(p.config).filename().string()},
                        {"config_fnv1a", fmt::format("{:016x}", fnv1a(read_file(p.config)))},
-                       {"geofence_m", world_geofence_m(p.config)},
+                       {"world", world_decisions(p.config)},
                        {"preset", p.preset}, {"minutes", p.minutes}, {"steps", p.steps},
                        {"obstacles", p.obstacles}, {"envs", p.envs}, {"eval_every", p.eval_every},
                        {"parts", p.parts}};
@@ -59,7 +60,7 @@ nlohmann::json plan_identity(const AblationPlan& p) {
     id["levers"].push_back({{"name", a.name},
                             {"config", fs::path(a.config).filename().string()},
                             {"config_fnv1a", fmt::format("{:016x}", fnv1a(read_file(a.config)))},
-                            {"geofence_m", world_geofence_m(a.config)}});
+                            {"world", world_decisions(a.config)}});
   }
   return id;
 }

@@ -82,14 +82,16 @@ nlohmann::json plan_identity(const PaperPlan& p) {
       configs[a + "-" + u] = fmt::format("{:016x}", fnv1a(read_file(config_of(a, u))));
     }
   }
-  // The evaluation world's flight area (a world decision the files' hashes do not hold).
-  nlohmann::json geofence = nlohmann::json::object();
+  // The evaluation world's flight area and tree heights (world decisions the
+  // files' hashes do not hold).
+  nlohmann::json world = nlohmann::json::object();
   for (const std::string& u : paper_airframes()) {
-    geofence[u] = sim::geofence_half_width(sim::resolve_world_config(u, scenario_of(p)).scenario);
+    const sim::ScenarioConfig s = sim::resolve_world_config(u, scenario_of(p)).scenario;
+    world[u] = {{"geofence_m", sim::geofence_half_width(s)}, {"tree_height", s.tree_height}};
   }
   return {{"minutes_per_run", p.minutes_per_run}, {"steps_per_run", p.steps_per_run}, {"seed", p.seed},
           {"train_obstacles", p.train_obstacles},   {"scenario", scenario_of(p)},       {"quick", p.quick},
-          {"configs", configs},                     {"geofence_m", geofence}};
+          {"configs", configs},                     {"world", world}};
 }
 
 std::string csv_num(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : ""; }

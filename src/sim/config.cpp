@@ -105,6 +105,7 @@ void read_scenario(YamlMap m, ScenarioConfig& s, const std::string& dir) {
   m.get("clear_margin_m", s.clear_margin_m, NonNegative{});
   m.get("tunnel_height_m", s.tunnel_height_m, Positive{});
   m.get("geofence_m", s.geofence_m, NonNegative{});
+  m.get_choice("tree_height", s.tree_height, {"ceiling", "drawn"});
   for (auto& wp : m.child_list("waypoints")) {
     Eigen::Vector3d p;
     read_vec3(wp, "position", p);

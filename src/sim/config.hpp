@@ -50,6 +50,13 @@ struct ScenarioConfig {
   // for the forest and the ruins, none for the mine (it has its own walls) and
   // the open field; 0: none (the open flanks of results before 2026-12-22).
   double geofence_m = -1.0;
+  // How tall the forest's trunks are. "ceiling" (the default): every trunk
+  // rises to the flight area's top (the airframe's maximum altitude + 2 x
+  // altitude_m, as the geofence walls), so a tree is flown around, never over.
+  // "drawn": altitude_m x U(1.6, 2.4), 16-24 m for the multi-rotor, which a
+  // swarm can climb over (the world of results before 2026-12-22 08:00). The
+  // same seed places the same trunks either way.
+  std::string tree_height = "ceiling";
   std::vector<Eigen::Vector3d> waypoints;  // intermediate formation centres [m]
   std::vector<ObstacleSpec> extra;         // explicit obstacles
 };

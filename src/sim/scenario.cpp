@@ -55,14 +55,17 @@ int obstacle_count(const ScenarioConfig& s) {
       to_string(s.type), placed, wanted, s.length_m, s.width_m, s.min_gap_m));
 }
 
-void add_forest(const ScenarioConfig& s, Placer& pl, Rng& rng, geom::ObstacleField& f) {
+void add_forest(const ScenarioConfig& s, double top, Placer& pl, Rng& rng, geom::ObstacleField& f) {
   const int n = obstacle_count(s);
   for (int i = 0; i < n; ++i) {
     const double r = rng.uniform(s.min_radius_m, s.max_radius_m);
     double x, y;
     if (!pl.sample(rng, r, 0.5 * s.width_m, x, y)) cannot_place(s, i, n);
-    // Trees rise well above the flight altitude: they must be flown around.
-    const double h = s.altitude_m * rng.uniform(1.6, 2.4);
+    // Trees rise well above the flight altitude, by default to the flight
+    // area's top: they must be flown around. (The height is drawn either way,
+    // so a seed places the same trunks.)
+    const double drawn = s.altitude_m * rng.uniform(1.6, 2.4);
+    const double h = s.tree_height == "drawn" ? drawn : top;
     f.add(geom::Cylinder{Vec3(x, y, 0.0), r, h}, s.threat_margin_m);
   }
 }
@@ -154,9 +157,11 @@ Scenario generate_scenario(const WorldConfig& c, uint64_t seed) {
 
   Rng rng(seed);
   Placer pl{s, sc.start, sc.goal, sc.clear_radius, {}};
+  // The flight area's top: the geofence walls and the trees rise to it.
+  const double top = c.airframe.max_altitude() + 2.0 * s.altitude_m;
   pl.discs.reserve(static_cast<size_t>(obstacle_count(s)) + 8);
   switch (s.type) {
-    case ScenarioType::kForest: add_forest(s, pl, rng, sc.field); break;
+    case ScenarioType::kForest: add_forest(s, top, pl, rng, sc.field); break;
     case ScenarioType::kRuins: add_ruins(s, pl, rng, sc.field); break;
     case ScenarioType::kMine: add_mine(s, pl, rng, sc.field); break;
     case ScenarioType::kOpen: break;
@@ -165,8 +170,7 @@ Scenario generate_scenario(const WorldConfig& c, uint64_t seed) {
   sc.geofence_m = geofence_half_width(s);
   if (sc.geofence_m > 0) {
     // Up to above the airframe's ceiling: the walls cannot be flown over.
-    add_side_walls(s, sc.geofence_m, sc.clear_radius, c.airframe.max_altitude() + 2.0 * s.altitude_m,
-                   sc.field);
+    add_side_walls(s, sc.geofence_m, sc.clear_radius, top, sc.field);
   }
   sc.field.build(std::max(2.0, 4.0 * s.max_radius_m));
   return sc;

@@ -141,6 +141,16 @@ TEST(Config, GeofenceIntoTheStartAreaIsRejected) {
   EXPECT_EQ(open.scenario.obstacles, forest.scenario.obstacles);
   EXPECT_EQ(open.scenario.width_m, forest.scenario.width_m);
   EXPECT_EQ(open.formation.shape, forest.formation.shape);
+  // Those results' trunks could be flown over; so could the next ones'
+  // (forest-overflyable.yaml); forest.yaml's reach the flight area's top.
+  EXPECT_EQ(open.scenario.tree_height, "drawn");
+  EXPECT_EQ(forest.scenario.tree_height, "ceiling");
+  const WorldConfig over = load_world_config(root + "forest-overflyable.yaml", multirotor_preset());
+  EXPECT_EQ(over.scenario.tree_height, "drawn");
+  EXPECT_DOUBLE_EQ(geofence_half_width(over.scenario), geofence_half_width(forest.scenario));
+  const std::string t = world_error("scenario:\n  tree_height: tallest\n");
+  EXPECT_TRUE(contains(t, "scenario.tree_height")) << t;
+  EXPECT_TRUE(contains(t, "tallest")) << t;
 }
 
 TEST(Config, OutOfRangeValuesNameTheirKey) {

@@ -95,6 +95,33 @@ TEST(Scenario, GeofenceWallsBoundTheFlightArea) {
   EXPECT_EQ(generate_scenario(cfg(ScenarioType::kOpen), 1).geofence_m, 0.0);
 }
 
+// The trees cannot be flown over: every trunk rises to the flight area's top
+// (the geofence walls' height), above the airframe's maximum altitude. With
+// tree_height: drawn the same seed places the same trunks, 1.6-2.4 times the
+// flight altitude tall.
+TEST(Scenario, TreesRiseToTheFlightAreasTop) {
+  for (auto a : {AirframeType::kMultirotor, AirframeType::kFixedWing}) {
+    WorldConfig c = cfg(ScenarioType::kForest, a, 20);
+    const Scenario tall = generate_scenario(c, 9);
+    c.scenario.tree_height = "drawn";
+    const Scenario drawn = generate_scenario(c, 9);
+    const auto &t = tall.field.cylinders(), &d = drawn.field.cylinders();
+    ASSERT_EQ(t.size(), 20u);
+    ASSERT_EQ(d.size(), t.size());
+    const double top = c.airframe.max_altitude() + 2.0 * c.scenario.altitude_m;
+    for (size_t i = 0; i < t.size(); ++i) {
+      EXPECT_DOUBLE_EQ(t[i].height, top) << i;
+      EXPECT_GT(t[i].height, c.airframe.max_altitude());
+      EXPECT_EQ(t[i].base, d[i].base) << i;
+      EXPECT_EQ(t[i].radius, d[i].radius) << i;
+      EXPECT_GE(d[i].height, 1.6 * c.scenario.altitude_m) << i;
+      EXPECT_LE(d[i].height, 2.4 * c.scenario.altitude_m) << i;
+    }
+    // As tall as the walls.
+    EXPECT_GE(tall.field.obstacle(20).bounds.hi.z(), top - 1e-9);
+  }
+}
+
 TEST(Scenario, MinimumGapBetweenTreesHolds) {
   const WorldConfig c = cfg(ScenarioType::kForest, AirframeType::kMultirotor, 50);
   const Scenario s = generate_scenario(c, 11);

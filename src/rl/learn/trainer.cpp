@@ -734,6 +734,7 @@ TrainSummary Job::run() {
                              {"airframe", sim::to_string(run_.world.airframe.type)},
                              {"scenario", cfg_.scenario}, {"world", run_.world.source},
                              {"geofence_m", sim::geofence_half_width(run_.world.scenario)},
+                             {"tree_height", run_.world.scenario.tree_height},
                              {"n_agents", layout_.n}, {"obs_dim", layout_.obs_dim},
                              {"state_dim", layout_.state_dim}, {"device", learner_->device()},
                              {"episodes", cfg_.episodes}, {"stepsize", cfg_.stepsize},
