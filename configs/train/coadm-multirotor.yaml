@@ -38,6 +38,8 @@ seed: 1
 noise_decay_steps: 300000 # network_noise decays to 0 over these world decisions
 eval_every: 50000
 eval_episodes: 20         # validation episodes per evaluation (model choice: actor_best.pt)
+actor_ema: 0.9995          # lever: an exponential average of the actor weights, evaluated beside the live actor;
+                           # actor_best.pt is the better of the two (docs/results/planner-free.md section 10)
 # hybrid credit allocation (section 5): the team reward holds swarm-level
 # terms (formation shape, UAV-UAV conflicts, the swarm's arrival; world
 # reward keys w_team_*), the LP splits their surplus among the UAVs by their

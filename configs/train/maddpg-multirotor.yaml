@@ -34,6 +34,8 @@ threads: 2
 seed: 1
 learning_starts: 4000
 eval_every: 50000
+eval_episodes: 20          # as COADM: validation episodes per evaluation (model choice)
+actor_ema: 0.9995          # as COADM: the weight-averaged actor evaluated beside the live one
 team_reward: mean
 dual_pool: false
 prioritized_replay: false

@@ -97,6 +97,10 @@ TEST(TrainConfig, TheBaselineFilesCarryTable4WhereItAppliesAndNothingOfCoadm) {
     EXPECT_EQ(c.num_envs, coadm.num_envs);
     EXPECT_EQ(c.sequence_length, coadm.sequence_length);
     EXPECT_EQ(c.eval_every, coadm.eval_every);
+    // The same model choice: validation episodes, the weight-averaged actor beside the live one.
+    EXPECT_EQ(c.eval_episodes, coadm.eval_episodes);
+    EXPECT_DOUBLE_EQ(c.actor_ema, coadm.actor_ema);
+    EXPECT_GT(c.actor_ema, 0.0);
     // None of COADM's parts.
     EXPECT_FALSE(c.predictor);
     EXPECT_FALSE(c.dual_pool);
