@@ -35,13 +35,10 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // The paper's Fig. 6 claims for the dual experience pool.
 constexpr double kPaperTimeSavedPct = 25.71, kPaperRewardGainPct = 64.71;
 
-// The world decisions of a training config's world that the config file's
-// content does not hold (defaults that changed under unchanged files): the
-// flight area's walls and how tall the trees are.
-nlohmann::json world_decisions(const std::string& config) {
+// The world decisions of a training config's world.
+nlohmann::json config_world_decisions(const std::string& config) {
   const rl::TrainConfig c = rl::load_train_config(config, rl::Preset::kDemo);
-  const sim::ScenarioConfig s = sim::resolve_world_config(c.airframe, c.scenario).scenario;
-  return {{"geofence_m", sim::geofence_half_width(s)}, {"tree_height", s.tree_height}};
+  return world_decisions(sim::resolve_world_config(c.airframe, c.scenario).scenario);
 }
 
 // The plan's training-relevant part: a directory trained under another plan
@@ -50,7 +47,7 @@ nlohmann::json world_decisions(const std::string& config) {
 nlohmann::json plan_identity(const AblationPlan& p) {
   nlohmann::json id = {{"config", fs::path(p.config).filename().string()},
                        {"config_fnv1a", fmt::format("{:016x}", fnv1a(read_file(p.config)))},
-                       {"world", world_decisions(p.config)},
+                       {"world", config_world_decisions(p.config)},
                        {"preset", p.preset}, {"minutes", p.minutes}, {"steps", p.steps},
                        {"obstacles", p.obstacles}, {"envs", p.envs}, {"eval_every", p.eval_every},
                        {"parts", p.parts}};
@@ -60,7 +57,7 @@ nlohmann::json plan_identity(const AblationPlan& p) {
     id["levers"].push_back({{"name", a.name},
                             {"config", fs::path(a.config).filename().string()},
                             {"config_fnv1a", fmt::format("{:016x}", fnv1a(read_file(a.config)))},
-                            {"world", world_decisions(a.config)}});
+                            {"world", config_world_decisions(a.config)}});
   }
   return id;
 }
@@ -391,6 +388,10 @@ void write_ablation_results(const AblationPlan& plan) {
     }
   }
   write_text_atomic(fs::path(plan.out) / "ablation.md", md.str());
+}
+
+nlohmann::json world_decisions(const sim::ScenarioConfig& s) {
+  return {{"geofence_m", sim::geofence_half_width(s)}, {"tree_height", s.tree_height}};
 }
 
 }  // namespace coadm::eval

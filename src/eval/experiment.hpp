@@ -32,10 +32,21 @@
 #pragma once
 
 #include <cstdint>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
+namespace coadm::sim {
+struct ScenarioConfig;
+}
+
 namespace coadm::eval {
+
+// The world decisions of a scenario that a config file's content does not
+// hold (defaults that changed under unchanged files): the flight area's walls
+// and how tall the trees are. Part of every experiment's identity and named in
+// its report.
+nlohmann::json world_decisions(const sim::ScenarioConfig& s);
 
 // A lever arm: its name and the training YAML it trains from.
 struct LeverArm {

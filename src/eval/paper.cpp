@@ -86,8 +86,7 @@ nlohmann::json plan_identity(const PaperPlan& p) {
   // files' hashes do not hold).
   nlohmann::json world = nlohmann::json::object();
   for (const std::string& u : paper_airframes()) {
-    const sim::ScenarioConfig s = sim::resolve_world_config(u, scenario_of(p)).scenario;
-    world[u] = {{"geofence_m", sim::geofence_half_width(s)}, {"tree_height", s.tree_height}};
+    world[u] = world_decisions(sim::resolve_world_config(u, scenario_of(p)).scenario);
   }
   return {{"minutes_per_run", p.minutes_per_run}, {"steps_per_run", p.steps_per_run}, {"seed", p.seed},
           {"train_obstacles", p.train_obstacles},   {"scenario", scenario_of(p)},       {"quick", p.quick},
@@ -312,7 +311,18 @@ void write_paper_report(const PaperPlan& plan) {
   md << "| multirotor, fixedwing | apfcp, appatt, pico, orca | (the planners themselves: no training) | | | | | "
         "| | | |\n\n"
         "The world is the same for every method: the scenario, its flight area, the reward each learned method "
-        "trains on and the validation seeds it chooses its actor on.\n\n";
+        "trains on and the validation seeds it chooses its actor on.";
+  for (const std::string& u : paper_airframes()) {
+    const sim::ScenarioConfig s = sim::resolve_world_config(u, scenario_of(plan)).scenario;
+    const double fence = sim::geofence_half_width(s);
+    const std::string trees =
+        s.type != sim::ScenarioType::kForest ? ""
+        : s.tree_height == "ceiling"         ? ", trees to the flight area's top (flown around, never over)"
+                                             : ", trees 1.6-2.4 x the flight altitude (they can be flown over)";
+    md << fmt::format(" {}: {}{}.", u,
+                      fence > 0 ? fmt::format("walls at |y| = {:.1f} m", fence) : std::string("open flanks"), trees);
+  }
+  md << "\n\n";
   md << fmt::format(
       "Reproduces Table 5, the gains of the paper's text and Fig. 7-10 (Zhao et al., Drones 2024, 8, 461). "
       "Every learned method trained {} per airframe ({} preset demo, seed {}, {} obstacles "

@@ -334,6 +334,12 @@ TEST(Coadm, ExperimentPaperQuickRunsThePipelineAndResumes) {
   EXPECT_NE(report.find("| multirotor | qmix | none | 0 to 20 over 300000 decisions | no | no | no |"),
             std::string::npos)
       << report;
+  // The world decisions every method flew in, by airframe.
+  EXPECT_NE(report.find("multirotor: walls at |y| = 17.8 m, trees to the flight area's top (flown around, never over)."),
+            std::string::npos)
+      << report;
+  EXPECT_NE(report.find("fixedwing: walls at |y| = 74.0 m, trees to the flight area's top"), std::string::npos)
+      << report;
   // Comparisons in words come from pairs: with 1 episode per count there are
   // never 10, so nothing is said to agree.
   EXPECT_NE(report.find("## COADM paired with each method, per obstacle count"), std::string::npos);
