@@ -56,6 +56,10 @@ void add_train_options(CLI::App* cmd, const std::shared_ptr<TrainOptions>& o) {
       ->check(CLI::Range(0.0, 1e6));
   cmd->add_option("--steps", o->steps, "world-decision budget (overrides the preset's stepsize)")
       ->check(CLI::Range(int64_t{1}, int64_t{1} << 50));
+  cmd->add_option("--pool", o->pool,
+                  "capacity of each experience pool in world decisions (overrides safety_buffer and "
+                  "danger_buffer, and the preset's smaller pools)")
+      ->check(CLI::Range(1, 100000000));
   cmd->add_option("--obstacles", o->obstacles, "override the scenario's obstacle count")
       ->check(CLI::Range(0, 10000));
   cmd->add_option("--envs", o->envs, "vectorized worlds (overrides num_envs)")->check(CLI::Range(1, 4096));
@@ -91,6 +95,10 @@ rl::TrainRun make_train_run(const TrainOptions& o, const std::string& command, c
   if (o.minutes >= 0) run.cfg.max_minutes = o.minutes;
   if (o.steps > 0) run.cfg.stepsize = o.steps;
   if (o.envs > 0) run.cfg.num_envs = o.envs;
+  if (o.pool > 0) {
+    run.cfg.safety_buffer = o.pool;
+    if (run.cfg.danger_buffer > 0) run.cfg.danger_buffer = o.pool;
+  }
   if (o.eval_every >= 0) run.cfg.eval_every = o.eval_every;
   if (o.seed_set) run.cfg.seed = o.seed;
   if (o.save_replay) run.cfg.save_replay = true;

@@ -20,13 +20,14 @@ struct TrainOptions {
   int64_t eval_every = -1;
   double minutes = -1;
   int64_t steps = 0;
+  int pool = 0;  // --pool: both pools' capacity [world decisions], 0: the config's
   uint64_t seed = 0;
   bool seed_set = false;
   std::vector<std::string> ablate;
 };
 
 // Registers every training flag (--config, --algo, --uav, --scenario, --preset,
-// --out, --resume, --device, --minutes, --steps, --obstacles, --envs, --seed,
+// --out, --resume, --device, --minutes, --steps, --pool, --obstacles, --envs, --seed,
 // --eval-every, --ablate, --save-replay, --no-plots, --quiet) on cmd.
 void add_train_options(CLI::App* cmd, const std::shared_ptr<TrainOptions>& o);
 // The run those flags describe (config loaded and overridden, world resolved,

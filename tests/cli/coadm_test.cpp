@@ -153,13 +153,16 @@ TEST(Coadm, EvalAndMetricsRejectBadInput) {
 TEST(Coadm, TrainSmokeThenEvalTheActorBesideTheBaselines) {
   const fs::path out = tmpdir("train");
   const std::string cfg = std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-multirotor.yaml";
-  const Result r = run("train --config " + cfg + " --preset smoke --obstacles 10 --envs 2 --save-replay --out " +
-                       out.string());
+  const Result r = run("train --config " + cfg +
+                       " --preset smoke --obstacles 10 --envs 2 --pool 1024 --save-replay --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("final evaluation"), std::string::npos) << r.output;
   {
     std::ifstream rj(out / "run.json");
     const std::string run_json((std::istreambuf_iterator<char>(rj)), std::istreambuf_iterator<char>());
+    // --pool sizes both pools over the preset's (smoke: 2,000), and run.json says so.
+    EXPECT_NE(run_json.find("\"safety_buffer\": 1024"), std::string::npos) << run_json;
+    EXPECT_NE(run_json.find("\"danger_buffer\": 1024"), std::string::npos) << run_json;
     EXPECT_NE(run_json.find("\"save_replay\": true"), std::string::npos) << run_json;
     EXPECT_NE(run_json.find("\"n_step\": 5"), std::string::npos) << run_json;
     // The world's reward as trained: the planner-free file caps progress at 85% of the top speed.
@@ -170,6 +173,9 @@ TEST(Coadm, TrainSmokeThenEvalTheActorBesideTheBaselines) {
   EXPECT_NE(r.output.find("steps/s"), std::string::npos) << r.output;  // the progress line
   ASSERT_TRUE(fs::exists(out / "actor.pt"));
   EXPECT_GT(fs::file_size(out / "learning_curves.png"), 10000u);
+  const Result no_pool = run("train --config " + cfg + " --preset smoke --pool 0 --out " + tmpdir("pool0").string());
+  EXPECT_EQ(no_pool.code, 2) << no_pool.output;
+  EXPECT_NE(no_pool.output.find("--pool"), std::string::npos) << no_pool.output;
   // Second start without --resume: refused, exit 2.
   const Result again = run("train --config " + cfg + " --preset smoke --out " + out.string());
   EXPECT_EQ(again.code, 2) << again.output;

@@ -740,6 +740,7 @@ TrainSummary Job::run() {
                              {"episodes", cfg_.episodes}, {"stepsize", cfg_.stepsize},
                              {"batch_transitions", cfg_.batch_size}, {"sequence_length", cfg_.sequence_length},
                              {"burn_in", cfg_.burn_in}, {"n_step", cfg_.n_step}, {"dual_pool", cfg_.dual_pool},
+                             {"safety_buffer", cfg_.safety_buffer}, {"danger_buffer", cfg_.danger_buffer},
                              {"save_replay", cfg_.save_replay},
                              {"ablated", cfg_.ablated}, {"credit_weight", cfg_.credit_weight},
                              {"replay_ratio", cfg_.replay_ratio}, {"num_envs", cfg_.num_envs},
