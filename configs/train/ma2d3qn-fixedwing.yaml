@@ -15,7 +15,7 @@ scenario: ../scenarios/forest.yaml  # as COADM's fixed-wing configuration
 actor_learning_rate: 0.0003
 critic_learning_rate: 0.0003   # the Q-networks' rate for the value-based methods
 agent_num: 7
-safety_buffer: 50000       # the one experience pool
+safety_buffer: 400000      # the one experience pool: as many decisions as COADM's two (a shared lever; Table 4 has 50,000)
 rnn_hidden_dim: 128
 qmix_hidden_dim: 128
 gamma: 0.99

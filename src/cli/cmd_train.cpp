@@ -58,7 +58,7 @@ void add_train_options(CLI::App* cmd, const std::shared_ptr<TrainOptions>& o) {
       ->check(CLI::Range(int64_t{1}, int64_t{1} << 50));
   cmd->add_option("--pool", o->pool,
                   "capacity of each experience pool in world decisions (overrides safety_buffer and "
-                  "danger_buffer, and the preset's smaller pools)")
+                  "danger_buffer, and the smoke preset's)")
       ->check(CLI::Range(1, 100000000));
   cmd->add_option("--obstacles", o->obstacles, "override the scenario's obstacle count")
       ->check(CLI::Range(0, 10000));

@@ -36,8 +36,9 @@ void apply_preset(TrainConfig& c, Preset p) {
       c.episodes = 1000000;
       c.stepsize = 100000000;
       if (c.max_minutes <= 0) c.max_minutes = 10;
-      c.safety_buffer = 20000;
-      c.danger_buffer = 20000;
+      // The pools are not shrunk: a pool of 20,000 decisions (about a minute
+      // of collection) kept the learner near its latest data and slowed it
+      // (docs/results/planner-free.md section 11).
       c.eval_every = 100000;
       // A short budget has few updates: the targets must follow faster than
       // Table 4's tau = 0.001 (horizon 1 / tau updates) or nothing is learned.

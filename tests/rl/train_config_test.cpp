@@ -39,8 +39,10 @@ TEST(TrainConfig, RepositoryFilesCarryTable4) {
     EXPECT_DOUBLE_EQ(c.critic_learning_rate, 3e-4);
     EXPECT_DOUBLE_EQ(c.alpha_learning_rate, 3e-4);
     EXPECT_EQ(c.agent_num, 7);
-    EXPECT_EQ(c.safety_buffer, 50000);
-    EXPECT_EQ(c.danger_buffer, 50000);
+    // Table 4's pools, but for the planner-free files' lever (200,000 decisions each).
+    const bool planner_free = !paper && !bc;
+    EXPECT_EQ(c.safety_buffer, planner_free ? 200000 : 50000);
+    EXPECT_EQ(c.danger_buffer, planner_free ? 200000 : 50000);
     EXPECT_DOUBLE_EQ(c.network_noise, paper ? 0.8 : bc ? 0.1 : 0.3);
     EXPECT_EQ(c.policy_sampling, !bc);
     // Only the coadm-bc files have a planner in their training, and they say so.
@@ -85,7 +87,8 @@ TEST(TrainConfig, TheBaselineFilesCarryTable4WhereItAppliesAndNothingOfCoadm) {
     EXPECT_DOUBLE_EQ(c.actor_learning_rate, 3e-4);
     EXPECT_DOUBLE_EQ(c.critic_learning_rate, 3e-4);
     EXPECT_EQ(c.agent_num, 7);
-    EXPECT_EQ(c.safety_buffer, 50000);
+    // The pool's size is a shared lever: the one pool holds as many decisions as COADM's two.
+    EXPECT_EQ(c.safety_buffer, coadm.safety_buffer + coadm.danger_buffer);
     EXPECT_EQ(c.rnn_hidden_dim, 128);
     EXPECT_EQ(c.qmix_hidden_dim, 128);
     EXPECT_DOUBLE_EQ(c.gamma, 0.99);
@@ -160,10 +163,15 @@ TEST(TrainConfig, PresetsShrinkTheBudget) {
   EXPECT_DOUBLE_EQ(demo.max_minutes, 10.0);  // the demo is a ten-minute run
   EXPECT_LT(smoke.stepsize, 3000000);
   EXPECT_LE(smoke.demo_steps, smoke.stepsize);
-  // A file's evaluation period survives the demo preset (it is not a budget).
+  // A file's evaluation period survives the demo preset (it is not a budget),
+  // and so do its pools (only the smoke preset shrinks them).
   const TrainConfig ablation = load_train_config(
       std::string(COADM_SOURCE_DIR) + "/configs/train/ablation/mr-full.yaml", Preset::kDemo);
   EXPECT_EQ(ablation.eval_every, 25000);
+  EXPECT_EQ(ablation.safety_buffer, 50000);
+  EXPECT_EQ(demo.safety_buffer, 200000);
+  EXPECT_EQ(demo.danger_buffer, 200000);
+  EXPECT_LT(smoke.safety_buffer, 200000);
   EXPECT_EQ(preset_from_string("smoke"), Preset::kSmoke);
   EXPECT_THROW(preset_from_string("huge"), UserError);
 }

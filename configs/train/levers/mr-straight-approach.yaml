@@ -14,8 +14,8 @@ actor_learning_rate: 0.0003
 critic_learning_rate: 0.0003
 alpha_learning_rate: 0.0003
 agent_num: 7
-safety_buffer: 50000
-danger_buffer: 50000
+safety_buffer: 20000     # the pools as these arms were measured (the demo preset shrank them to 20,000 then)
+danger_buffer: 20000
 network_noise: 0.3        # lever: Table 4's 0.8 read as the start of a schedule, here 0.3 (decays below)
 rnn_hidden_dim: 128
 qmix_hidden_dim: 128
