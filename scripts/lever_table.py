@@ -9,7 +9,7 @@ the same world decisions, from eval.csv.
 Per run: its seed, the evaluations in the window (env_steps in [from, upto]),
 the mean and best success there (live actor; the weight-averaged actor beside
 it where the run has one), the success at the last evaluation in the window
-and the mean share of UAVs at their goals. Per arm: the mean over its runs.
+and the mean share of UAVs at their goals. Per arm: the mean over its runs. --plot draws every run's curve up to the window's end.
 Runs of two arms are only comparable within the window both reached.
 """
 import argparse
@@ -24,7 +24,12 @@ def rows_of(d):
     f = Path(d) / "eval.csv"
     if not f.exists():
         sys.exit(f"lever_table: {f} does not exist")
-    return list(csv.DictReader(f.open()))
+    # A run's final evaluation repeats its last periodic one when the budget
+    # ends on an evaluation: one row per world-decision count.
+    rows = {}
+    for r in csv.DictReader(f.open()):
+        rows[r.get("env_steps")] = r
+    return list(rows.values())
 
 
 def num(r, k):
@@ -65,7 +70,7 @@ def summarize(d, lo, hi):
     }
 
 
-def plot(arms, path):
+def plot(arms, path, hi):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -73,7 +78,7 @@ def plot(arms, path):
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for i, (name, dirs) in enumerate(arms):
         for j, d in enumerate(dirs):
-            rows = rows_of(d)
+            rows = [r for r in rows_of(d) if num(r, "env_steps") <= hi]
             x = [num(r, "env_steps") / 1e6 for r in rows]
             y = [100 * num(r, "success_rate") for r in rows]
             ax.plot(x, y, color=colors[i % len(colors)], alpha=0.8, marker=".",
@@ -122,7 +127,7 @@ def main():
               f"{pct(mean([s['final'] for s in ss]))} | {pct(mean([s['ema_mean'] for s in ss]))} | "
               f"{pct(mean([s['uav_done'] for s in ss]))} |")
     if a.plot:
-        plot(arms, a.plot)
+        plot(arms, a.plot, a.hi)
 
 
 if __name__ == "__main__":
