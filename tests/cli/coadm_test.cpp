@@ -167,6 +167,8 @@ TEST(Coadm, TrainSmokeThenEvalTheActorBesideTheBaselines) {
     EXPECT_NE(run_json.find("\"n_step\": 5"), std::string::npos) << run_json;
     // The world's reward as trained: the planner-free file caps progress at 85% of the top speed.
     EXPECT_NE(run_json.find("\"progress_speed_frac\": 0.85"), std::string::npos) << run_json;
+    // The per-UAV reward's weights as trained.
+    EXPECT_NE(run_json.find("\"w_formation\": 0.05"), std::string::npos) << run_json;
     // ... and its speed term compares speeds (speed_term: velocity is a lever arm only).
     EXPECT_NE(run_json.find("\"speed_term\": \"speed\""), std::string::npos) << run_json;
   }
