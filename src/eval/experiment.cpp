@@ -35,29 +35,34 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // The paper's Fig. 6 claims for the dual experience pool.
 constexpr double kPaperTimeSavedPct = 25.71, kPaperRewardGainPct = 64.71;
 
-// The world decisions of a training config's world.
-nlohmann::json config_world_decisions(const std::string& config) {
-  const rl::TrainConfig c = rl::load_train_config(config, rl::Preset::kDemo);
-  return world_decisions(sim::resolve_world_config(c.airframe, c.scenario).scenario);
+// What a training config trains with that its file's content does not hold:
+// its world's decisions and its pools' sizes under the plan's preset (the
+// demo preset shrank every pool to 20,000 decisions until section 11 of
+// docs/results/planner-free.md; a file that names 50,000 now has 50,000).
+nlohmann::json config_decisions(const std::string& config, const std::string& preset) {
+  const rl::TrainConfig c = rl::load_train_config(config, rl::preset_from_string(preset));
+  return {{"world", world_decisions(sim::resolve_world_config(c.airframe, c.scenario).scenario)},
+          {"pools", {c.safety_buffer, c.danger_buffer}}};
 }
 
 // The plan's training-relevant part: a directory trained under another plan
 // is refused. The configuration counts by its content (the experiment
-// directory and the checkout may move), and by its world's flight area.
+// directory and the checkout may move), and by its world and pools.
 nlohmann::json plan_identity(const AblationPlan& p) {
   nlohmann::json id = {{"config", fs::path(p.config).filename().string()},
                        {"config_fnv1a", fmt::format("{:016x}", fnv1a(read_file(p.config)))},
-                       {"world", config_world_decisions(p.config)},
                        {"preset", p.preset}, {"minutes", p.minutes}, {"steps", p.steps},
                        {"obstacles", p.obstacles}, {"envs", p.envs}, {"eval_every", p.eval_every},
                        {"parts", p.parts}};
+  id.update(config_decisions(p.config, p.preset));
   // Lever arms only where there are some: an ablation-only directory keeps
   // the identity it had before lever arms existed.
   for (const LeverArm& a : p.levers) {
-    id["levers"].push_back({{"name", a.name},
+    nlohmann::json lever = {{"name", a.name},
                             {"config", fs::path(a.config).filename().string()},
-                            {"config_fnv1a", fmt::format("{:016x}", fnv1a(read_file(a.config)))},
-                            {"world", config_world_decisions(a.config)}});
+                            {"config_fnv1a", fmt::format("{:016x}", fnv1a(read_file(a.config)))}};
+    lever.update(config_decisions(a.config, p.preset));
+    id["levers"].push_back(lever);
   }
   return id;
 }

@@ -246,6 +246,10 @@ TEST(Coadm, ExperimentAblationTrainsEveryArmResumesAndRefusesAnotherPlan) {
   EXPECT_EQ(run_json["ablated"], nlohmann::json::array({"credit"}));
   EXPECT_EQ(run_json["credit_weight"], 0.0);
   EXPECT_TRUE(fs::exists(out / "ablation.md"));
+  // The identity holds the pools the preset leaves the file (smoke: 2,000 each),
+  // which the file's hash alone does not say.
+  const nlohmann::json ident = nlohmann::json::parse(std::ifstream(out / "experiment.json"));
+  EXPECT_EQ(ident["pools"], nlohmann::json::array({2000, 2000})) << ident.dump();
 
   const Result again = run(base + " --ablate credit");
   ASSERT_EQ(again.code, 0) << again.output;
