@@ -92,6 +92,13 @@ std::string find_project_file(const std::string& rel) {
 
 bool is_value_based(const std::string& algo) { return algo == "qmix" || algo == "ma2d3qn"; }
 
+double learning_rate_scale_at(const TrainConfig& c, int64_t env_steps) {
+  if (c.lr_decay_steps <= 0 || env_steps <= c.lr_decay_from) return 1.0;
+  const double f = std::min(1.0, static_cast<double>(env_steps - c.lr_decay_from) /
+                                     static_cast<double>(c.lr_decay_steps));
+  return 1.0 + (c.lr_final_scale - 1.0) * f;
+}
+
 TrainConfig load_train_config(const std::string& file, Preset preset) {
   YamlMap m = YamlMap::load(file);
   TrainConfig c;
@@ -151,6 +158,9 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
   get_count("expert_share_decay_steps", c.expert_share_decay_steps);
   m.get("expert_share", c.expert_share, Range{0.0, 1.0});
   get_count("bc_decay_steps", c.bc_decay_steps);
+  get_count("lr_decay_from", c.lr_decay_from);
+  get_count("lr_decay_steps", c.lr_decay_steps);
+  m.get("lr_final_scale", c.lr_final_scale, Range{0.0, 1.0});
   get_count("bc_pretrain_updates", c.bc_pretrain_updates);
   m.get("expert", c.expert);
   if (c.expert != "none" && c.expert != "apfcp" && c.expert != "appatt" && c.expert != "orca" &&

@@ -33,6 +33,11 @@ std::string find_project_file(const std::string& rel);
 // QMIX and MA2D3QN act on the discrete table (rl/discrete_actions.hpp).
 bool is_value_based(const std::string& algo);
 
+struct TrainConfig;
+// The learning-rate factor of the schedule (lr_decay_*) after env_steps world
+// decisions: 1 before lr_decay_from, lr_final_scale from lr_decay_from + lr_decay_steps.
+double learning_rate_scale_at(const TrainConfig& c, int64_t env_steps);
+
 struct TrainConfig {
   std::string algo = "coadm";  // coadm | qmix | ma2d3qn | matd3 | maddpg
   // --- Table 4 ---
@@ -76,6 +81,13 @@ struct TrainConfig {
                                    // (exploration warm-up; not used while demo_steps run)
   int64_t noise_decay_steps = 200000;  // world decisions over which network_noise decays to 0
                                        // (0: constant)
+  // Learning-rate schedule (a lever beyond the paper, for every learning
+  // algorithm): the actor's, critics' and temperature's rates hold until
+  // lr_decay_from world decisions, then fall linearly to lr_final_scale times
+  // their value over lr_decay_steps decisions and stay there (0 steps: off).
+  int64_t lr_decay_from = 0;
+  int64_t lr_decay_steps = 0;
+  double lr_final_scale = 1.0;
   double actor_ema = 0.0;          // decay per update of an exponential average of the actor's
                                    // weights, evaluated beside the live actor at every evaluation
                                    // (eval.csv ema_*; actor_best.pt is the better of the two,

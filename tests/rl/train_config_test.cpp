@@ -176,6 +176,28 @@ TEST(TrainConfig, PresetsShrinkTheBudget) {
   EXPECT_THROW(preset_from_string("huge"), UserError);
 }
 
+// The learning-rate schedule: 1 until lr_decay_from, linear to
+// lr_final_scale over lr_decay_steps, held after; off without decay steps.
+TEST(TrainConfig, LearningRateScheduleHoldsThenFallsLinearly) {
+  const auto p = std::filesystem::temp_directory_path() / "coadm_train_lr.yaml";
+  std::ofstream(p) << "lr_decay_from: 1000000\nlr_decay_steps: 400000\nlr_final_scale: 0.2\n";
+  const TrainConfig c = load_train_config(p.string());
+  EXPECT_EQ(c.lr_decay_from, 1000000);
+  EXPECT_EQ(c.lr_decay_steps, 400000);
+  EXPECT_DOUBLE_EQ(c.lr_final_scale, 0.2);
+  EXPECT_DOUBLE_EQ(learning_rate_scale_at(c, 0), 1.0);
+  EXPECT_DOUBLE_EQ(learning_rate_scale_at(c, 1000000), 1.0);
+  EXPECT_DOUBLE_EQ(learning_rate_scale_at(c, 1100000), 0.8);
+  EXPECT_DOUBLE_EQ(learning_rate_scale_at(c, 1200000), 0.6);
+  EXPECT_DOUBLE_EQ(learning_rate_scale_at(c, 1400000), 0.2);
+  EXPECT_DOUBLE_EQ(learning_rate_scale_at(c, 9000000), 0.2);
+  TrainConfig off = c;
+  off.lr_decay_steps = 0;
+  EXPECT_DOUBLE_EQ(learning_rate_scale_at(off, 9000000), 1.0);
+  EXPECT_DOUBLE_EQ(learning_rate_scale_at(TrainConfig{}, 9000000), 1.0);
+  std::filesystem::remove(p);
+}
+
 TEST(TrainConfig, ErrorsNameKeyAndValue) {
   const auto p = std::filesystem::temp_directory_path() / "coadm_train_bad.yaml";
   auto error = [&](const std::string& text) -> std::string {
@@ -197,6 +219,8 @@ TEST(TrainConfig, ErrorsNameKeyAndValue) {
   EXPECT_NE(error("predictor_reward: later\n").find("key 'predictor_reward' = 'later'"), std::string::npos);
   EXPECT_NE(error("predictor_window: 0\n").find("key 'predictor_window' = '0'"), std::string::npos);
   EXPECT_NE(error("predictor_reward_blend: 2\n").find("key 'predictor_reward_blend' = '2'"), std::string::npos);
+  EXPECT_NE(error("lr_final_scale: 1.5\n").find("key 'lr_final_scale' = '1.5'"), std::string::npos);
+  EXPECT_NE(error("lr_decay_steps: -5\n").find("key 'lr_decay_steps' = '-5'"), std::string::npos);
   TrainConfig t;
   t.agent_num = 5;
   t.source = "t.yaml";

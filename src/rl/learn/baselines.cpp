@@ -141,9 +141,10 @@ ArchiveParts ValueLearner::archive() const { return impl_->archive(); }
 
 UpdateStats ValueLearner::update(std::span<const float> items, std::span<const float> weights,
                                  const RunningNormalizer& obs_norm, const RunningNormalizer& state_norm,
-                                 std::span<float> td, const UpdateOptions&) {
+                                 std::span<float> td, const UpdateOptions& options) {
   Impl& I = *impl_;
   COADM_CHECK(td.size() == weights.size(), "Learner::update: batch sizes");
+  set_learning_rate(*I.opt, I.cfg.critic_lr * options.lr_scale);
   const StagedBatch b = I.stager.stage(items, weights, obs_norm, state_norm, true);
   const int64_t S = b.S, n = b.n, K = b.K;
   const torch::Tensor q_all = unroll(b, false, q_step(I.q));   // (K+1, S*n, Ka)
@@ -304,9 +305,11 @@ double DeterministicLearner::target_checksum() const {
 
 UpdateStats DeterministicLearner::update(std::span<const float> items, std::span<const float> weights,
                                          const RunningNormalizer& obs_norm, const RunningNormalizer& state_norm,
-                                         std::span<float> td, const UpdateOptions&) {
+                                         std::span<float> td, const UpdateOptions& options) {
   Impl& I = *impl_;
   COADM_CHECK(td.size() == weights.size(), "Learner::update: batch sizes");
+  set_learning_rate(*I.actor_opt, I.cfg.actor_lr * options.lr_scale);
+  set_learning_rate(*I.critic_opt, I.cfg.critic_lr * options.lr_scale);
   const StagedBatch b = I.stager.stage(items, weights, obs_norm, state_norm);
   const int64_t S = b.S, n = b.n, K = b.K, A = b.A;
   const bool actor_turn = (updates_ + 1) % static_cast<uint64_t>(I.delay) == 0;

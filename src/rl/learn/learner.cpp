@@ -142,6 +142,9 @@ UpdateStats CoadmLearner::update(std::span<const float> items, std::span<const f
   const int64_t S = static_cast<int64_t>(weights.size()), n = L.n, T = L.frames(), B = L.burn_in,
                 K = L.length, od = L.obs_dim, sd = L.state_dim, A = L.action_dim;
   COADM_CHECK(td.size() == static_cast<size_t>(S), "Learner::update: batch sizes");
+  set_learning_rate(*I.actor_opt, I.cfg.actor_lr * options.lr_scale);
+  set_learning_rate(*I.critic_opt, I.cfg.critic_lr * options.lr_scale);
+  set_learning_rate(*I.alpha_opt, I.cfg.alpha_lr * options.lr_scale);
   const bool bc = L.expert && options.bc_weight > 0;
   const StagedBatch sb = I.stager.stage(items, weights, obs_norm, state_norm);
   const torch::Tensor &obs = sb.obs, &state = sb.state, &act = sb.act, &alive = sb.alive,

@@ -102,6 +102,7 @@ struct UpdateStats {
 struct UpdateOptions {
   double bc_weight = 0.0;  // weight of L_bc (needs layout.expert)
   bool bc_only = false;    // warm start: the actor minimizes L_bc, nothing else trains
+  double lr_scale = 1.0;   // factor on every configured learning rate (the schedule's)
 };
 
 // What a learning algorithm is to the trainer: updates on batches of

@@ -26,6 +26,10 @@ void set_requires_grad(torch::nn::Module& m, bool on) {
   for (auto& p : m.parameters()) p.set_requires_grad(on);
 }
 
+void set_learning_rate(torch::optim::Adam& opt, double lr) {
+  for (auto& group : opt.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+}
+
 void copy_params(torch::nn::Module& dst, const torch::nn::Module& src) {
   torch::NoGradGuard g;
   auto d = dst.parameters();

@@ -22,6 +22,8 @@ namespace coadm::rl {
 torch::Device pick_device(const std::string& want);  // cpu | cuda | auto; UserError otherwise
 void set_requires_grad(torch::nn::Module& m, bool on);
 void copy_params(torch::nn::Module& dst, const torch::nn::Module& src);
+// Sets the learning rate of every parameter group of an Adam optimizer.
+void set_learning_rate(torch::optim::Adam& opt, double lr);
 
 // One batch of S items as tensors, T = layout.frames() frames, rows S * n
 // (agent-major inside each item: row s * n + i):

@@ -320,9 +320,11 @@ class Job {
   void load_checkpoint();
   void write_log_row(double wall, double steps_rate, double upd_rate);
   void run_eval(double wall);
-  // Behaviour-cloning settings of the next update (schedules of TrainConfig).
+  // Learning-rate factor and behaviour-cloning settings of the next update
+  // (schedules of TrainConfig).
   UpdateOptions update_options() const {
     UpdateOptions o;
+    o.lr_scale = learning_rate_scale_at(cfg_, c_.env_steps);
     if (!layout_.expert) return o;
     const double f = cfg_.bc_decay_steps > 0
                          ? std::min(1.0, static_cast<double>(c_.env_steps) / static_cast<double>(cfg_.bc_decay_steps))
@@ -776,7 +778,11 @@ TrainSummary Job::run() {
                                {"reward_blend", cfg_.predictor_reward_blend},
                                {"embedding", cfg_.predictor_embedding}}},
                              {"net_update_rate", cfg_.net_update_rate},
-                             {"actor_ema", cfg_.actor_ema}};
+                             {"actor_ema", cfg_.actor_ema},
+                             {"learning_rates",
+                              {{"actor", cfg_.actor_learning_rate}, {"critic", cfg_.critic_learning_rate},
+                               {"alpha", cfg_.alpha_learning_rate}, {"decay_from", cfg_.lr_decay_from},
+                               {"decay_steps", cfg_.lr_decay_steps}, {"final_scale", cfg_.lr_final_scale}}}};
   if (cfg_.algo != "coadm") {
     run_json["baseline_settings"] = {{"epsilon_start", cfg_.epsilon_start}, {"epsilon_final", cfg_.epsilon_final},
                                      {"epsilon_decay_steps", cfg_.epsilon_decay_steps},

@@ -222,12 +222,21 @@ TEST(Baselines, EveryLearnerUpdatesSkipsNaNAndRoundTrips) {
     auto a = make_learner(config(algo), fx.L);
     EXPECT_EQ(a->actor_shape().q_actions, discrete ? kDiscreteActions : 0);
     const std::vector<float> before = actor_params(*a);
+    // The learning-rate schedule's factor 0 moves no weight.
+    UpdateOptions frozen;
+    frozen.lr_scale = 0.0;
+    // (The checksum holds the target networks too, whose soft update rounds.)
+    const double start = a->parameter_checksum(), tolerance = 1e-6 * std::abs(start);
+    ASSERT_FALSE(a->update(fx.batch, fx.w, fx.on, fx.sn, fx.td, frozen).skipped);
+    EXPECT_TRUE(actor_params(*a) == before);
+    EXPECT_NEAR(a->parameter_checksum(), start, tolerance);
     for (int k = 0; k < 4; ++k) {
       const UpdateStats s = a->update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
       ASSERT_FALSE(s.skipped);
       EXPECT_TRUE(std::isfinite(s.critic_loss) && std::isfinite(s.q_mean) && std::isfinite(s.td_mean));
     }
     EXPECT_FALSE(actor_params(*a) == before);
+    EXPECT_GT(std::abs(a->parameter_checksum() - start), 10 * tolerance);
     // A NaN loss changes nothing and is counted.
     const double sum = a->parameter_checksum();
     a->inject_nan_for_test();
@@ -238,7 +247,7 @@ TEST(Baselines, EveryLearnerUpdatesSkipsNaNAndRoundTrips) {
     const std::string bytes = a->save();
     auto b = make_learner(config(algo), fx.L);
     b->load(bytes, "ckpt");
-    EXPECT_EQ(b->updates(), 4u);
+    EXPECT_EQ(b->updates(), 5u);
     EXPECT_EQ(b->parameter_checksum(), a->parameter_checksum());
     torch::manual_seed(7);
     const UpdateStats sa = a->update(fx.batch, fx.w, fx.on, fx.sn, fx.td);

@@ -129,6 +129,27 @@ TEST(Learner, UpdatesChangeEveryNetworkAndReturnPriorities) {
   EXPECT_TRUE(l.save() != s0);
 }
 
+// The schedule's factor reaches every optimizer: at 0 an update moves no
+// weight (Adam's step is proportional to the rate), at 1 it moves them all.
+TEST(Learner, TheLearningRateFactorScalesEveryStep) {
+  Fixture fx(layout());
+  CoadmLearner l(LearnerConfig{}, fx.L);
+  const std::vector<float> before = actor_params(l);
+  const std::vector<double> alphas = l.alphas();
+  UpdateOptions frozen;
+  frozen.lr_scale = 0.0;
+  // The checksum holds the target networks too, whose soft update rounds.
+  const double sum = l.parameter_checksum(), tolerance = 1e-6 * std::abs(sum);
+  EXPECT_FALSE(l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td, frozen).skipped);
+  EXPECT_TRUE(actor_params(l) == before);
+  EXPECT_NEAR(l.parameter_checksum(), sum, tolerance);
+  EXPECT_EQ(l.alphas(), alphas);
+  EXPECT_FALSE(l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td).skipped);
+  EXPECT_TRUE(actor_params(l) != before);
+  EXPECT_GT(std::abs(l.parameter_checksum() - sum), 10 * tolerance);
+  EXPECT_NE(l.alphas(), alphas);
+}
+
 TEST(Learner, NanLossIsSkippedCountedAndNeverSaved) {
   Fixture fx(layout());
   CoadmLearner l(LearnerConfig{}, fx.L);

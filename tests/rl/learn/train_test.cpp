@@ -245,6 +245,32 @@ TEST(Train, SmokeRunWritesEverythingAndResumes) {
 // actor_ema: the exponential average of the actor's weights is evaluated on
 // the same validation episodes as the live actor, written beside it, kept in
 // the checkpoint and averaged on after a resume.
+// The learning-rate schedule reaches the learner's steps: with its factor at 0
+// from the first update on, the actor stays the initial one however long it
+// trains; the same runs with the rates untouched move it. run.json says so.
+TEST(Train, TheLearningRateScheduleReachesTheLearner) {
+  auto trained = [](const std::string& name, bool frozen, int64_t steps) {
+    const fs::path out = fresh_dir(name);
+    TrainRun run = smoke_run(out);
+    run.cfg.stepsize = steps;
+    if (frozen) {
+      run.cfg.lr_decay_from = 0;
+      run.cfg.lr_decay_steps = 1;
+      run.cfg.lr_final_scale = 0.0;
+    }
+    const TrainSummary s = train(run);
+    EXPECT_GT(s.updates, 0);
+    const nlohmann::json lr = nlohmann::json::parse(read_file(out / "run.json")).at("learning_rates");
+    EXPECT_EQ(lr.at("final_scale").get<double>(), frozen ? 0.0 : 1.0);
+    EXPECT_EQ(lr.at("decay_steps").get<int64_t>(), frozen ? 1 : 0);
+    EXPECT_DOUBLE_EQ(lr.at("actor").get<double>(), run.cfg.actor_learning_rate);
+    return ActorModel::load(out / "actor.pt").parameters();
+  };
+  const std::vector<float> short_frozen = trained("lr-frozen-short", true, 400);
+  EXPECT_EQ(trained("lr-frozen-long", true, 800), short_frozen);
+  EXPECT_NE(trained("lr-free", false, 400), short_frozen);
+}
+
 TEST(Train, TheWeightAverageIsEvaluatedBesideTheLiveActorAndResumes) {
   const fs::path out = fresh_dir("ema");
   TrainRun run = smoke_run(out);
