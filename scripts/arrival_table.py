@@ -12,17 +12,13 @@ Usage: scripts/arrival_table.py TRAJ_DIR [--methods a,b] [--out CSV]
 """
 import argparse
 import csv
-import glob
 import os
-import re
 import sys
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from plot_trajectory import read_ctraj  # noqa: E402
-
-NAME = re.compile(r"^(?P<method>[a-z0-9_-]+)_(?P<airframe>multirotor|fixedwing)_(?P<n>\d+)_(?P<ep>\d+)\.ctraj$")
+from plot_trajectory import eval_trajectories  # noqa: E402
 
 
 def main():
@@ -31,17 +27,9 @@ def main():
     ap.add_argument("--methods", default="", help="comma-separated methods (default: every one in the folder)")
     ap.add_argument("--out", default="", help="CSV of one row per timed-out UAV")
     a = ap.parse_args()
-    files = sorted(glob.glob(os.path.join(a.traj_dir, "*.ctraj")))
-    if not files:
-        sys.exit(f"error: {a.traj_dir}: no .ctraj files (run coadm eval with --save-trajectories)")
-    wanted = set(a.methods.split(",")) if a.methods else None
     rows = []
     uavs = {}
-    for f in files:
-        m = NAME.match(os.path.basename(f))
-        if not m or (wanted and m["method"] not in wanted):
-            continue
-        h, _, data = read_ctraj(f)
+    for m, h, data in eval_trajectories(a.traj_dir, a.methods):
         key = (m["method"], int(m["n"]))
         uavs[key] = uavs.get(key, 0) + h["n_uav"]
         goals = np.asarray(h["goals"], dtype=float)

@@ -14,17 +14,14 @@ Usage: scripts/envelope_table.py TRAJ_DIR [--methods a,b] [--out CSV]
 """
 import argparse
 import csv
-import glob
 import os
-import re
 import sys
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from plot_trajectory import read_ctraj  # noqa: E402
+from plot_trajectory import eval_trajectories  # noqa: E402
 
-NAME = re.compile(r"^(?P<method>[a-z0-9_-]+)_(?P<airframe>multirotor|fixedwing)_(?P<n>\d+)_(?P<ep>\d+)\.ctraj$")
 
 
 def lateral(points, start, goal):
@@ -41,16 +38,8 @@ def main():
     ap.add_argument("--methods", default="", help="comma-separated methods (default: every one in the folder)")
     ap.add_argument("--out", default="", help="CSV of one row per episode")
     a = ap.parse_args()
-    files = sorted(glob.glob(os.path.join(a.traj_dir, "*.ctraj")))
-    if not files:
-        sys.exit(f"error: {a.traj_dir}: no .ctraj files (run coadm eval with --save-trajectories)")
-    wanted = set(a.methods.split(",")) if a.methods else None
     rows = []
-    for f in files:
-        m = NAME.match(os.path.basename(f))
-        if not m or (wanted and m["method"] not in wanted):
-            continue
-        h, _, data = read_ctraj(f)
+    for m, h, data in eval_trajectories(a.traj_dir, a.methods):
         sc = h["scenario"]
         edges = [lateral(np.array(o["base"] if o["shape"] == "cylinder" else o.get("center", [0, 0, 0])),
                          sc["start"], sc["goal"]) + o.get("radius_m", 0.0)
@@ -70,8 +59,6 @@ def main():
                      "extent_m": float(max(edges)) if edges else float("nan"),
                      "median_altitude_m": float(np.median(data[:, :, 2])),
                      "cylinders_flown_over": over})
-    if not rows:
-        sys.exit(f"error: {a.traj_dir}: no trajectory of the methods asked for")
     if a.out:
         with open(a.out, "w", newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()))

@@ -7,7 +7,10 @@ Reads the format documented in src/sim/trajectory.hpp: obstacles with their
 threat radii, start/goal areas, every UAV's path (crash marked x, arrival o).
 """
 import argparse
+import glob
 import json
+import os
+import re
 import struct
 import sys
 
@@ -35,6 +38,30 @@ def read_ctraj(path):
         sys.exit(f"error: {path}: truncated frame block")
     body = body.reshape(frames, per)
     return header, body[:, 0], body[:, 1:].reshape(frames, n, 18)
+
+
+# The file names `coadm eval --save-trajectories` writes: METHOD_AIRFRAME_N_EPISODE.ctraj
+EVAL_NAME = re.compile(r"^(?P<method>[a-z0-9_-]+)_(?P<airframe>multirotor|fixedwing)_(?P<n>\d+)_(?P<ep>\d+)\.ctraj$")
+
+
+def eval_trajectories(traj_dir, methods=""):
+    """(name fields, header, frames) of every trajectory of an evaluation's
+    folder, in name order, of the comma-separated methods (all when empty);
+    exits with a message naming the folder when there is none."""
+    files = sorted(glob.glob(os.path.join(traj_dir, "*.ctraj")))
+    if not files:
+        sys.exit(f"error: {traj_dir}: no .ctraj files (run coadm eval with --save-trajectories)")
+    wanted = set(methods.split(",")) if methods else None
+    out = []
+    for f in files:
+        m = EVAL_NAME.match(os.path.basename(f))
+        if not m or (wanted and m["method"] not in wanted):
+            continue
+        h, _, data = read_ctraj(f)
+        out.append((m, h, data))
+    if not out:
+        sys.exit(f"error: {traj_dir}: no trajectory of the methods asked for")
+    return out
 
 
 def draw_obstacles(ax, header):
