@@ -139,6 +139,7 @@ void run_train_jobs(const std::vector<TrainJob>& jobs, int parallel, double budg
       const bool resume = fs::exists(dir / "checkpoint.bin");
       if (!resume) fs::remove_all(dir);  // a start that never checkpointed
       std::vector<std::string> args = j.args;
+      args.push_back("--save-replay");
       if (resume) args.push_back("--resume");
       const fs::path log = dir.string() + ".log";
       {
@@ -154,6 +155,8 @@ void run_train_jobs(const std::vector<TrainJob>& jobs, int parallel, double budg
       running.erase(pid);
       if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
         write_text_atomic(fs::path(j.dir) / "done", "ok\n");
+        std::error_code ec;  // the pools of a run nobody resumes; a failure to remove them loses nothing
+        fs::remove(fs::path(j.dir) / "checkpoint.bin", ec);
         ++finished;
       } else if (failure.empty()) {
         failure = fmt::format("{} failed ({}); its log {}.log ends:\n{}", j.label,

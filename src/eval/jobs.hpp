@@ -3,7 +3,11 @@
 // (DIR.log), `parallel` at a time, one progress line over all of them.
 // Resumable: a finished run (DIR/done) is kept, an interrupted one resumes
 // from its checkpoint (--resume is added), a start that never checkpointed
-// starts over.
+// starts over. Every run trains with --save-replay, so its checkpoint holds
+// its experience pools and a resumed run goes on with the pools it had (not
+// with empty ones); a finished run is never resumed, so its checkpoint (the
+// pools: about 2 GB for two 200,000-decision pools) is removed when it is
+// marked done.
 #pragma once
 
 #include <string>
@@ -22,7 +26,7 @@ void claim_experiment_dir(const std::string& out, const std::string& plan_json);
 
 struct TrainJob {
   std::string label;              // for messages, e.g. "run full seed 2"
-  std::vector<std::string> args;  // the command line (binary first), without --resume
+  std::vector<std::string> args;  // the command line (binary first), without --resume and --save-replay
   std::string dir;                // its --out
 };
 

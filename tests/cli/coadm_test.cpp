@@ -236,6 +236,15 @@ TEST(Coadm, ExperimentAblationTrainsEveryArmResumesAndRefusesAnotherPlan) {
   for (const char* arm : {"full", "no-credit"}) {
     EXPECT_TRUE(fs::exists(out / arm / "seed-1" / "actor.pt")) << arm;
     EXPECT_TRUE(fs::exists(out / arm / "seed-1" / "done")) << arm;
+    // Each run kept its pools in its checkpoint (a resumed run goes on with
+    // them: Train.SmokeRunWritesEverythingAndResumes), and the finished run's
+    // checkpoint, nobody's to resume, is gone.
+    std::ifstream log(out / arm / "seed-1.log");
+    std::string cmd;
+    std::getline(log, cmd);
+    EXPECT_NE(cmd.find(" --save-replay"), std::string::npos) << cmd;
+    EXPECT_TRUE(fs::exists(out / arm / "seed-1" / "run.json")) << arm;
+    EXPECT_FALSE(fs::exists(out / arm / "seed-1" / "checkpoint.bin")) << arm;
   }
   std::ifstream runs(out / "runs.csv");
   std::string all((std::istreambuf_iterator<char>(runs)), std::istreambuf_iterator<char>());
