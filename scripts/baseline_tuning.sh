@@ -6,7 +6,9 @@
 # validation success at equal decisions (scripts/lever_table.py), so the better
 # setting is chosen on the validation seeds only.
 #   bash scripts/baseline_tuning.sh [STEPS=600000] [OUT=runs/tuning] [SEEDS="1"] [PARALLEL=2]
-# A finished run (its actor.pt) is skipped; an interrupted one resumes from its checkpoint.
+# A finished run (DIR/done, written after its zero exit) is skipped; an
+# interrupted one resumes from its checkpoint, which holds its pool
+# (--save-replay) until the run is done.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 steps="${1:-600000}"
@@ -27,11 +29,14 @@ run_one() {
   local cfg="${1%|*}" seed="${1#*|}" name dir resume=()
   name="$(basename "$cfg" .yaml)-s$seed"
   dir="$out/$name"
-  if [ -f "$dir/actor.pt" ]; then echo "tuning: $name done already"; return; fi
+  if [ -f "$dir/done" ]; then echo "tuning: $name done already"; return; fi
   if [ -f "$dir/checkpoint.bin" ]; then resume=(--resume); fi
-  "$coadm" train --config "$cfg" --preset demo --obstacles 20 --steps "$steps" --minutes 600 \
-    --eval-every 50000 --seed "$seed" --quiet --out "$dir" "${resume[@]}" > "$dir.log" 2>&1
-  echo "tuning: $name: $(grep -m1 '^final evaluation' "$dir.log" || tail -n 1 "$dir.log")"
+  if "$coadm" train --config "$cfg" --preset demo --obstacles 20 --steps "$steps" --minutes 600 \
+    --eval-every 50000 --seed "$seed" --save-replay --quiet --out "$dir" "${resume[@]}" >> "$dir.log" 2>&1; then
+    touch "$dir/done"
+    rm -f "$dir/checkpoint.bin"  # the pool of a run nobody resumes
+  fi
+  echo "tuning: $name: $(grep '^final evaluation' "$dir.log" | tail -n 1 || tail -n 1 "$dir.log")"
 }
 for ((i = 0; i < ${#jobs[@]}; i += parallel)); do
   for ((j = i; j < i + parallel && j < ${#jobs[@]}; ++j)); do run_one "${jobs[j]}" & done

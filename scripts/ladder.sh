@@ -8,7 +8,7 @@
 # Usage: scripts/ladder.sh CONFIG MINUTES OUT [RUNGS]   (RUNGS e.g. "1 2 3 4")
 # Each rung is one `coadm train --preset demo --minutes MINUTES` run in
 # OUT/rungN; the validation curves are in each run's eval.csv and the table
-# printed at the end. Resumable: a rung whose actor.pt exists is skipped.
+# printed at the end. Resumable: a finished rung (DIR/done) is skipped.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 config=${1:?config}; minutes=${2:?minutes}; out=${3:?out}; rungs=${4:-"1 2 3 4"}
@@ -19,12 +19,14 @@ obst=(x -1 -1 -1 20)
 mkdir -p "$out"
 for r in $rungs; do
   dir="$out/rung$r"
-  [ -f "$dir/actor.pt" ] && continue
-  rm -rf "$dir"
+  [ -f "$dir/done" ] && continue
+  resume=()  # an interrupted rung goes on (a finished one of an older ladder ends at once)
+  if [ -f "$dir/checkpoint.bin" ]; then resume=(--resume); else rm -rf "$dir"; fi
   extra=()
   [ "${obst[$r]}" -ge 0 ] && extra=(--obstacles "${obst[$r]}")
   "$bin" train --config "$config" --preset demo --minutes "$minutes" --scenario "${scen[$r]}" \
-    "${extra[@]}" --eval-every 25000 --no-plots --quiet --out "$dir" > "$dir.log" 2>&1 ||
-    { echo "rung $r failed: see $dir.log"; exit 1; }
+    "${extra[@]}" --eval-every 25000 --no-plots --quiet --out "$dir" "${resume[@]}" >> "$dir.log" 2>&1 ||
+    { echo "rung $r failed or was interrupted: see $dir.log"; exit 1; }
+  touch "$dir/done"
 done
 python3 scripts/ladder_table.py "$out"

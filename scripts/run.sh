@@ -16,13 +16,16 @@ bash scripts/setup.sh
 bash scripts/build.sh coadm
 coadm=./build/src/cli/coadm
 run=runs/main
-if [ -f "$run/actor.pt" ]; then
+if [ -f "$run/done" ]; then
   echo "using the trained actor in $run (delete $run to train again)"
 else
   resume=()
   if [ -f "$run/checkpoint.bin" ]; then resume=(--resume); fi
+  # An interrupted training (Ctrl-C) saves its checkpoint and exits 130, which
+  # stops this script; only a finished one is marked done.
   "$coadm" train --config configs/train/coadm-multirotor.yaml --preset demo --obstacles 20 \
     --minutes 15 --out "$run" "${resume[@]}"
+  touch "$run/done"
   rm -rf out/eval  # the report of an earlier actor
 fi
 actor="$run/actor_best.pt"

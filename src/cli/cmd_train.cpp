@@ -161,6 +161,12 @@ void add_train_command(CLI::App& app) {
     }
     fmt::print("actor: {}\ncheckpoint: {}\nlogs: {}/train_log.csv, {}/eval.csv\n", s.actor_path,
                s.checkpoint_path, run.out_dir, run.out_dir);
+    if (s.interrupted) {
+      std::fflush(stdout);
+      throw Interrupted(fmt::format("the run stopped at {} world decisions before its budget; continue it with "
+                                    "the same command and --resume",
+                                    s.env_steps));
+    }
   });
 }
 

@@ -38,6 +38,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : 2;
+  } catch (const coadm::Interrupted& e) {
+    std::fprintf(stderr, "interrupted: %s\n", e.what());
+    return 130;
   } catch (const coadm::UserError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;

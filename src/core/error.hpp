@@ -2,6 +2,7 @@
 //  - COADM_ASSERT: programmer errors, debug builds only.
 //  - COADM_CHECK: internal invariants, always on, throws InternalError.
 //  - UserError (and ConfigError): bad user input, caught by the CLI, exit code 2.
+//  - Interrupted: a job stopped by Ctrl-C with its state saved, exit code 130.
 #pragma once
 
 #include <cassert>
@@ -33,6 +34,14 @@ class ConfigError : public UserError {
 
  private:
   std::string file_, key_, value_;
+};
+
+// A job stopped by the user (Ctrl-C) before it finished, its state saved:
+// the CLI prints the message and exits with 130 (the shell's code for
+// SIGINT), so a script or an experiment never takes it for a finished job.
+class Interrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 // A broken internal invariant: a bug, not bad input.

@@ -163,17 +163,17 @@ void validate_plan(const AblationPlan& p) {
 }
 
 std::vector<AblationRun> plan_runs(const AblationPlan& p) {
+  // Seed by seed (every arm's seed 1, then every arm's seed 2, ...): an
+  // experiment stopped part-way has compared every arm on the same seeds.
   std::vector<AblationRun> runs;
   std::vector<std::string> arms = {""};
   arms.insert(arms.end(), p.parts.begin(), p.parts.end());
-  for (const std::string& part : arms) {
-    for (int k = 1; k <= p.seeds; ++k) {
+  for (int k = 1; k <= p.seeds; ++k) {
+    for (const std::string& part : arms) {
       runs.push_back({arm_name(part), part, p.config, k,
                       (fs::path(p.out) / arm_name(part) / fmt::format("seed-{}", k)).string()});
     }
-  }
-  for (const LeverArm& a : p.levers) {
-    for (int k = 1; k <= p.seeds; ++k) {
+    for (const LeverArm& a : p.levers) {
       runs.push_back({a.name, "", a.config, k, (fs::path(p.out) / a.name / fmt::format("seed-{}", k)).string()});
     }
   }

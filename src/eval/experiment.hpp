@@ -6,7 +6,7 @@
 // and per lever arm (--arm NAME=CONFIG) "NAME", trained from its own
 // training YAML (the base configuration with the lever changed), so a lever
 // is measured against its absence on the same seeds and budget.
-// Runs: every arm x training seed 1..seeds, each a `coadm train` child
+// Runs: every arm x training seed 1..seeds (seed by seed), each a `coadm train` child
 // process (same config, preset, budget and obstacle count; --seed k,
 // --ablate p; a lever arm its own config), `parallel` at a time, in OUT/<arm>/seed-<k>/ with its log
 // beside it (OUT/<arm>/seed-<k>.log). Resumable: a finished run (OUT/<arm>/

@@ -159,7 +159,9 @@ void run_train_jobs(const std::vector<TrainJob>& jobs, int parallel, double budg
         fs::remove(fs::path(j.dir) / "checkpoint.bin", ec);
         ++finished;
       } else if (failure.empty()) {
-        failure = fmt::format("{} failed ({}); its log {}.log ends:\n{}", j.label,
+        const bool interrupted = WIFEXITED(status) && WEXITSTATUS(status) == 130;  // its checkpoint saved
+        failure = fmt::format("{} {} ({}); its log {}.log ends:\n{}", j.label,
+                              interrupted ? "was interrupted (run the experiment again to resume it)" : "failed",
                               WIFEXITED(status) ? fmt::format("exit {}", WEXITSTATUS(status))
                                                 : fmt::format("signal {}", WTERMSIG(status)),
                               j.dir, tail_of(j.dir + ".log", 8));

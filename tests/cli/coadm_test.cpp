@@ -1,12 +1,18 @@
 // End-to-end tests of the coadm binary: exit codes, messages, output files.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <array>
+#include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sys/wait.h>
+#include <thread>
+#include <vector>
 
 #include "support/run_coadm.hpp"
 #include "sim/trajectory.hpp"
@@ -220,6 +226,67 @@ TEST(Coadm, TrainSmokeThenEvalTheActorBesideTheBaselines) {
   EXPECT_EQ(g.code, 2) << g.output;
   EXPECT_NE(g.output.find("gamma"), std::string::npos) << g.output;
 }
+
+// Ctrl-C stops `coadm train` with its actor and checkpoint written and exit
+// code 130, never 0: a script or an experiment that waits for it must not take
+// an interrupted run for a finished one. The same command with --resume
+// finishes it.
+TEST(Coadm, AnInterruptedTrainingExits130AndResumes) {
+  const fs::path out = tmpdir("interrupt");
+  const std::string cfg = std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-multirotor.yaml";
+  const std::string exe = std::string(COADM_BINARY_DIR) + "/src/cli/coadm";
+  std::vector<std::string> args = {exe, "train", "--config", cfg, "--preset", "smoke", "--obstacles", "10",
+                                   "--envs", "2", "--steps", "100000000", "--minutes", "30", "--no-plots",
+                                   "--quiet", "--out", out.string()};
+  fs::create_directories(out);
+  const fs::path log = out / "stdout.log";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    if (!std::freopen(log.c_str(), "w", stdout) || !std::freopen(log.c_str(), "a", stderr)) _exit(127);
+    execv(exe.c_str(), argv.data());
+    _exit(127);
+  }
+  // Wait (bounded) for its first training-log row: the run is under way.
+  int status = 0;
+  bool started = false;
+  for (int i = 0; i < 1200 && !started; ++i) {
+    std::ifstream tl(out / "train_log.csv");
+    int lines = 0;
+    for (std::string l; std::getline(tl, l);) ++lines;
+    started = lines >= 2;
+    if (!started) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ::kill(pid, SIGINT);
+  bool ended = false;
+  for (int i = 0; i < 1200 && !ended; ++i) {
+    ended = ::waitpid(pid, &status, WNOHANG) == pid;
+    if (!ended) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  if (!ended) {
+    ::kill(pid, SIGKILL);
+    ::waitpid(pid, &status, 0);
+  }
+  ASSERT_TRUE(started);
+  ASSERT_TRUE(ended);
+  std::ifstream lf(log);
+  const std::string printed((std::istreambuf_iterator<char>(lf)), std::istreambuf_iterator<char>());
+  ASSERT_TRUE(WIFEXITED(status)) << printed;
+  EXPECT_EQ(WEXITSTATUS(status), 130) << printed;
+  EXPECT_NE(printed.find("interrupted: the run stopped at"), std::string::npos) << printed;
+  EXPECT_NE(printed.find("--resume"), std::string::npos) << printed;
+  EXPECT_TRUE(fs::exists(out / "actor.pt"));
+  EXPECT_TRUE(fs::exists(out / "checkpoint.bin"));
+  // Resumed with a budget it has already reached, it finishes at once, exit 0.
+  const Result again = run("train --config " + cfg + " --preset smoke --obstacles 10 --envs 2 --steps 1 "
+                           "--no-plots --quiet --resume --out " + out.string());
+  EXPECT_EQ(again.code, 0) << again.output;
+  EXPECT_EQ(again.output.find("interrupted"), std::string::npos) << again.output;
+}
+
 
 // The ablation experiment end to end on the smoke budget: both arms train,
 // the results are written, a second start finds them finished, another plan

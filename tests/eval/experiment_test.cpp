@@ -130,6 +130,11 @@ TEST(Experiment, PlanErrorsNameWhatIsWrong) {
   const auto runs = plan_runs(p);
   ASSERT_EQ(runs.size(), 4u);
   EXPECT_EQ(runs[0].arm, "full");
+  // Seed by seed: every arm's seed 1 before any arm's seed 2.
+  EXPECT_EQ(runs[1].arm, "no-credit");
+  EXPECT_EQ(runs[1].seed, 1);
+  EXPECT_EQ(runs[2].arm, "full");
+  EXPECT_EQ(runs[2].seed, 2);
   EXPECT_EQ(runs[3].arm, "no-credit");
   EXPECT_EQ(runs[3].ablated, "credit");
   EXPECT_EQ(runs[3].seed, 2);
@@ -141,6 +146,8 @@ TEST(Experiment, PlanErrorsNameWhatIsWrong) {
   EXPECT_NO_THROW(validate_plan(p));
   const auto with_lever = plan_runs(p);
   ASSERT_EQ(with_lever.size(), 6u);
+  EXPECT_EQ(with_lever[2].arm, "nstep5");
+  EXPECT_EQ(with_lever[2].seed, 1);
   EXPECT_EQ(with_lever[5].arm, "nstep5");
   EXPECT_EQ(with_lever[5].ablated, "");
   EXPECT_EQ(with_lever[5].config, (d / "lever.yaml").string());

@@ -964,6 +964,7 @@ TrainSummary Job::run() {
   summary_.wall_s = w;
   summary_.actor_path = (dir_ / "actor.pt").string();
   summary_.checkpoint_path = ckpt.string();
+  summary_.interrupted = stop_reason == "interrupted";
   return summary_;
 }
 

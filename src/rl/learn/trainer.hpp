@@ -88,6 +88,9 @@ struct TrainSummary {
   std::vector<EvalResult> ema_evals;
   std::string actor_path, checkpoint_path;
   std::string ema_actor_path;  // actor_ema.pt, when actor_ema > 0
+  // Stopped by the interrupt flag before a budget ran out: its actor and
+  // checkpoint are written, the run is not finished (resume it).
+  bool interrupted = false;
 };
 
 TrainSummary train(const TrainRun& run, const std::atomic<bool>* interrupt = nullptr);
