@@ -345,12 +345,20 @@ TEST(Train, ExpertLabelsDemonstrationsAndBehaviourCloningRun) {
   const TrainSummary s = train(run);
   EXPECT_GT(s.updates, 5);
   EXPECT_EQ(s.skipped, 0);
-  // The log carries the behaviour-cloning loss and weight, finite and positive.
+  // The log carries the behaviour-cloning loss and weight, finite and positive,
+  // in the last row whose interval holds updates (a row written when none
+  // happened since the one before, as the final row can be on a loaded
+  // machine, holds NaN means).
   const auto rows = lines(out / "train_log.csv");
   ASSERT_GE(rows.size(), 2u);
   const std::string& header = rows.front();
   EXPECT_NE(header.find("bc_loss,bc_weight,local_loss,credit_spread,blowups,dropped_items"), std::string::npos);
-  std::istringstream hs(header), rs(rows.back());
+  size_t with_updates = 0;
+  for (size_t i = 1; i < rows.size(); ++i) {
+    if (column_int(rows[i], 3) > (i > 1 ? column_int(rows[i - 1], 3) : 0)) with_updates = i;
+  }
+  ASSERT_GT(with_updates, 0u) << "no row with updates";
+  std::istringstream hs(header), rs(rows[with_updates]);
   std::string h, c;
   int columns = 0;
   while (std::getline(hs, h, ',')) {
