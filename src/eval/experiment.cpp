@@ -55,6 +55,12 @@ nlohmann::json plan_identity(const AblationPlan& p) {
                        {"obstacles", p.obstacles}, {"envs", p.envs}, {"eval_every", p.eval_every},
                        {"parts", p.parts}};
   id.update(config_decisions(p.config, p.preset));
+  // Since the no-dual-pool arm's one pool holds both pools' memory (it held
+  // safety_buffer alone before): a directory trained under the old meaning is
+  // refused, not mixed with runs of the new one.
+  if (std::find(p.parts.begin(), p.parts.end(), "dual-pool") != p.parts.end()) {
+    id["no_dual_pool"] = "one pool of safety_buffer + danger_buffer";
+  }
   // Lever arms only where there are some: an ablation-only directory keeps
   // the identity it had before lever arms existed.
   for (const LeverArm& a : p.levers) {

@@ -260,7 +260,12 @@ void apply_ablation(TrainConfig& c, const std::vector<std::string>& parts) {
     }
     if (p == "predictor") c.predictor = false;
     if (p == "credit") c.credit_weight = 0.0;
-    if (p == "dual-pool") c.dual_pool = false;
+    if (p == "dual-pool") {
+      // One pool holding what the two held: the arm removes the split by
+      // danger, not half the memory (pool size is a strong lever of its own).
+      c.dual_pool = false;
+      c.safety_buffer += c.danger_buffer;
+    }
     c.ablated.push_back(p);
   }
 }

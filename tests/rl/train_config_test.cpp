@@ -243,8 +243,12 @@ TEST(TrainConfig, AblationTurnsThePartsOffAndNamesUnknownOnes) {
   apply_ablation(c, {"credit"});
   EXPECT_EQ(c.credit_weight, 0.0);
   EXPECT_TRUE(c.dual_pool);
+  c.safety_buffer = 200000;
+  c.danger_buffer = 150000;
   apply_ablation(c, {"dual-pool"});
   EXPECT_FALSE(c.dual_pool);
+  // One pool with the two pools' memory: the arm isolates the split, not the size.
+  EXPECT_EQ(c.safety_buffer, 350000);
   c.predictor = true;
   apply_ablation(c, {"predictor"});
   EXPECT_FALSE(c.predictor);
