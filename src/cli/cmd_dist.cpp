@@ -18,6 +18,7 @@
 #include "cli/train_options.hpp"
 #include "core/error.hpp"
 #include "core/files.hpp"
+#include "core/process.hpp"
 #include "core/progress.hpp"
 #include "dist/collector.hpp"
 #include "dist/redis_transport.hpp"
@@ -30,19 +31,6 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-
-extern "C" void on_stop_signal(int sig) {
-  g_stop.store(true);
-  std::signal(sig, SIG_DFL);  // a second signal stops at once
-}
-
-void catch_stop_signals() {
-  g_stop = false;
-  std::signal(SIGINT, on_stop_signal);
-  std::signal(SIGTERM, on_stop_signal);
-}
 
 struct BrokerOptions {
   std::string url, password_file, run;
@@ -133,18 +121,16 @@ void add_cloud_command(CLI::App& app) {
     dist::CloudLink link(lo);
     run.source = &link;
     run.publisher = &link;
-    catch_stop_signals();
+    const StopSignals stop;
     fmt::print("cloud: {} from {} on the {}, run {} at {} -> {}\n", run.cfg.algo, train_config_path(*o),
                sim::to_string(run.world.airframe.type), b->run, address.url(), run.out_dir);
     std::fflush(stdout);
-    link.start(spec, &g_stop);
-    const rl::TrainSummary s = rl::train(run, &g_stop);
+    link.start(spec, stop.flag());
+    const rl::TrainSummary s = rl::train(run, stop.flag());
     if (!link.flush(std::chrono::seconds(10))) {
       fmt::print(stderr, "cloud: the broker is away; the final actor was not published (edges stop by "
                          "themselves only with --minutes or Ctrl-C)\n");
     }
-    std::signal(SIGINT, SIG_DFL);
-    std::signal(SIGTERM, SIG_DFL);
     const dist::CloudLink::Counters& c = link.counters();
     nlohmann::json refused;
     for (int r = 0; r < dist::kNumRefusals; ++r) {
@@ -197,7 +183,7 @@ void add_edge_command(CLI::App& app) {
     if (id.size() > 128 || id.find_first_of(" \t\n") != std::string::npos) {
       throw UserError(fmt::format("--id '{}': an edge id is at most 128 characters without spaces", id));
     }
-    catch_stop_signals();
+    const StopSignals stop;
     // Experience messages are hundreds of kB: keep them on the heap rather
     // than in fresh mmaps (page faults on every copy otherwise), as the trainer does.
     mallopt(M_MMAP_THRESHOLD, 32 << 20);
@@ -211,7 +197,7 @@ void add_edge_command(CLI::App& app) {
       dist::Backoff backoff;
       bool said = false;
       while (true) {
-        if (g_stop.load()) return;
+        if (stop.requested()) return;
         try {
           dist::Reply r = redis.checked({"GET", keys.spec});
           if (!r.is_nil()) {
@@ -271,7 +257,7 @@ void add_edge_command(CLI::App& app) {
     lo.stream_maxlen = spec.stream_maxlen;
     lo.backlog_limit = spec.backlog_limit;
     lo.worlds = o->worlds;
-    lo.interrupt = &g_stop;
+    lo.interrupt = stop.flag();
     dist::EdgeLink link(lo);
     rl::Collector collector(world, cc, link, link);
     if (collector.layout().size() != spec.item_size || collector.layout().key_dim() != spec.key_dim) {
@@ -290,7 +276,7 @@ void add_edge_command(CLI::App& app) {
                       o->quiet ? nullptr : stderr);
     std::string why = "interrupted";
     double paused_s = 0;
-    while (!g_stop.load()) {
+    while (!stop.requested()) {
       if (link.backlogged() && !collector.finished()) {
         // The cloud has enough unread: wait for it rather than collect experience the stream would trim.
         std::this_thread::sleep_for(std::chrono::milliseconds(10));

@@ -13,10 +13,8 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <netinet/in.h>
-#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -32,6 +30,7 @@
 #include "cli/commands.hpp"
 #include "core/error.hpp"
 #include "core/files.hpp"
+#include "core/process.hpp"
 #include "dist/redis.hpp"
 #include "dist/redis_transport.hpp"
 
@@ -42,9 +41,6 @@ using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 
 namespace {
-
-std::atomic<bool> g_launch_stop{false};
-extern "C" void on_launch_signal(int) { g_launch_stop.store(true); }
 
 int free_loopback_port() {
   const int s = ::socket(AF_INET, SOCK_STREAM, 0);
@@ -92,58 +88,20 @@ struct Child {
   Clock::time_point restart_at{};
 };
 
+// Each child in its own process group (the terminal's Ctrl-C reaches launch
+// only, which stops them in order) and ending with launch.
 pid_t spawn(const Child& c) {
-  const pid_t parent = ::getpid();
-  const pid_t pid = ::fork();
-  if (pid < 0) throw UserError(fmt::format("launch: cannot start {}", c.name));
-  if (pid == 0) {
-    ::setpgid(0, 0);                    // the terminal's Ctrl-C reaches launch only
-    ::prctl(PR_SET_PDEATHSIG, SIGTERM);  // no orphans if launch itself is killed
-    if (::getppid() != parent) ::_exit(127);
-    std::signal(SIGINT, SIG_DFL);
-    std::signal(SIGTERM, SIG_DFL);
-    if (!c.log.empty()) {
-      const int fd = ::open(c.log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-      if (fd >= 0) {
-        ::dup2(fd, 1);
-        ::dup2(fd, 2);
-        ::close(fd);
-      }
-    }
-    std::vector<char*> argv;
-    for (const std::string& a : c.argv) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    ::execvp(argv[0], argv.data());
-    std::fprintf(stderr, "launch: cannot run %s\n", argv[0]);
-    ::_exit(127);
-  }
-  return pid;
-}
-
-std::string describe(int status) {
-  if (WIFSIGNALED(status)) return fmt::format("killed by signal {}", WTERMSIG(status));
-  return fmt::format("exited with code {}", WEXITSTATUS(status));
-}
-
-// Waits up to `limit` for pid to end; true when it did (status set).
-bool wait_for(pid_t pid, milliseconds limit, int* status) {
-  const auto until = Clock::now() + limit;
-  while (Clock::now() < until) {
-    const pid_t r = ::waitpid(pid, status, WNOHANG);
-    if (r == pid || r < 0) return true;
-    std::this_thread::sleep_for(milliseconds(50));
-  }
-  return false;
+  ChildOptions o;
+  o.output = c.log;
+  o.own_group = true;
+  o.die_with_parent = true;
+  o.search_path = true;
+  return spawn_child(c.argv, o);
 }
 
 void stop_child(Child& c, int sig, milliseconds grace) {
   if (c.pid <= 0) return;
-  int status = 0;
-  ::kill(c.pid, sig);
-  if (!wait_for(c.pid, grace, &status)) {
-    ::kill(c.pid, SIGKILL);
-    wait_for(c.pid, milliseconds(5000), &status);
-  }
+  coadm::stop_child(c.pid, sig, grace);
   c.pid = -1;
 }
 
@@ -225,9 +183,10 @@ void add_launch_command(CLI::App& app) {
       }
       write_text_atomic(out / "launch.json", j.dump(2) + "\n");
     };
+    // Ctrl-C or SIGTERM stops the run in order; a second one while stopping
+    // ends launch at once (its children get SIGTERM as it dies).
+    const StopSignals stop;
     auto cleanup = [&] {
-      std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C while stopping ends launch at once
-      std::signal(SIGTERM, SIG_DFL);
       stop_child(cloud, SIGINT, milliseconds(120000));
       for (Child& e : edges) stop_child(e, SIGTERM, milliseconds(10000));
       stop_child(redis, SIGTERM, milliseconds(10000));
@@ -235,9 +194,6 @@ void add_launch_command(CLI::App& app) {
       fs::remove_all(tmp, ec);
     };
 
-    g_launch_stop = false;
-    std::signal(SIGINT, on_launch_signal);
-    std::signal(SIGTERM, on_launch_signal);
     int rc = 0;
     try {
       redis.pid = spawn(redis);
@@ -252,10 +208,9 @@ void add_launch_command(CLI::App& app) {
             if (probe.checked({"PING"}).str() == "PONG") break;
           } catch (const dist::BrokerError&) {
           }
-          int st = 0;
-          if (::waitpid(redis.pid, &st, WNOHANG) == redis.pid) {
+          if (const auto st = poll_child(redis.pid)) {
             redis.pid = -1;
-            throw UserError(fmt::format("launch: {} {} at start (its log: {}/redis.log)", o->redis, describe(st),
+            throw UserError(fmt::format("launch: {} {} at start (its log: {}/redis.log)", o->redis, st->describe(),
                                         tmp.string()));
           }
           if (Clock::now() > until) throw UserError("launch: redis-server did not answer within 15 s");
@@ -271,42 +226,42 @@ void add_launch_command(CLI::App& app) {
       write_state();
 
       bool finished = false;
-      while (!g_launch_stop.load() && !finished) {
+      while (!stop.requested() && !finished) {
         std::this_thread::sleep_for(milliseconds(100));
         bool changed = false;
-        auto reap = [&](Child& c) -> std::optional<int> {
+        auto reap = [&](Child& c) -> std::optional<ExitStatus> {
           if (c.pid <= 0) return std::nullopt;
-          int st = 0;
-          if (::waitpid(c.pid, &st, WNOHANG) != c.pid) return std::nullopt;
+          const auto st = poll_child(c.pid);
+          if (!st) return std::nullopt;
           c.pid = -1;
           changed = true;
           return st;
         };
-        auto restartable = [&](int st) { return WIFSIGNALED(st) && !o->no_restart; };
+        auto restartable = [&](const ExitStatus& st) { return !st.exited && !o->no_restart; };
         if (auto st = reap(redis)) {
-          if (!restartable(*st)) throw UserError(fmt::format("launch: redis-server {}", describe(*st)));
-          fmt::print(stderr, "launch: redis-server {}; starting it again\n", describe(*st));
+          if (!restartable(*st)) throw UserError(fmt::format("launch: redis-server {}", st->describe()));
+          fmt::print(stderr, "launch: redis-server {}; starting it again\n", st->describe());
           redis.restart_at = Clock::now() + milliseconds(500);
         }
         if (auto st = reap(cloud)) {
           if (!restartable(*st)) {
-            rc = WIFEXITED(*st) ? WEXITSTATUS(*st) : 1;
-            if (rc != 0) fmt::print(stderr, "launch: the cloud {}\n", describe(*st));
+            rc = st->exited ? st->code : 1;
+            if (rc != 0) fmt::print(stderr, "launch: the cloud {}\n", st->describe());
             finished = true;
             continue;
           }
-          fmt::print(stderr, "launch: the cloud {}; starting it again with --resume\n", describe(*st));
+          fmt::print(stderr, "launch: the cloud {}; starting it again with --resume\n", st->describe());
           cloud.restart_at = Clock::now() + milliseconds(500);
         }
         for (Child& e : edges) {
           if (auto st = reap(e)) {
             if (restartable(*st)) {
-              fmt::print(stderr, "launch: {} {}; starting it again\n", e.name, describe(*st));
+              fmt::print(stderr, "launch: {} {}; starting it again\n", e.name, st->describe());
               e.restart_at = Clock::now() + milliseconds(1000);
             } else {
               e.done = true;
-              if (WEXITSTATUS(*st) != 0) {
-                throw UserError(fmt::format("launch: {} {} (its log: {})", e.name, describe(*st), e.log));
+              if (st->code != 0) {
+                throw UserError(fmt::format("launch: {} {} (its log: {})", e.name, st->describe(), e.log));
               }
             }
           }
@@ -336,22 +291,17 @@ void add_launch_command(CLI::App& app) {
         }
         if (changed) write_state();
       }
-      if (g_launch_stop.load()) fmt::print(stderr, "launch: stopping (cloud, then edges, then the broker)\n");
+      if (stop.requested()) fmt::print(stderr, "launch: stopping (cloud, then edges, then the broker)\n");
       // The cloud published its final actor: the edges stop by themselves.
       for (Child& e : edges) {
-        int st = 0;
-        if (e.pid > 0 && wait_for(e.pid, milliseconds(g_launch_stop.load() ? 0 : 10000), &st)) e.pid = -1;
+        if (e.pid > 0 && wait_child(e.pid, milliseconds(stop.requested() ? 0 : 10000))) e.pid = -1;
       }
       cleanup();
       write_state();
     } catch (...) {
       cleanup();
-      std::signal(SIGINT, SIG_DFL);
-      std::signal(SIGTERM, SIG_DFL);
       throw;
     }
-    std::signal(SIGINT, SIG_DFL);
-    std::signal(SIGTERM, SIG_DFL);
     if (rc != 0) throw UserError(fmt::format("launch: the cloud failed (exit code {})", rc));
     fmt::print("launch: done; logs in {}\n", out.string());
   });

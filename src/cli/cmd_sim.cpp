@@ -11,6 +11,7 @@
 #include "cli/commands.hpp"
 #include "core/error.hpp"
 #include "core/files.hpp"
+#include "core/process.hpp"
 #include "core/progress.hpp"
 #include "sim/rollout.hpp"
 #include "sim/scripted.hpp"
@@ -32,13 +33,7 @@ struct SimOptions {
 }  // namespace
 
 bool plot_trajectory(const std::string& traj) {
-  const std::string cmd = fmt::format("/usr/bin/python3 '{}/plot_trajectory.py' '{}' >/dev/null",
-                                      COADM_SCRIPTS_DIR, traj);
-  if (std::system(cmd.c_str()) != 0) {
-    spdlog::warn("could not plot {} (needs /usr/bin/python3 with matplotlib: scripts/setup.sh)", traj);
-    return false;
-  }
-  return true;
+  return run_plot_script("plot_trajectory.py", {traj});
 }
 
 namespace {

@@ -11,22 +11,12 @@
 #include "cli/commands.hpp"
 #include "cli/train_options.hpp"
 #include "core/error.hpp"
+#include "core/process.hpp"
 #include "eval/registry.hpp"
 #include "rl/learn/trainer.hpp"
 #include "rl/train_config.hpp"
 
 namespace coadm::cli {
-
-namespace {
-
-std::atomic<bool> g_interrupt{false};
-
-extern "C" void on_sigint(int) {
-  g_interrupt.store(true);
-  std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C stops at once
-}
-
-}  // namespace
 
 std::string train_config_path(const TrainOptions& o) {
   return o.config.empty() ? rl::default_train_config(o.algo.empty() ? "coadm" : o.algo,
@@ -141,10 +131,13 @@ void add_train_command(CLI::App& app) {
     fmt::print("train: {} from {} on the {}, {} -> {}\n", run.cfg.algo, config,
                sim::to_string(run.world.airframe.type), run.world.source, run.out_dir);
     std::fflush(stdout);
-    g_interrupt = false;
-    std::signal(SIGINT, on_sigint);
-    const rl::TrainSummary s = rl::train(run, &g_interrupt);
-    std::signal(SIGINT, SIG_DFL);
+    // Ctrl-C or SIGTERM: the run stops at its next step with its checkpoint
+    // and actor written (exit 130); a second one ends it at once.
+    rl::TrainSummary s;
+    {
+      const StopSignals stop;
+      s = rl::train(run, stop.flag());
+    }
     fmt::print("trained {} world decisions, {} episodes, {} updates ({} skipped) in {:.0f} s\n",
                s.env_steps, s.episodes, s.updates, s.skipped, s.wall_s);
     if (!s.evals.empty()) {

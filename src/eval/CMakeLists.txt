@@ -1,4 +1,3 @@
 coadm_add_library(eval
   SOURCES registry.cpp evaluation.cpp report.cpp jobs.cpp experiment.cpp paper.cpp
   DEPS coadm_rl coadm_planners coadm_metrics coadm_sim spdlog::spdlog fmt::fmt)
-target_compile_definitions(coadm_eval PRIVATE COADM_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")

@@ -15,15 +15,12 @@
 
 #include "core/error.hpp"
 #include "core/files.hpp"
+#include "core/process.hpp"
 #include "core/hash.hpp"
 #include "eval/jobs.hpp"
 #include "metrics/metrics.hpp"
 #include "rl/train_config.hpp"
 #include "sim/config.hpp"
-
-#ifndef COADM_SCRIPTS_DIR
-#define COADM_SCRIPTS_DIR "scripts"
-#endif
 
 namespace coadm::eval {
 
@@ -388,14 +385,10 @@ void write_ablation_results(const AblationPlan& plan) {
   }
   write_text_atomic(fs::path(plan.out) / "fig6.csv", fig6.str());
   if (plan.plots) {
-    const std::string cmd = fmt::format("/usr/bin/python3 '{}/plot_ablation.py' '{}' >/dev/null",
-                                        COADM_SCRIPTS_DIR, plan.out);
-    if (std::system(cmd.c_str()) == 0) {
+    if (run_plot_script("plot_ablation.py", {plan.out})) {
       md << fmt::format("\nPlots: `curves.png` (validation success, UAVs at goal and return against {}, mean "
                         "and 95% band over seeds), `fig6.png` (the paper's claims beside the measured values).\n",
                         plan.steps > 0 ? "world decisions" : "wall time");
-    } else {
-      spdlog::warn("plots skipped: /usr/bin/python3 with matplotlib not available");
     }
   }
   write_text_atomic(fs::path(plan.out) / "ablation.md", md.str());

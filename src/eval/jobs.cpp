@@ -3,9 +3,8 @@
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <fmt/ranges.h>
-#include <spawn.h>
 #include <spdlog/spdlog.h>
-#include <sys/wait.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -20,9 +19,8 @@
 
 #include "core/error.hpp"
 #include "core/files.hpp"
+#include "core/process.hpp"
 #include "core/progress.hpp"
-
-extern char** environ;
 
 namespace coadm::eval {
 
@@ -56,19 +54,14 @@ std::pair<double, double> last_log_row(const fs::path& log) {
   return {w, st};
 }
 
+// A run in its own process group (the terminal's Ctrl-C reaches the
+// experiment, which passes it on once) that ends with the experiment.
 pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  std::vector<char*> argv;
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) throw UserError(fmt::format("cannot start {}: {}", args[0], std::strerror(rc)));
-  return pid;
+  ChildOptions o;
+  o.output = log.string();
+  o.own_group = true;
+  o.die_with_parent = true;
+  return spawn_child(args, o);
 }
 
 std::string tail_of(const fs::path& log, int lines) {
@@ -127,12 +120,23 @@ void run_train_jobs(const std::vector<TrainJob>& jobs, int parallel, double budg
   }
   std::map<pid_t, const TrainJob*> running;
   std::string failure;
+  // Ctrl-C or SIGTERM: every running run is asked once to stop (it saves its
+  // checkpoint and exits 130), the experiment waits for them and stops too.
+  const StopSignals stop;
+  bool stopping = false;
   size_t next = 0;
   auto next_draw = std::chrono::steady_clock::now();
   // After a failure no run starts; the loop ends when the running ones have.
-  while ((failure.empty() && next < pending.size()) || !running.empty()) {
-    // Start runs up to `parallel` (none after a failure).
-    while (failure.empty() && next < pending.size() && static_cast<int>(running.size()) < parallel) {
+  while ((failure.empty() && !stopping && next < pending.size()) || !running.empty()) {
+    if (stop.requested() && !stopping) {
+      stopping = true;
+      for (const auto& [pid, j] : running) ::kill(pid, SIGINT);
+      spdlog::warn("{}: stopping; {} running runs are saving their checkpoints (a second Ctrl-C ends at once)",
+                   label, running.size());
+    }
+    // Start runs up to `parallel` (none after a failure or a stop).
+    while (failure.empty() && !stopping && next < pending.size() &&
+           static_cast<int>(running.size()) < parallel) {
       const TrainJob& j = *pending[next++];
       const fs::path dir(j.dir);
       ensure_directory(dir.parent_path());
@@ -148,23 +152,28 @@ void run_train_jobs(const std::vector<TrainJob>& jobs, int parallel, double budg
       running[spawn(args, log)] = &j;
     }
     // Collect finished children.
-    int status = 0;
-    const pid_t pid = waitpid(-1, &status, WNOHANG);
-    if (pid > 0 && running.count(pid)) {
+    pid_t pid = -1;
+    ExitStatus status;
+    for (const auto& [p, j] : running) {
+      if (const auto s = poll_child(p)) {
+        pid = p;
+        status = *s;
+        break;
+      }
+    }
+    if (pid > 0) {
       const TrainJob& j = *running[pid];
       running.erase(pid);
-      if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
+      if (status.ok()) {
         write_text_atomic(fs::path(j.dir) / "done", "ok\n");
         std::error_code ec;  // the pools of a run nobody resumes; a failure to remove them loses nothing
         fs::remove(fs::path(j.dir) / "checkpoint.bin", ec);
         ++finished;
-      } else if (failure.empty()) {
-        const bool interrupted = WIFEXITED(status) && WEXITSTATUS(status) == 130;  // its checkpoint saved
+      } else if (failure.empty() && !(stopping && status.exited && status.code == 130)) {
+        const bool interrupted = status.exited && status.code == 130;  // its checkpoint saved
         failure = fmt::format("{} {} ({}); its log {}.log ends:\n{}", j.label,
                               interrupted ? "was interrupted (run the experiment again to resume it)" : "failed",
-                              WIFEXITED(status) ? fmt::format("exit {}", WEXITSTATUS(status))
-                                                : fmt::format("signal {}", WTERMSIG(status)),
-                              j.dir, tail_of(j.dir + ".log", 8));
+                              status.describe(), j.dir, tail_of(j.dir + ".log", 8));
       }
       continue;
     }
@@ -182,6 +191,11 @@ void run_train_jobs(const std::vector<TrainJob>& jobs, int parallel, double budg
   }
   if (own) own->finish(fmt::format("{} runs", jobs.size()));
   if (!failure.empty()) throw UserError(failure);
+  if (stopping) {
+    throw Interrupted(fmt::format("{}: stopped by signal {} with {} of {} runs finished; the stopped runs saved "
+                                  "their checkpoints: run the same command again to resume",
+                                  label, stop.signal(), finished, jobs.size()));
+  }
 }
 
 }  // namespace coadm::eval

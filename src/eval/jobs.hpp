@@ -7,7 +7,10 @@
 // its experience pools and a resumed run goes on with the pools it had (not
 // with empty ones); a finished run is never resumed, so its checkpoint (the
 // pools: about 2 GB for two 200,000-decision pools) is removed when it is
-// marked done.
+// marked done. Each run has its own process group and gets SIGTERM if the
+// experiment dies; Ctrl-C or SIGTERM to the experiment is passed on to the
+// running runs once (they save their checkpoints), and run_train_jobs throws
+// Interrupted when they have stopped.
 #pragma once
 
 #include <string>

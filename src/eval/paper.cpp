@@ -15,6 +15,7 @@
 
 #include "core/error.hpp"
 #include "core/files.hpp"
+#include "core/process.hpp"
 #include "core/hash.hpp"
 #include "core/progress.hpp"
 #include "eval/evaluation.hpp"
@@ -22,10 +23,6 @@
 #include "eval/jobs.hpp"
 #include "rl/train_config.hpp"
 #include "sim/config.hpp"
-
-#ifndef COADM_SCRIPTS_DIR
-#define COADM_SCRIPTS_DIR "scripts"
-#endif
 
 namespace coadm::eval {
 
@@ -517,9 +514,7 @@ void write_paper_report(const PaperPlan& plan) {
   write_text_atomic(out / "gains.csv", gains.str());
   write_text_atomic(out / "training.csv", training.str());
   if (plan.plots) {
-    const std::string cmd = fmt::format("/usr/bin/python3 '{}/plot_paper.py' '{}' >/dev/null", COADM_SCRIPTS_DIR,
-                                        plan.out);
-    if (std::system(cmd.c_str()) != 0) spdlog::warn("paper plots skipped: /usr/bin/python3 with matplotlib not available");
+    run_plot_script("plot_paper.py", {plan.out});
   }
   write_text_atomic(out / "paper.md", md.str());
 }

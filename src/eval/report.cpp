@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/files.hpp"
+#include "core/process.hpp"
 #include "eval/evaluation.hpp"
 
 namespace coadm::eval {
@@ -272,10 +273,7 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
   // Plots (Fig. 7-10 layout), drawn by scripts/plot_eval.py.
   bool plotted = false;
   if (s.plots) {
-    const std::string cmd = fmt::format("/usr/bin/python3 '{}/plot_eval.py' '{}' >/dev/null",
-                                        COADM_SCRIPTS_DIR, s.out);
-    plotted = std::system(cmd.c_str()) == 0;
-    if (!plotted) spdlog::warn("plots skipped: /usr/bin/python3 with matplotlib not available");
+    plotted = run_plot_script("plot_eval.py", {s.out});
   }
   if (plotted) {
     md += "\n## Plots\n\n";

@@ -30,6 +30,54 @@ fs::path tmpdir(const std::string& name) {
   return d;
 }
 
+// Starts coadm with args (no shell) writing stdout and stderr to log.
+pid_t start_coadm(std::vector<std::string> args, const fs::path& log) {
+  const std::string exe = std::string(COADM_BINARY_DIR) + "/src/cli/coadm";
+  args.insert(args.begin(), exe);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    if (!std::freopen(log.c_str(), "w", stdout) || !std::freopen(log.c_str(), "a", stderr)) _exit(127);
+    execv(exe.c_str(), argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+// Lines of a file (0 when it does not exist).
+int lines_of(const fs::path& f) {
+  std::ifstream in(f);
+  int n = 0;
+  for (std::string l; std::getline(in, l);) ++n;
+  return n;
+}
+
+// Waits (bounded, 120 s) until pred holds.
+template <class Pred>
+bool wait_until(Pred pred) {
+  for (int i = 0; i < 1200; ++i) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return false;
+}
+
+// Waits (bounded) for pid; its status, or SIGKILL and -1 when it did not end.
+int wait_or_kill(pid_t pid) {
+  int status = 0;
+  if (wait_until([&] { return ::waitpid(pid, &status, WNOHANG) == pid; })) return status;
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, &status, 0);
+  return -1;
+}
+
+std::string read_all(const fs::path& f) {
+  std::ifstream in(f);
+  return {(std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()};
+}
+
 }  // namespace
 
 TEST(Coadm, SimWritesTrajectoryAndSummary) {
@@ -69,6 +117,19 @@ TEST(Coadm, SimWritesTrajectoryAndSummary) {
   size_t lines = 0;
   for (std::string l; std::getline(cin, l);) ++lines;
   EXPECT_EQ(lines, t.n_frames() * 7);
+}
+
+// Paths reach the plot scripts as arguments, never pasted into a shell
+// command: a quote and a semicolon in --out run nothing.
+TEST(Coadm, AnOutputPathWithAQuoteRunsNoCommand) {
+  const fs::path base = tmpdir("quote");
+  fs::create_directories(base);
+  const fs::path injected = base / "injected";
+  const fs::path out = base / ("it's; touch " + injected.string() + "; echo '");
+  const Result r = run("sim --obstacles 10 --seed 1 --out \"" + out.string() + "\"");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(out / "episode_0000.png")) << r.output;  // the plot script ran on the path
+  EXPECT_FALSE(fs::exists(injected));
 }
 
 TEST(Coadm, BadInputGivesClearErrorAndExitCode2) {
@@ -230,50 +291,25 @@ TEST(Coadm, TrainSmokeThenEvalTheActorBesideTheBaselines) {
 // Ctrl-C stops `coadm train` with its actor and checkpoint written and exit
 // code 130, never 0: a script or an experiment that waits for it must not take
 // an interrupted run for a finished one. The same command with --resume
-// finishes it.
+// finishes it. SIGTERM (a scheduler's or a shutdown's stop) saves like
+// Ctrl-C; the test sends it.
 TEST(Coadm, AnInterruptedTrainingExits130AndResumes) {
   const fs::path out = tmpdir("interrupt");
   const std::string cfg = std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-multirotor.yaml";
-  const std::string exe = std::string(COADM_BINARY_DIR) + "/src/cli/coadm";
-  std::vector<std::string> args = {exe, "train", "--config", cfg, "--preset", "smoke", "--obstacles", "10",
-                                   "--envs", "2", "--steps", "100000000", "--minutes", "30", "--no-plots",
-                                   "--quiet", "--out", out.string()};
   fs::create_directories(out);
   const fs::path log = out / "stdout.log";
-  const pid_t pid = fork();
+  const pid_t pid = start_coadm({"train", "--config", cfg, "--preset", "smoke", "--obstacles", "10", "--envs", "2",
+                                 "--steps", "100000000", "--minutes", "30", "--no-plots", "--quiet", "--out",
+                                 out.string()},
+                                log);
   ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    if (!std::freopen(log.c_str(), "w", stdout) || !std::freopen(log.c_str(), "a", stderr)) _exit(127);
-    execv(exe.c_str(), argv.data());
-    _exit(127);
-  }
-  // Wait (bounded) for its first training-log row: the run is under way.
-  int status = 0;
-  bool started = false;
-  for (int i = 0; i < 1200 && !started; ++i) {
-    std::ifstream tl(out / "train_log.csv");
-    int lines = 0;
-    for (std::string l; std::getline(tl, l);) ++lines;
-    started = lines >= 2;
-    if (!started) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  ::kill(pid, SIGINT);
-  bool ended = false;
-  for (int i = 0; i < 1200 && !ended; ++i) {
-    ended = ::waitpid(pid, &status, WNOHANG) == pid;
-    if (!ended) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  if (!ended) {
-    ::kill(pid, SIGKILL);
-    ::waitpid(pid, &status, 0);
-  }
+  // Its first training-log row: the run is under way.
+  const bool started = wait_until([&] { return lines_of(out / "train_log.csv") >= 2; });
+  ::kill(pid, SIGTERM);
+  const int status = wait_or_kill(pid);
   ASSERT_TRUE(started);
-  ASSERT_TRUE(ended);
-  std::ifstream lf(log);
-  const std::string printed((std::istreambuf_iterator<char>(lf)), std::istreambuf_iterator<char>());
+  const std::string printed = read_all(log);
+  ASSERT_NE(status, -1) << printed;
   ASSERT_TRUE(WIFEXITED(status)) << printed;
   EXPECT_EQ(WEXITSTATUS(status), 130) << printed;
   EXPECT_NE(printed.find("interrupted: the run stopped at"), std::string::npos) << printed;
@@ -287,6 +323,45 @@ TEST(Coadm, AnInterruptedTrainingExits130AndResumes) {
   EXPECT_EQ(again.output.find("interrupted"), std::string::npos) << again.output;
 }
 
+
+// Ctrl-C reaches an experiment alone (its runs have their own process
+// groups); it passes the stop on once, each run saves its checkpoint, and the
+// experiment exits 130 with no run left behind.
+TEST(Coadm, AnInterruptedExperimentStopsItsRunsAndExits130) {
+  const fs::path out = tmpdir("experiment_interrupt");
+  const std::string cfg = std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-multirotor.yaml";
+  fs::create_directories(out);
+  const fs::path log = out.string() + ".log";
+  const pid_t pid =
+      start_coadm({"experiment", "ablation", "--config", cfg, "--preset", "smoke", "--obstacles", "10", "--envs",
+                   "2", "--steps", "100000000", "--minutes", "30", "--seeds", "1", "--parallel", "2", "--ablate",
+                   "credit", "--no-plots", "--quiet", "--out", out.string()},
+                  log);
+  ASSERT_GE(pid, 0);
+  const bool started = wait_until([&] {
+    return lines_of(out / "full" / "seed-1" / "train_log.csv") >= 2 &&
+           lines_of(out / "no-credit" / "seed-1" / "train_log.csv") >= 2;
+  });
+  ::kill(pid, SIGINT);  // the experiment only, as a terminal's Ctrl-C now reaches it
+  const int status = wait_or_kill(pid);
+  ASSERT_TRUE(started) << read_all(log);
+  const std::string printed = read_all(log);
+  ASSERT_NE(status, -1) << printed;
+  ASSERT_TRUE(WIFEXITED(status)) << printed;
+  EXPECT_EQ(WEXITSTATUS(status), 130) << printed;
+  EXPECT_NE(printed.find("run the same command again to resume"), std::string::npos) << printed;
+  for (const char* arm : {"full", "no-credit"}) {
+    EXPECT_TRUE(fs::exists(out / arm / "seed-1" / "checkpoint.bin")) << arm;
+    EXPECT_FALSE(fs::exists(out / arm / "seed-1" / "done")) << arm;
+    EXPECT_NE(read_all(out / arm / "seed-1.log").find("interrupted: the run stopped at"), std::string::npos)
+        << arm;
+  }
+  // No process still trains into the experiment's folder.
+  for (const auto& p : fs::directory_iterator("/proc")) {
+    const std::string cmdline = read_all(p.path() / "cmdline");
+    EXPECT_EQ(cmdline.find(out.string()), std::string::npos) << p.path();
+  }
+}
 
 // The ablation experiment end to end on the smoke budget: both arms train,
 // the results are written, a second start finds them finished, another plan

@@ -5,4 +5,3 @@ coadm_add_library(rl_learn
   SOURCES torch_common.cpp learner.cpp baselines.cpp trainer.cpp
   DEPS coadm_rl_nets coadm_rl_predict coadm_dist coadm_rl coadm_metrics fmt::fmt)
 target_precompile_headers(coadm_rl_learn REUSE_FROM coadm_rl_nets)
-target_compile_definitions(coadm_rl_learn PRIVATE COADM_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")

@@ -21,6 +21,7 @@
 
 #include "core/error.hpp"
 #include "core/files.hpp"
+#include "core/process.hpp"
 #include "core/progress.hpp"
 #include "metrics/metrics.hpp"
 #include "rl/bundle.hpp"
@@ -33,10 +34,6 @@
 #include "dist/transport.hpp"
 #include "sim/rollout.hpp"
 #include "sim/trajectory.hpp"
-
-#ifndef COADM_SCRIPTS_DIR
-#define COADM_SCRIPTS_DIR "scripts"
-#endif
 
 namespace coadm::rl {
 
@@ -951,11 +948,7 @@ TrainSummary Job::run() {
                               "blow-ups, {} non-finite items dropped", stop_reason, c_.env_steps,
                               c_.episodes, learner_->updates(), learner_->skipped(), blowups_, dropped_items_));
   if (run_.plots) {
-    const std::string cmd = fmt::format("/usr/bin/python3 '{}/plot_train.py' '{}' > /dev/null 2>&1",
-                                        COADM_SCRIPTS_DIR, dir_.string());
-    if (std::system(cmd.c_str()) != 0) {
-      std::fprintf(stderr, "warning: learning-curve plot failed (%s)\n", cmd.c_str());
-    }
+    run_plot_script("plot_train.py", {dir_.string()});
   }
   summary_.env_steps = c_.env_steps;
   summary_.episodes = c_.episodes;
