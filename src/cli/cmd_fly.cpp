@@ -20,6 +20,7 @@
 #include "coadm/onboard.h"
 #include "core/error.hpp"
 #include "core/files.hpp"
+#include "core/format.hpp"
 #include "eval/evaluation.hpp"
 #include "metrics/metrics.hpp"
 #include "rl/predict/graph.hpp"
@@ -169,13 +170,6 @@ nlohmann::json to_json(const Latency& l) {
           {"decisions", l.decisions}};
 }
 
-std::string num(double v, int prec) {
-  return std::isfinite(v) ? fmt::format("{:.{}f}", v, prec) : std::string("-");
-}
-std::string mean_ci(const metrics::MeanCi& m, int prec) {
-  if (m.n == 0) return "-";
-  return fmt::format("{} +- {}", num(m.mean, prec), num(m.ci95, prec));
-}
 
 void run_fly(const FlyOptions& o) {
   // Everything is checked before anything is written.
@@ -228,8 +222,8 @@ void run_fly(const FlyOptions& o) {
         "episode {}: {} in {:.1f} s, {}/{} UAVs at goal, crashes:{}, CT {} s, extra distance {} m, "
         "curvature {} 1/m, VSSIM {}\n",
         e, m.end, m.duration_s, m.uavs_done, m.n_uav, crashes.empty() ? " none" : crashes,
-        num(m.completion_time_s, 1), num(m.extra_distance_m, 1), num(m.curvature_mean_inv_m, 4),
-        num(m.vssim, 4));
+        fixed_number(m.completion_time_s, 1), fixed_number(m.extra_distance_m, 1),
+        fixed_number(m.curvature_mean_inv_m, 4), fixed_number(m.vssim, 4));
     nlohmann::json j = metrics::to_json(m);
     j["episode"] = e;
     j["scenario_seed"] = world.scenario_seed();
@@ -245,15 +239,7 @@ void run_fly(const FlyOptions& o) {
   // The harness's aggregate: rates over every episode, the task metrics over
   // the successful ones.
   const metrics::AggregateMetrics a = metrics::aggregate(episodes);
-  fmt::print("{} episode(s): success {:.0f}%, episodes with a crash {:.0f}%\n", a.episodes,
-             100 * a.success_rate, 100 * a.crash_episode_rate);
-  fmt::print("  completion time CT (Eq. 14)  {} s   (successful episodes: {})\n",
-             mean_ci(a.completion_time_s, 2), a.completion_time_s.n);
-  fmt::print("  extra distance (Eq. 15)      {} m swarm, {} m per UAV\n",
-             mean_ci(a.extra_distance_m, 2), mean_ci(a.extra_distance_per_uav_m, 2));
-  fmt::print("  curvature (Eq. 16)           {} 1/m\n", mean_ci(a.curvature_mean_inv_m, 4));
-  fmt::print("  VSSIM (Eq. 18, 1 - SSIM)     {}\n", mean_ci(a.vssim, 4));
-  fmt::print("  min separation               {} m\n", mean_ci(a.min_separation_m, 2));
+  fmt::print("{}", metrics::summary_text(a));
   std::vector<double> all;
   nlohmann::json per_uav = nlohmann::json::array();
   for (const auto& s : seconds) {

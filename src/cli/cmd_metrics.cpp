@@ -5,19 +5,13 @@
 
 #include "cli/commands.hpp"
 #include "core/files.hpp"
+#include "core/format.hpp"
 #include "metrics/metrics.hpp"
 
 namespace coadm::cli {
 
 namespace {
 
-std::string fmt_num(double v, int prec = 3) {
-  return std::isfinite(v) ? fmt::format("{:.{}f}", v, prec) : std::string("-");
-}
-std::string fmt_ci(const metrics::MeanCi& m, int prec = 3) {
-  if (m.n == 0) return "-";
-  return fmt::format("{} +- {}", fmt_num(m.mean, prec), fmt_num(m.ci95, prec));
-}
 
 }  // namespace
 
@@ -42,9 +36,9 @@ void add_metrics_command(CLI::App& app) {
       const metrics::EpisodeMetrics m = metrics::compute_episode(sim::read_trajectory(f));
       fmt::print("{:<40} {:>8} {:>8} {:>9} {:>9} {:>8} {:>7} {:>7}\n",
                  f.size() > 40 ? "..." + f.substr(f.size() - 37) : f, m.end,
-                 fmt_num(m.completion_time_s, 1), fmt_num(m.extra_distance_m, 1),
-                 fmt_num(m.curvature_mean_inv_m, 4), fmt_num(m.vssim, 4),
-                 fmt_num(m.min_separation_m, 2), m.uavs_crashed);
+                 fixed_number(m.completion_time_s, 1), fixed_number(m.extra_distance_m, 1),
+                 fixed_number(m.curvature_mean_inv_m, 4), fixed_number(m.vssim, 4),
+                 fixed_number(m.min_separation_m, 2), m.uavs_crashed);
       nlohmann::json j = metrics::to_json(m, o->series);
       j["file"] = f;
       per.push_back(j);
@@ -53,20 +47,7 @@ void add_metrics_command(CLI::App& app) {
     // The aggregation of `coadm eval`: flying-quality metrics over the
     // successful episodes only, rates and separation over all.
     const metrics::AggregateMetrics a = metrics::aggregate(eps);
-    fmt::print("\n{} episode(s): success {:.0f}% ({}), strict success {:.0f}% ({}), episodes with a crash {:.0f}%\n",
-               a.episodes, 100 * a.success_rate, a.successes, 100 * a.strict_success_rate, a.strict_successes,
-               100 * a.crash_episode_rate);
-    fmt::print("over the {} successful episode(s):\n", a.successes);
-    fmt::print("  completion time CT (Eq. 14)  {} s\n", fmt_ci(a.completion_time_s, 2));
-    fmt::print("  extra distance (Eq. 15)      {} m swarm, {} m per UAV\n",
-               fmt_ci(a.extra_distance_m, 2), fmt_ci(a.extra_distance_per_uav_m, 2));
-    fmt::print("  curvature (Eq. 16)           {} 1/m, normalized (Eq. 17) {}\n",
-               fmt_ci(a.curvature_mean_inv_m, 4), fmt_ci(a.curvature_normalized_mean, 3));
-    fmt::print("  VSSIM (Eq. 18, 1 - SSIM)     {}   SSIM {}\n", fmt_ci(a.vssim, 4),
-               fmt_ci(a.ssim, 4));
-    fmt::print("  formation RMSE               {} m, largest edge error {}\n",
-               fmt_ci(a.formation_rmse_m, 2), fmt_ci(a.max_edge_error, 3));
-    fmt::print("over all episodes:\n  min separation               {} m\n", fmt_ci(a.min_separation_m, 2));
+    fmt::print("\n{}", metrics::summary_text(a));
     nlohmann::json out = {{"episodes", per}, {"aggregate", metrics::to_json(a)}};
     write_text_atomic(o->json, out.dump(2) + "\n");
     fmt::print("wrote {}\n", o->json);

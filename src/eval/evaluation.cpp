@@ -16,6 +16,7 @@
 #include <tuple>
 
 #include "core/error.hpp"
+#include "core/csv_table.hpp"
 #include "core/files.hpp"
 #include "core/hash.hpp"
 #include "core/progress.hpp"
@@ -30,16 +31,42 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const char* kCauses[] = {"obstacle", "uav", "ground", "altitude", "numerical", "geofence"};
-
-std::string num(double v) {
-  if (!std::isfinite(v)) return "nan";
-  return fmt::format("{:.6g}", v);
-}
-
-double parse_num(const std::string& s) {
-  if (s == "nan" || s.empty()) return std::nan("");
-  return std::stod(s);
+// episodes.csv: one table for the header, the writer and the reader.
+const CsvTable<EpisodeRow>& episodes_table() {
+  static const CsvTable<EpisodeRow> t = [] {
+    CsvTable<EpisodeRow> t;
+    t.field("method", [](EpisodeRow& r) -> auto& { return r.method; })
+        .field("airframe", [](EpisodeRow& r) -> auto& { return r.airframe; })
+        .field("obstacles", [](EpisodeRow& r) -> auto& { return r.obstacles; })
+        .field("episode", [](EpisodeRow& r) -> auto& { return r.episode; })
+        .field("scenario_seed", [](EpisodeRow& r) -> auto& { return r.scenario_seed; })
+        .field("end", [](EpisodeRow& r) -> auto& { return r.m.end; })
+        .field("success", [](EpisodeRow& r) -> auto& { return r.m.success; })
+        .field("uavs_done", [](EpisodeRow& r) -> auto& { return r.m.uavs_done; })
+        .field("uavs_crashed", [](EpisodeRow& r) -> auto& { return r.m.uavs_crashed; })
+        .field("uavs_timed_out", [](EpisodeRow& r) -> auto& { return r.m.uavs_timed_out; });
+    for (const std::string& cause : sim::crash_cause_names()) {
+      CsvColumn<EpisodeRow> c;
+      c.key = "crash_" + cause;
+      c.write = [cause](const EpisodeRow& r) {
+        const auto it = r.m.crashes.find(cause);
+        return std::to_string(it == r.m.crashes.end() ? 0 : it->second);
+      };
+      c.read = [cause](EpisodeRow& r, const std::string& v) {
+        size_t used = 0;
+        r.m.crashes[cause] = std::stoi(v, &used);
+        if (used != v.size()) throw std::invalid_argument("not an integer: " + v);
+      };
+      t.add(std::move(c));
+    }
+    for (const metrics::MetricField& f : metrics::metric_fields()) {
+      t.field(f.key, [f](EpisodeRow& r) -> double& { return r.m.*f.value; });
+    }
+    t.field("decision_us_per_uav", [](EpisodeRow& r) -> auto& { return r.decision_us_per_uav; })
+        .field("wall_s", [](EpisodeRow& r) -> auto& { return r.wall_s; });
+    return t;
+  }();
+  return t;
 }
 
 using Key = std::tuple<std::string, std::string, int, int>;
@@ -47,29 +74,9 @@ Key key_of(const EpisodeRow& r) { return {r.method, r.airframe, r.obstacles, r.e
 
 }  // namespace
 
-std::string episodes_csv_header() {
-  std::string h =
-      "method,airframe,obstacles,episode,scenario_seed,end,success,uavs_done,uavs_crashed,"
-      "uavs_timed_out";
-  for (const char* c : kCauses) h += std::string(",crash_") + c;
-  for (const metrics::MetricField& f : metrics::metric_fields()) h += std::string(",") + f.key;
-  h += ",decision_us_per_uav,wall_s";
-  return h;
-}
+std::string episodes_csv_header() { return episodes_table().header(); }
 
-std::string to_csv(const EpisodeRow& r) {
-  const metrics::EpisodeMetrics& m = r.m;
-  std::string s = fmt::format("{},{},{},{},{},{},{},{},{},{}", r.method, r.airframe, r.obstacles,
-                              r.episode, r.scenario_seed, m.end, m.success ? 1 : 0, m.uavs_done,
-                              m.uavs_crashed, m.uavs_timed_out);
-  for (const char* c : kCauses) {
-    const auto it = m.crashes.find(c);
-    s += fmt::format(",{}", it == m.crashes.end() ? 0 : it->second);
-  }
-  for (const metrics::MetricField& f : metrics::metric_fields()) s += "," + num(m.*f.value);
-  s += "," + num(r.decision_us_per_uav) + "," + num(r.wall_s);
-  return s;
-}
+std::string to_csv(const EpisodeRow& r) { return episodes_table().row(r); }
 
 std::vector<EpisodeRow> read_episodes_csv(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -90,33 +97,12 @@ std::vector<EpisodeRow> read_episodes_csv(const std::string& path) {
       }
       continue;
     }
-    const auto c = split_fields(line);
-    const size_t columns = 10 + std::size(kCauses) + metrics::metric_fields().size() + 2;
-    if (c.size() != columns) {
-      throw UserError(fmt::format("{}:{}: expected {} columns, found {}", path, line_no, columns, c.size()));
-    }
     try {
-      EpisodeRow r;
-      size_t k = 0;
-      r.method = c[k++];
-      r.airframe = c[k++];
-      r.obstacles = std::stoi(c[k++]);
-      r.episode = std::stoi(c[k++]);
-      r.scenario_seed = std::stoull(c[k++]);
-      metrics::EpisodeMetrics& m = r.m;
-      m.end = c[k++];
-      m.success = c[k++] == "1";
-      m.uavs_done = std::stoi(c[k++]);
-      m.uavs_crashed = std::stoi(c[k++]);
-      m.uavs_timed_out = std::stoi(c[k++]);
-      for (const char* cause : kCauses) m.crashes[cause] = std::stoi(c[k++]);
-      m.n_uav = m.uavs_done + m.uavs_crashed + m.uavs_timed_out;
-      for (const metrics::MetricField& f : metrics::metric_fields()) m.*f.value = parse_num(c[k++]);
-      r.decision_us_per_uav = parse_num(c[k++]);
-      r.wall_s = parse_num(c[k++]);
-      rows.push_back(r);
-    } catch (const std::logic_error&) {
-      throw UserError(fmt::format("{}:{}: malformed row", path, line_no));
+      EpisodeRow r = episodes_table().parse(split_fields(line));
+      r.m.n_uav = r.m.uavs_done + r.m.uavs_crashed + r.m.uavs_timed_out;
+      rows.push_back(std::move(r));
+    } catch (const std::logic_error& e) {
+      throw UserError(fmt::format("{}:{}: malformed row ({})", path, line_no, e.what()));
     }
   }
   return rows;

@@ -15,6 +15,7 @@
 
 #include "core/error.hpp"
 #include "core/files.hpp"
+#include "core/format.hpp"
 #include "core/process.hpp"
 #include "core/hash.hpp"
 #include "eval/jobs.hpp"
@@ -115,7 +116,8 @@ std::string val(const metrics::MeanCi& m, const char* spec = "{:.3f}", double sc
   return fmt::format("{} ± {} (n={})", mean, fmt::format(fmt::runtime(spec), scale * m.ci95), m.n);
 }
 std::string pct(const metrics::MeanCi& m) { return val(m, "{:.0f}", 100.0, "%"); }
-std::string csv_num(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : ""; }
+// A CSV cell; empty where there is no value.
+std::string csv_num(double v) { return csv_number(v, ""); }
 
 }  // namespace
 

@@ -15,6 +15,7 @@
 
 #include "core/error.hpp"
 #include "core/files.hpp"
+#include "core/format.hpp"
 #include "core/process.hpp"
 #include "core/hash.hpp"
 #include "core/progress.hpp"
@@ -90,7 +91,8 @@ nlohmann::json plan_identity(const PaperPlan& p) {
           {"configs", configs},                     {"world", world}};
 }
 
-std::string csv_num(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : ""; }
+// A CSV cell; empty where there is no value.
+std::string csv_num(double v) { return csv_number(v, ""); }
 std::string fixed(double v, int prec) { return std::isfinite(v) ? fmt::format("{:.{}f}", v, prec) : "-"; }
 std::string mean_ci(const metrics::MeanCi& m, int prec) {
   if (m.n == 0 || !std::isfinite(m.mean)) return "- (n=0)";

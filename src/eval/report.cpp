@@ -11,9 +11,11 @@
 #include <tuple>
 #include <vector>
 
+#include "core/csv_table.hpp"
 #include "core/files.hpp"
 #include "core/process.hpp"
 #include "eval/evaluation.hpp"
+#include "sim/world.hpp"
 
 namespace coadm::eval {
 
@@ -38,7 +40,6 @@ std::string rate_cell(double rate, int episodes) {
   return fmt::format("{:.0f}% ({}/{})", 100 * rate, static_cast<int>(std::lround(rate * episodes)),
                      episodes);
 }
-std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "nan"; }
 
 // The aggregated metrics of the report and plots (metrics::metric_fields()).
 std::vector<metrics::MetricField> report_metrics() {
@@ -64,7 +65,48 @@ const PairedMetric kPairedMetrics[] = {
 };
 constexpr int kPairsForAgreement = 10;
 // The crash causes of aggregate.csv, then the UAVs still flying at the time limit.
-constexpr const char* kReportCauses[] = {"obstacle", "uav", "ground", "altitude", "geofence", "numerical", "timeout"};
+// aggregate.csv: one row per method, airframe and obstacle count.
+struct AggregateRow {
+  std::string method, airframe;
+  int obstacles = 0;
+  metrics::AggregateMetrics ag;
+  metrics::MeanCi decision_us;
+};
+const CsvTable<AggregateRow>& aggregate_table() {
+  static const CsvTable<AggregateRow> t = [] {
+    using R = AggregateRow;
+    CsvTable<R> t;
+    t.plain("method", [](const R& r) { return r.method; })
+        .plain("airframe", [](const R& r) { return r.airframe; })
+        .plain("obstacles", [](const R& r) { return r.obstacles; })
+        .plain("episodes", [](const R& r) { return r.ag.episodes; })
+        .plain("successes", [](const R& r) { return r.ag.successes; })
+        .number("success_rate", [](const R& r) { return r.ag.success_rate; })
+        .plain("strict_successes", [](const R& r) { return r.ag.strict_successes; })
+        .number("strict_success_rate", [](const R& r) { return r.ag.strict_success_rate; })
+        .number("crash_episode_rate", [](const R& r) { return r.ag.crash_episode_rate; });
+    // Crashed UAVs by cause, then the UAVs still flying at the time limit.
+    std::vector<std::string> causes = sim::crash_cause_names();
+    causes.push_back("timeout");
+    for (const std::string& c : causes) {
+      t.number("crash_rate_" + c, [c](const R& r) {
+        const auto it = r.ag.crash_rate.find(c);
+        return it == r.ag.crash_rate.end() ? 0.0 : it->second;
+      });
+    }
+    auto mean_ci_columns = [&t](const std::string& key, auto get) {
+      t.number(key + "_mean", [get](const R& r) { return get(r).mean; })
+          .number(key + "_ci95", [get](const R& r) { return get(r).ci95; })
+          .plain(key + "_n", [get](const R& r) { return get(r).n; });
+    };
+    for (const metrics::MetricField& d : report_metrics()) {
+      mean_ci_columns(d.key, [d](const R& r) -> const metrics::MeanCi& { return r.ag.*(d.mean); });
+    }
+    mean_ci_columns("decision_us", [](const R& r) -> const metrics::MeanCi& { return r.decision_us; });
+    return t;
+  }();
+  return t;
+}
 
 using DoneMap =
     std::map<std::pair<std::string, std::string>, std::map<metrics::ScenarioKey, const metrics::EpisodeMetrics*>>;
@@ -113,7 +155,7 @@ void write_paired(const EvalSpec& s, const DoneMap& done, std::string& md) {
           const metrics::Paired p = metrics::paired(values(ref, a, n, pm.value), values(other, a, n, pm.value));
           pairs = std::max(pairs, p.pairs);
           csv += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", a, ref, other, n < 0 ? "all" : std::to_string(n),
-                             pm.key, p.pairs, num(p.mean_a), num(p.mean_b), num(p.diff.mean), num(p.diff.ci95));
+                             pm.key, p.pairs, csv_number(p.mean_a), csv_number(p.mean_b), csv_number(p.diff.mean), csv_number(p.diff.ci95));
           if (p.pairs == 0) {
             row += " - | - |";
           } else {
@@ -154,33 +196,14 @@ void write_reports(const EvalSpec& s, const std::vector<EpisodeRow>& all_rows) {
   }
 
   // aggregate.csv: one row per method, airframe, obstacle count.
-  std::string csv =
-      "method,airframe,obstacles,episodes,successes,success_rate,strict_successes,strict_success_rate,"
-      "crash_episode_rate";
-  for (const char* c : kReportCauses) {
-    csv += std::string(",crash_rate_") + c;
-  }
-  for (const metrics::MetricField& d : report_metrics()) csv += fmt::format(",{0}_mean,{0}_ci95,{0}_n", d.key);
-  csv += ",decision_us_mean,decision_us_ci95,decision_us_n\n";
+  std::string csv = aggregate_table().header() + "\n";
   for (const auto& a : s.airframes) {
     for (const auto& m : s.methods) {
       for (int n : s.obstacles) {
         const auto it = groups.find({m, a, n});
         if (it == groups.end()) continue;
-        const metrics::AggregateMetrics ag = metrics::aggregate(it->second.eps);
-        csv += fmt::format("{},{},{},{},{},{},{},{},{}", m, a, n, ag.episodes, ag.successes,
-                           num(ag.success_rate), ag.strict_successes, num(ag.strict_success_rate),
-                           num(ag.crash_episode_rate));
-        for (const char* c : kReportCauses) {
-          const auto r = ag.crash_rate.find(c);
-          csv += "," + num(r == ag.crash_rate.end() ? 0.0 : r->second);
-        }
-        for (const metrics::MetricField& d : report_metrics()) {
-          const metrics::MeanCi& v = ag.*(d.mean);
-          csv += fmt::format(",{},{},{}", num(v.mean), num(v.ci95), v.n);
-        }
-        const metrics::MeanCi us = metrics::mean_ci(it->second.decision_us);
-        csv += fmt::format(",{},{},{}\n", num(us.mean), num(us.ci95), us.n);
+        const AggregateRow row{m, a, n, metrics::aggregate(it->second.eps), metrics::mean_ci(it->second.decision_us)};
+        csv += aggregate_table().row(row) + "\n";
       }
     }
   }

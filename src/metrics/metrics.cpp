@@ -1,9 +1,12 @@
 #include "metrics/metrics.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
+#include "core/format.hpp"
 #include "sim/formation.hpp"
 
 namespace coadm::metrics {
@@ -287,6 +290,29 @@ AggregateMetrics aggregate(const std::vector<EpisodeMetrics>& eps) {
     a.*f.mean = mean_ci(v);
   }
   return a;
+}
+
+std::string to_text(const MeanCi& m, int precision) {
+  if (m.n == 0) return "-";
+  return fixed_number(m.mean, precision) + " +- " + fixed_number(m.ci95, precision);
+}
+
+std::string summary_text(const AggregateMetrics& a) {
+  std::string s = fmt::format("{} episode(s): success {:.0f}% ({}), strict success {:.0f}% ({}), episodes with a "
+                              "crash {:.0f}%\n",
+                              a.episodes, 100 * a.success_rate, a.successes, 100 * a.strict_success_rate,
+                              a.strict_successes, 100 * a.crash_episode_rate);
+  for (const bool successful : {true, false}) {
+    s += successful ? fmt::format("over the {} successful episode(s):\n", a.successes)
+                    : std::string("over all episodes:\n");
+    for (const MetricField& f : metric_fields()) {
+      if (!f.mean || !f.title || f.successful_only != successful) continue;
+      const MeanCi& m = a.*f.mean;
+      s += fmt::format("  {}: {}{}{}\n", f.title, to_text(m, f.precision),
+                       f.unit[0] && m.n ? std::string(" ") + f.unit : "", m.n ? fmt::format("  (n={})", m.n) : "");
+    }
+  }
+  return s;
 }
 
 namespace {

@@ -139,6 +139,13 @@ struct MetricField {
 };
 const std::vector<MetricField>& metric_fields();
 
+// "mean +- ci95" with `precision` decimals; "-" when it averages no episode.
+std::string to_text(const MeanCi& m, int precision);
+// The aggregate for a console (`coadm metrics`, `coadm fly`): the rates,
+// then every aggregated metric of metric_fields() with its title, unit and
+// the episodes it averages, successful-only ones first. One line each.
+std::string summary_text(const AggregateMetrics& a);
+
 nlohmann::json to_json(const EpisodeMetrics& m, bool with_series = false);
 nlohmann::json to_json(const MeanCi& m);
 nlohmann::json to_json(const AggregateMetrics& a);

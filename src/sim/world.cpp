@@ -33,6 +33,15 @@ const char* to_string(CrashCause c) {
   return "?";
 }
 
+const std::vector<std::string>& crash_cause_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> v;
+    for (int c = 1; c < kNumCrashCauses; ++c) v.emplace_back(to_string(static_cast<CrashCause>(c)));
+    return v;
+  }();
+  return names;
+}
+
 const char* to_string(EpisodeEnd e) {
   switch (e) {
     case EpisodeEnd::kRunning: return "running";

@@ -39,6 +39,9 @@ inline constexpr int kNumCrashCauses = 7;
 enum class EpisodeEnd : uint8_t { kRunning = 0, kSuccess, kCrash, kTimeout, kStopped };
 const char* to_string(UavStatus s);
 const char* to_string(CrashCause c);
+// The crash causes in their enum order, kNone left out: the one list every
+// file's crash columns follow (episodes.csv, aggregate.csv, eval.csv, train_log.csv).
+const std::vector<std::string>& crash_cause_names();
 const char* to_string(EpisodeEnd e);
 
 // Something that happened to one UAV.

@@ -188,7 +188,7 @@ TEST(Coadm, EvalWritesCsvReportAndPlotsAndMetricsReadsTrajectories) {
   ASSERT_TRUE(fs::exists(traj));
   r = run("metrics " + traj.string() + " --json " + (out / "m.json").string());
   EXPECT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("VSSIM (Eq. 18, 1 - SSIM)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("Formation dissimilarity VSSIM = 1 - SSIM (Eq. 18)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("strict success"), std::string::npos) << r.output;
   std::ifstream in(out / "m.json");
   const auto j = nlohmann::json::parse(in);

@@ -65,7 +65,7 @@ TEST(CoadmFly, FliesTheTinySwarmWithOneModulePerUav) {
                        " --episodes 2 --seed 4 --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.output;
   for (const char* s : {"episode 0:", "episode 1:", "3 UAVs", "2 episode(s): success",
-                        "completion time CT (Eq. 14)", "VSSIM (Eq. 18", "onboard decision latency",
+                        "completion time CT (Eq. 14)", "VSSIM = 1 - SSIM (Eq. 18)", "onboard decision latency",
                         "p99", "3 module instances"}) {
     EXPECT_NE(r.output.find(s), std::string::npos) << s << " in\n" << r.output;
   }

@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "core/error.hpp"
+#include "core/csv_table.hpp"
 #include "core/files.hpp"
 #include "core/process.hpp"
 #include "core/progress.hpp"
@@ -45,33 +46,174 @@ namespace {
 constexpr int kCheckpointFormat = 1;
 constexpr uint64_t kValidationSeed0 = 1000001;
 
-const char* kLogHeader =
-    "wall_s,env_steps,episodes,updates,skipped,steps_per_s,updates_per_s,success_rate,"
-    "return_mean,crash_rate,critic_loss,actor_loss,alpha_loss,alpha,entropy,q_mean,td_mean,"
-    "replay_safe,replay_danger,policy_lag,bc_loss,bc_weight,local_loss,credit_spread,blowups,"
-    "dropped_items,predictor_loss,predictor_cv_loss,predictor_windows,credit_local,team_reward,"
-    "crash_obstacle,crash_uav,crash_ground,obstacles,crash_geofence";
-const char* kEdgesHeader =
-    "wall_s,env_steps,edge,edge_env_steps,steps_per_s,messages,policy_lag,staleness_s,dropped_messages";
-// eval.csv: the evaluation's counters, then one column per aggregated metric
-// (metrics::metric_fields(): the harness's names).
-constexpr const char* kEvalCauses[] = {"obstacle", "uav", "ground", "altitude", "geofence", "timeout"};
+// Success, return, crashed share and crashed shares by cause of the recent
+// training episodes (their means: NaN before the first one ends).
+struct RecentEpisodes {
+  double success = 0, return_mean = 0, crashed = 0;
+  std::array<double, sim::kNumCrashCauses - 1> by_cause{};  // crash_cause_names() order
+};
 
-const std::string& eval_header() {
-  static const std::string h = [] {
-    std::string r = "wall_s,env_steps,episodes,updates,eval_episodes,success_rate,uav_done_rate,crash_rate,return_mean";
-    for (const metrics::MetricField& f : metrics::metric_fields()) {
-      if (f.mean) r += std::string(",") + f.key;
+// The learner's statistics train_log.csv averages over a log interval's updates.
+struct AveragedStat {
+  const char* key;
+  double UpdateStats::*value;
+};
+constexpr AveragedStat kAveraged[] = {
+    {"critic_loss", &UpdateStats::critic_loss}, {"actor_loss", &UpdateStats::actor_loss},
+    {"alpha_loss", &UpdateStats::alpha_loss},   {"alpha", &UpdateStats::alpha_mean},
+    {"entropy", &UpdateStats::entropy},         {"q_mean", &UpdateStats::q_mean},
+    {"td_mean", &UpdateStats::td_mean},         {"bc_loss", &UpdateStats::bc_loss},
+    {"local_loss", &UpdateStats::local_loss},   {"credit_spread", &UpdateStats::credit_spread},
+    {"credit_local", &UpdateStats::credit_local}, {"team_reward", &UpdateStats::team_reward}};
+constexpr size_t kNumAveraged = std::size(kAveraged);
+
+// Sums of the averaged statistics since the last log row.
+struct UpdateSums {
+  std::array<double, kNumAveraged> sum{};
+  int n = 0;
+  void add(const UpdateStats& u) {
+    for (size_t k = 0; k < kNumAveraged; ++k) sum[k] += u.*kAveraged[k].value;
+    ++n;
+  }
+  std::array<double, kNumAveraged> means() const {
+    std::array<double, kNumAveraged> m{};
+    for (size_t k = 0; k < kNumAveraged; ++k) m[k] = n ? sum[k] / n : std::nan("");
+    return m;
+  }
+};
+
+// train_log.csv: one row per log interval.
+struct TrainLogRow {
+  double wall_s = 0, steps_per_s = 0, updates_per_s = 0, bc_weight = 0;
+  int64_t env_steps = 0, episodes = 0, blowups = 0, dropped_items = 0, predictor_windows = 0;
+  uint64_t updates = 0, skipped = 0, policy_lag = 0;
+  size_t replay_safe = 0, replay_danger = 0;
+  int obstacles = 0;
+  RecentEpisodes recent;
+  std::array<double, kNumAveraged> averaged{};  // NaN: no update in the interval
+  double predictor_loss = 0, predictor_cv_loss = 0;
+};
+
+const CsvTable<TrainLogRow>& train_log_table() {
+  static const CsvTable<TrainLogRow> t = [] {
+    using R = TrainLogRow;
+    CsvTable<R> t;
+    auto averaged = [&t](const char* key) {
+      const auto it = std::find_if(std::begin(kAveraged), std::end(kAveraged),
+                                   [key](const AveragedStat& a) { return std::string_view(a.key) == key; });
+      const size_t k = static_cast<size_t>(it - std::begin(kAveraged));
+      t.number(key, [k](const R& r) { return r.averaged[k]; });
+    };
+    t.fixed("wall_s", [](const R& r) { return r.wall_s; }, 2)
+        .plain("env_steps", [](const R& r) { return r.env_steps; })
+        .plain("episodes", [](const R& r) { return r.episodes; })
+        .plain("updates", [](const R& r) { return r.updates; })
+        .plain("skipped", [](const R& r) { return r.skipped; })
+        .number("steps_per_s", [](const R& r) { return r.steps_per_s; })
+        .number("updates_per_s", [](const R& r) { return r.updates_per_s; })
+        .number("success_rate", [](const R& r) { return r.recent.success; })
+        .number("return_mean", [](const R& r) { return r.recent.return_mean; })
+        .number("crash_rate", [](const R& r) { return r.recent.crashed; });
+    for (const char* k : {"critic_loss", "actor_loss", "alpha_loss", "alpha", "entropy", "q_mean", "td_mean"}) {
+      averaged(k);
     }
-    // Crashed UAVs by cause and those still flying at the time limit, over all UAVs.
-    for (const char* c : kEvalCauses) r += std::string(",crash_") + c;
-    // The exponential average of the actor's weights on the same episodes (nan when off).
-    r += ",ema_success_rate,ema_uav_done_rate,ema_crash_rate,ema_return_mean";
-    return r;
+    t.plain("replay_safe", [](const R& r) { return r.replay_safe; })
+        .plain("replay_danger", [](const R& r) { return r.replay_danger; })
+        .plain("policy_lag", [](const R& r) { return r.policy_lag; });
+    averaged("bc_loss");
+    t.number("bc_weight", [](const R& r) { return r.bc_weight; });
+    averaged("local_loss");
+    averaged("credit_spread");
+    t.plain("blowups", [](const R& r) { return r.blowups; })
+        .plain("dropped_items", [](const R& r) { return r.dropped_items; })
+        .number("predictor_loss", [](const R& r) { return r.predictor_loss; })
+        .number("predictor_cv_loss", [](const R& r) { return r.predictor_cv_loss; })
+        .plain("predictor_windows", [](const R& r) { return r.predictor_windows; });
+    // The size of the credit allocation, the team reward, the curriculum's
+    // obstacle count, the training crashes by cause.
+    averaged("credit_local");
+    averaged("team_reward");
+    t.plain("obstacles", [](const R& r) { return r.obstacles; });
+    const std::vector<std::string>& causes = sim::crash_cause_names();
+    for (size_t c = 0; c < causes.size(); ++c) {
+      t.number("crash_" + causes[c], [c](const R& r) { return r.recent.by_cause[c]; });
+    }
+    return t;
   }();
-  return h;
+  return t;
 }
 
+// edges.csv: one row per collecting edge and log interval.
+struct EdgeLogRow {
+  double wall_s = 0, steps_per_s = 0, staleness_s = 0;
+  int64_t env_steps = 0, edge_env_steps = 0, messages = 0, dropped_messages = 0;
+  uint64_t policy_lag = 0;
+  std::string edge;
+};
+
+const CsvTable<EdgeLogRow>& edges_table() {
+  static const CsvTable<EdgeLogRow> t = [] {
+    using R = EdgeLogRow;
+    CsvTable<R> t;
+    t.fixed("wall_s", [](const R& r) { return r.wall_s; }, 2)
+        .plain("env_steps", [](const R& r) { return r.env_steps; })
+        .plain("edge", [](const R& r) { return r.edge; })
+        .plain("edge_env_steps", [](const R& r) { return r.edge_env_steps; })
+        .number("steps_per_s", [](const R& r) { return r.steps_per_s; })
+        .plain("messages", [](const R& r) { return r.messages; })
+        .plain("policy_lag", [](const R& r) { return r.policy_lag; })
+        .fixed("staleness_s", [](const R& r) { return r.staleness_s; }, 2)
+        .plain("dropped_messages", [](const R& r) { return r.dropped_messages; });
+    return t;
+  }();
+  return t;
+}
+
+// eval.csv: one row per evaluation on the validation seeds: its counters,
+// every aggregated metric (metrics::metric_fields(): the harness's names),
+// the crashed UAVs by cause and those still flying at the time limit over
+// all UAVs, and the weight-averaged actor on the same episodes (NaN when off).
+struct EvalLogRow {
+  double wall_s = 0;
+  int64_t env_steps = 0, episodes = 0;
+  uint64_t updates = 0;
+  const EvalResult* live = nullptr;
+  const EvalResult* ema = nullptr;
+};
+
+const CsvTable<EvalLogRow>& eval_table() {
+  static const CsvTable<EvalLogRow> t = [] {
+    using R = EvalLogRow;
+    CsvTable<R> t;
+    t.fixed("wall_s", [](const R& r) { return r.wall_s; }, 2)
+        .plain("env_steps", [](const R& r) { return r.env_steps; })
+        .plain("episodes", [](const R& r) { return r.episodes; })
+        .plain("updates", [](const R& r) { return r.updates; })
+        .plain("eval_episodes", [](const R& r) { return r.live->episodes; })
+        .number("success_rate", [](const R& r) { return r.live->success_rate; })
+        .number("uav_done_rate", [](const R& r) { return r.live->uav_done_rate; })
+        .number("crash_rate", [](const R& r) { return r.live->crash_rate; })
+        .number("return_mean", [](const R& r) { return r.live->return_mean; });
+    for (const metrics::MetricField& f : metrics::metric_fields()) {
+      if (f.mean) t.number(f.key, [f](const R& r) { return (r.live->metrics.*f.mean).mean; });
+    }
+    std::vector<std::string> causes = sim::crash_cause_names();
+    causes.push_back("timeout");
+    for (const std::string& c : causes) {
+      t.number("crash_" + c, [c](const R& r) {
+        const auto it = r.live->metrics.crash_rate.find(c);
+        return it == r.live->metrics.crash_rate.end() ? 0.0 : it->second;
+      });
+    }
+    const double nan = std::nan("");
+    t.number("ema_success_rate", [nan](const R& r) { return r.ema ? r.ema->success_rate : nan; })
+        .number("ema_uav_done_rate", [nan](const R& r) { return r.ema ? r.ema->uav_done_rate : nan; })
+        .number("ema_crash_rate", [nan](const R& r) { return r.ema ? r.ema->crash_rate : nan; })
+        .number("ema_return_mean", [nan](const R& r) { return r.ema ? r.ema->return_mean : nan; });
+    return t;
+  }();
+  return t;
+}
 
 std::vector<std::string> split_commas(const std::string& line) {
   std::vector<std::string> out;
@@ -84,8 +226,8 @@ std::vector<std::string> split_commas(const std::string& line) {
 // Keeps the header and the rows whose env_steps (column 1) is at most limit.
 // A log written by another version (a column added since) is carried over
 // column by column under today's header, "nan" where it had no such column.
-void cut_log(const fs::path& path, const char* header, int64_t limit) {
-  std::string out = std::string(header) + "\n";
+void cut_log(const fs::path& path, const std::string& header, int64_t limit) {
+  std::string out = header + "\n";
   if (fs::exists(path)) {
     std::istringstream in(read_file(path));
     std::string line;
@@ -117,8 +259,6 @@ void cut_log(const fs::path& path, const char* header, int64_t limit) {
   }
   write_text_atomic(path, out);
 }
-
-std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "nan"; }
 
 }  // namespace
 
@@ -330,15 +470,20 @@ class Job {
     o.bc_only = learner_->updates() < static_cast<uint64_t>(cfg_.bc_pretrain_updates);
     return o;
   }
-  // Success rate, mean return, crashed share and the crashed shares by cause
-  // (obstacle, UAV, ground, geofence) of the recent training
-  // episodes (NaN before the first one ends).
-  std::array<double, 7> recent_means() const {
-    std::array<double, 7> m{};
-    for (const auto& r : recent_) {
-      for (size_t k = 0; k < m.size(); ++k) m[k] += r[k];
+  // The means over the recent training episodes (NaN before the first one ends).
+  RecentEpisodes recent_means() const {
+    RecentEpisodes m;
+    for (const RecentEpisodes& r : recent_) {
+      m.success += r.success;
+      m.return_mean += r.return_mean;
+      m.crashed += r.crashed;
+      for (size_t c = 0; c < m.by_cause.size(); ++c) m.by_cause[c] += r.by_cause[c];
     }
-    for (double& x : m) x = recent_.empty() ? std::nan("") : x / static_cast<double>(recent_.size());
+    const double k = recent_.empty() ? std::nan("") : 1.0 / static_cast<double>(recent_.size());
+    m.success *= k;
+    m.return_mean *= k;
+    m.crashed *= k;
+    for (double& x : m.by_cause) x *= k;
     return m;
   }
   // The epsilon the collector's schedule has reached (value-based algorithms).
@@ -382,19 +527,17 @@ class Job {
   Clock::time_point start_ = Clock::now();
   uint64_t collected_version_ = 0;
   // Recent training episodes: success, return, crashed share, crashed shares by cause.
-  std::deque<std::array<double, 7>> recent_;
+  std::deque<RecentEpisodes> recent_;
   UpdateStats last_{};
   UpdateOptions last_options_{};
   int64_t blowups_ = 0, dropped_items_ = 0;  // numerical blow-ups in worlds; non-finite items
-  double bc_acc_ = 0, local_acc_ = 0, spread_acc_ = 0, credit_local_acc_ = 0, team_acc_ = 0;
-  double loss_acc_[7] = {0, 0, 0, 0, 0, 0, 0};
+  UpdateSums update_sums_;  // since the last log row
   // The prediction network (null when off) and its loss since the last log row.
   std::unique_ptr<predict::OnlinePredictor> predictor_;
   Rng predictor_rng_{cfg_.seed + 31};
   predict::PredictorStep last_predictor_{std::nan(""), std::nan("")};
   double pred_acc_ = 0, pred_cv_acc_ = 0;
   int pred_n_ = 0;
-  int loss_n_ = 0;
   std::vector<float> batch_, td_;
   // Exponential average of the actor's weights (empty when actor_ema is 0).
   std::vector<float> ema_;
@@ -451,12 +594,13 @@ void Job::ingest(ExperienceChunk&& chunk) {
     // The training success shows the learned actor: episodes the expert flew
     // count towards the budget only.
     if (j < chunk.by_expert.size() && chunk.by_expert[j]) continue;
-    const int n = layout_.n;
-    auto share = [&](sim::CrashCause c) { return static_cast<double>(e.crashes[static_cast<size_t>(c)]) / n; };
-    recent_.push_back({e.end == sim::EpisodeEnd::kSuccess ? 1.0 : 0.0, e.return_mean,
-                       static_cast<double>(e.uavs_crashed) / n, share(sim::CrashCause::kObstacle),
-                       share(sim::CrashCause::kUav), share(sim::CrashCause::kGround),
-                       share(sim::CrashCause::kGeofence)});
+    const double n = layout_.n;
+    RecentEpisodes r;
+    r.success = e.end == sim::EpisodeEnd::kSuccess ? 1.0 : 0.0;
+    r.return_mean = e.return_mean;
+    r.crashed = e.uavs_crashed / n;
+    for (size_t c = 0; c < r.by_cause.size(); ++c) r.by_cause[c] = e.crashes[c + 1] / n;  // kNone left out
+    recent_.push_back(r);
     if (recent_.size() > 100) recent_.pop_front();
   }
 }
@@ -475,15 +619,7 @@ void Job::learn_once() {
   c_.sampled += static_cast<int64_t>(S) * layout_.length;
   if (!last_.skipped) {
     if (last_.td_valid) replay_.update_td(b, td_);
-    const double v[7] = {last_.critic_loss, last_.actor_loss, last_.alpha_loss, last_.alpha_mean,
-                         last_.entropy,     last_.q_mean,     last_.td_mean};
-    for (int k = 0; k < 7; ++k) loss_acc_[k] += v[k];
-    bc_acc_ += last_.bc_loss;
-    local_acc_ += last_.local_loss;
-    spread_acc_ += last_.credit_spread;
-    credit_local_acc_ += last_.credit_local;
-    team_acc_ += last_.team_reward;
-    ++loss_n_;
+    update_sums_.add(last_);
     if (cfg_.actor_ema > 0) update_ema();
   }
   if (predictor_ && learner_->updates() % static_cast<uint64_t>(cfg_.predictor_every) == 0) {
@@ -498,29 +634,30 @@ void Job::learn_once() {
 }
 
 void Job::write_log_row(double wall_s, double steps_rate, double upd_rate) {
-  const std::array<double, 7> recent = recent_means();
-  double m[7];
-  for (int k = 0; k < 7; ++k) m[k] = loss_n_ ? loss_acc_[k] / loss_n_ : std::nan("");
-  std::ofstream f(dir_ / "train_log.csv", std::ios::app);
-  f << fmt::format("{:.2f},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}", wall_s,
-                   c_.env_steps, c_.episodes, learner_->updates(), learner_->skipped(), num(steps_rate),
-                   num(upd_rate), num(recent[0]), num(recent[1]), num(recent[2]), num(m[0]), num(m[1]),
-                   num(m[2]), num(m[3]), num(m[4]), num(m[5]), num(m[6]),
-                   replay_.pool(PoolId::kSafe).size(), replay_.pool(PoolId::kDanger).size(),
-                   learner_->updates() - collected_version_, num(loss_n_ ? bc_acc_ / loss_n_ : std::nan("")),
-                   num(last_options_.bc_weight), num(loss_n_ ? local_acc_ / loss_n_ : std::nan("")),
-                   num(loss_n_ ? spread_acc_ / loss_n_ : std::nan("")), blowups_, dropped_items_,
-                   num(pred_n_ ? pred_acc_ / pred_n_ : std::nan("")),
-                   num(pred_n_ ? pred_cv_acc_ / pred_n_ : std::nan("")),
-                   predictor_ ? predictor_->samples().count : 0);
-  // Size of the credit allocation, team reward, training crashes by cause, curriculum.
-  f << fmt::format(",{},{},{},{},{},{},{}\n", num(loss_n_ ? credit_local_acc_ / loss_n_ : std::nan("")),
-                   num(loss_n_ ? team_acc_ / loss_n_ : std::nan("")), num(recent[3]), num(recent[4]),
-                   num(recent[5]), curriculum_obstacles(), num(recent[6]));
-  bc_acc_ = local_acc_ = spread_acc_ = pred_acc_ = pred_cv_acc_ = credit_local_acc_ = team_acc_ = 0;
+  TrainLogRow r;
+  r.wall_s = wall_s;
+  r.env_steps = c_.env_steps;
+  r.episodes = c_.episodes;
+  r.updates = learner_->updates();
+  r.skipped = learner_->skipped();
+  r.steps_per_s = steps_rate;
+  r.updates_per_s = upd_rate;
+  r.recent = recent_means();
+  r.averaged = update_sums_.means();
+  r.replay_safe = replay_.pool(PoolId::kSafe).size();
+  r.replay_danger = replay_.pool(PoolId::kDanger).size();
+  r.policy_lag = learner_->updates() - collected_version_;
+  r.bc_weight = last_options_.bc_weight;
+  r.blowups = blowups_;
+  r.dropped_items = dropped_items_;
+  r.predictor_loss = pred_n_ ? pred_acc_ / pred_n_ : std::nan("");
+  r.predictor_cv_loss = pred_n_ ? pred_cv_acc_ / pred_n_ : std::nan("");
+  r.predictor_windows = predictor_ ? static_cast<int64_t>(predictor_->samples().count) : 0;
+  r.obstacles = curriculum_obstacles();
+  std::ofstream(dir_ / "train_log.csv", std::ios::app) << train_log_table().row(r) << "\n";
+  pred_acc_ = pred_cv_acc_ = 0;
   pred_n_ = 0;
-  for (double& a : loss_acc_) a = 0;
-  loss_n_ = 0;
+  update_sums_ = {};
 }
 
 void Job::write_edges_rows(double wall_s) {
@@ -528,10 +665,17 @@ void Job::write_edges_rows(double wall_s) {
   const auto now = Clock::now();
   for (auto& [name, e] : edges_) {
     const double dt = std::chrono::duration<double>(now - e.logged_at).count();
-    f << fmt::format("{:.2f},{},{},{},{},{},{},{:.2f},{}\n", wall_s, c_.env_steps, name, e.env_steps,
-                     num(static_cast<double>(e.env_steps - e.logged_steps) / std::max(1e-9, dt)), e.messages,
-                     learner_->updates() - std::min(learner_->updates(), e.policy_version),
-                     std::chrono::duration<double>(now - e.last_seen).count(), e.dropped);
+    EdgeLogRow r;
+    r.wall_s = wall_s;
+    r.env_steps = c_.env_steps;
+    r.edge = name;
+    r.edge_env_steps = e.env_steps;
+    r.steps_per_s = static_cast<double>(e.env_steps - e.logged_steps) / std::max(1e-9, dt);
+    r.messages = e.messages;
+    r.policy_lag = learner_->updates() - std::min(learner_->updates(), e.policy_version);
+    r.staleness_s = std::chrono::duration<double>(now - e.last_seen).count();
+    r.dropped_messages = e.dropped;
+    f << edges_table().row(r) << "\n";
     e.logged_steps = e.env_steps;
     e.logged_at = now;
   }
@@ -565,22 +709,8 @@ void Job::run_eval(double wall_s) {
     summary_.ema_evals.push_back(*ema);
     keep_if_best(averaged, *ema);
   }
-  std::ofstream f(dir_ / "eval.csv", std::ios::app);
-  std::string row = fmt::format("{:.2f},{},{},{},{},{},{},{},{}", wall_s, c_.env_steps, c_.episodes,
-                                learner_->updates(), r.episodes, num(r.success_rate), num(r.uav_done_rate),
-                                num(r.crash_rate), num(r.return_mean));
-  for (const metrics::MetricField& m : metrics::metric_fields()) {
-    if (m.mean) fmt::format_to(std::back_inserter(row), ",{}", num((r.metrics.*m.mean).mean));
-  }
-  for (const char* c : kEvalCauses) {
-    const auto it = r.metrics.crash_rate.find(c);
-    fmt::format_to(std::back_inserter(row), ",{}", num(it == r.metrics.crash_rate.end() ? 0.0 : it->second));
-  }
-  const double nan = std::nan("");
-  fmt::format_to(std::back_inserter(row), ",{},{},{},{}", num(ema ? ema->success_rate : nan),
-                 num(ema ? ema->uav_done_rate : nan), num(ema ? ema->crash_rate : nan),
-                 num(ema ? ema->return_mean : nan));
-  f << row << "\n";
+  const EvalLogRow row{wall_s, c_.env_steps, c_.episodes, learner_->updates(), &r, ema ? &*ema : nullptr};
+  std::ofstream(dir_ / "eval.csv", std::ios::app) << eval_table().row(row) << "\n";
 }
 
 void Job::write_checkpoint() {
@@ -700,17 +830,17 @@ TrainSummary Job::run() {
       throw UserError(ckpt.string() + ": no checkpoint to resume (start the run without --resume)");
     }
     load_checkpoint();
-    cut_log(dir_ / "train_log.csv", kLogHeader, c_.env_steps);
-    cut_log(dir_ / "eval.csv", eval_header().c_str(), c_.env_steps);
-    cut_log(dir_ / "edges.csv", kEdgesHeader, c_.env_steps);
+    cut_log(dir_ / "train_log.csv", train_log_table().header(), c_.env_steps);
+    cut_log(dir_ / "eval.csv", eval_table().header(), c_.env_steps);
+    cut_log(dir_ / "edges.csv", edges_table().header(), c_.env_steps);
   } else {
     if (fs::exists(ckpt)) {
       throw UserError(dir_.string() + " already holds a training run; pass --resume to continue it "
                       "or choose another --out");
     }
-    write_text_atomic(dir_ / "train_log.csv", std::string(kLogHeader) + "\n");
-    write_text_atomic(dir_ / "eval.csv", eval_header() + "\n");
-    write_text_atomic(dir_ / "edges.csv", std::string(kEdgesHeader) + "\n");
+    write_text_atomic(dir_ / "train_log.csv", train_log_table().header() + "\n");
+    write_text_atomic(dir_ / "eval.csv", eval_table().header() + "\n");
+    write_text_atomic(dir_ / "edges.csv", edges_table().header() + "\n");
     c_.next_eval = cfg_.eval_every;
   }
   nlohmann::json run_json = {{"description", run_.description}, {"algo", cfg_.algo},
@@ -892,7 +1022,7 @@ TrainSummary Job::run() {
       }
       if (run_.progress && (now - last_progress > std::chrono::milliseconds(250) || !stop_reason.empty())) {
         last_progress = now;
-        const std::array<double, 7> recent = recent_means();
+        const RecentEpisodes recent = recent_means();
         const double session_s = std::chrono::duration<double>(now - start_).count();
         progress.update(by_time ? static_cast<uint64_t>(w - wall0)
                                 : static_cast<uint64_t>(std::max<int64_t>(0, c_.env_steps - start_steps)),
@@ -905,8 +1035,8 @@ TrainSummary Job::run() {
                                     learner_->updates(),
                                     static_cast<double>(learner_->updates() - start_updates) / std::max(1e-3, session_s),
                                     c_.episodes,
-                                    std::isfinite(recent[0]) ? fmt::format("{:.0f}%", 100.0 * recent[0]) : "-",
-                                    std::isfinite(recent[1]) ? fmt::format("{:.1f}", recent[1]) : "-",
+                                    std::isfinite(recent.success) ? fmt::format("{:.0f}%", 100.0 * recent.success) : "-",
+                                    std::isfinite(recent.return_mean) ? fmt::format("{:.1f}", recent.return_mean) : "-",
                                     last_.critic_loss,
                                     // What the algorithm has: an actor loss, temperatures, epsilon.
                                     is_value_based(cfg_.algo)
