@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "core/rng.hpp"
-#include "geometry/bullet_scene.hpp"
+#include "support/bullet_scene.hpp"
 #include "geometry/geometry.hpp"
 
 namespace {

@@ -10,7 +10,7 @@
 
 #include "core/rng.hpp"
 #include "planners/apfcp.hpp"
-#include "rl/predict/predictor_net.hpp"
+#include "rl/nets/predictor_net.hpp"
 #include "rl/predict/record.hpp"
 #include "sim/config.hpp"
 

@@ -1,3 +1,3 @@
 coadm_add_library(geometry
-  SOURCES geometry.cpp bullet_scene.cpp
-  DEPS coadm_core Eigen3::Eigen PkgConfig::BULLET)
+  SOURCES shapes.cpp mesh.cpp field.cpp
+  DEPS coadm_core Eigen3::Eigen)

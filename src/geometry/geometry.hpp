@@ -1,7 +1,7 @@
 // Static obstacle geometry and the fast analytic queries the simulator uses
 // every step: signed distance, contact and ray casting over a uniform 2-D
 // grid (x, y) of obstacle bounding boxes. Triangle meshes carry their own
-// bounding-volume hierarchy. Bullet (geometry/bullet_scene.hpp) mirrors the same
+// bounding-volume hierarchy. Bullet (tests/support/bullet_scene.hpp, for tests and benchmarks) mirrors the same
 // shapes and is the reference the tests compare these functions against.
 //
 // Frames and units: world ENU, metres, radians.

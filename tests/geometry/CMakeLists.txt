@@ -1,2 +1,2 @@
 coadm_add_test(geometry_test.cpp coadm_geometry)
-coadm_add_test(bullet_scene_test.cpp coadm_geometry)
+coadm_add_test(bullet_scene_test.cpp coadm_bullet_mirror)

@@ -2,7 +2,7 @@
 // random seeded scenes: ray hits and distances, and sphere contact. Rays are
 // checked twice: tightly against BulletScene (Bullet's broadphase and shapes,
 // exact convex ray cast) and statistically against Bullet's stock rayTest.
-#include "geometry/bullet_scene.hpp"
+#include "support/bullet_scene.hpp"
 
 #include <BulletCollision/NarrowPhaseCollision/btRaycastCallback.h>
 #include <btBulletCollisionCommon.h>

@@ -1,8 +1,4 @@
 file(GLOB COADM_PLANNER_TESTS CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} *_test.cpp)
 foreach(t ${COADM_PLANNER_TESTS})
-  string(REGEX REPLACE "_test\\.cpp$" "" n ${t})
-  if(COADM_PLANNERS_ONLY AND NOT n IN_LIST COADM_PLANNERS_ONLY)
-    continue()
-  endif()
   coadm_add_test(${t} coadm_planners)
 endforeach()

@@ -165,10 +165,10 @@ TEST(TrainConfig, PresetsShrinkTheBudget) {
   EXPECT_LE(smoke.demo_steps, smoke.stepsize);
   // A file's evaluation period survives the demo preset (it is not a budget),
   // and so do its pools (only the smoke preset shrinks them).
-  const TrainConfig ablation = load_train_config(
-      std::string(COADM_SOURCE_DIR) + "/configs/train/ablation/mr-full.yaml", Preset::kDemo);
-  EXPECT_EQ(ablation.eval_every, 25000);
-  EXPECT_EQ(ablation.safety_buffer, 50000);
+  const TrainConfig lever = load_train_config(
+      std::string(COADM_SOURCE_DIR) + "/configs/train/levers/mr-base.yaml", Preset::kDemo);
+  EXPECT_EQ(lever.eval_every, 50000);
+  EXPECT_EQ(lever.safety_buffer, 20000);
   EXPECT_EQ(demo.safety_buffer, 200000);
   EXPECT_EQ(demo.danger_buffer, 200000);
   EXPECT_LT(smoke.safety_buffer, 200000);

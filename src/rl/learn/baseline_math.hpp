@@ -4,6 +4,9 @@
 
 #include <torch/torch.h>
 
+#include <span>
+#include <vector>
+
 namespace coadm::rl::baseline {
 
 // Double Q: the target network's value of the online network's greedy
@@ -21,5 +24,10 @@ torch::Tensor critic_input(const torch::Tensor& state, const torch::Tensor& acti
 // with agent i's own replaced by its policy's. buffer, policy (B, n, A) ->
 // (n, B, n, A), [i, b, j] = policy[b, j] if i == j else buffer[b, j].
 torch::Tensor own_action_substituted(const torch::Tensor& buffer, const torch::Tensor& policy);
+
+// Per-item TD priority: mean |delta| over the item's weighted cells (dims:
+// the dimensions summed per item), written to td.
+void write_td(const torch::Tensor& abs_delta, const torch::Tensor& weight, std::span<float> td,
+              std::vector<int64_t> dims);
 
 }  // namespace coadm::rl::baseline

@@ -113,6 +113,17 @@ std::string Learner::device() const { return archive().device.str(); }
 
 double Learner::parameter_checksum() const { return archive_checksum(archive()); }
 
+std::map<std::string, double> Learner::module_checksums() const {
+  std::map<std::string, double> out;
+  const ArchiveParts parts = archive();
+  for (const auto& [key, m] : parts.modules) {
+    ArchiveParts one;
+    one.modules = {{key, m}};
+    out[key] = archive_checksum(one);
+  }
+  return out;
+}
+
 std::unique_ptr<Learner> make_learner(const LearnerConfig& cfg, const SequenceLayout& layout) {
   check_algorithm(cfg.algo);
   if (cfg.algo == "coadm") return std::make_unique<CoadmLearner>(cfg, layout);

@@ -47,6 +47,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <span>
 #include <string>
@@ -135,6 +136,9 @@ class Learner {
   std::string device() const;
   // For tests: a checksum over every parameter, target and loose tensor.
   double parameter_checksum() const;
+  // For tests: one checksum per network of the checkpoint (actor, critics,
+  // mixers, their targets: the archive's module names).
+  std::map<std::string, double> module_checksums() const;
 
   uint64_t updates() const { return updates_; }
   uint64_t skipped() const { return skipped_; }

@@ -1,6 +1,8 @@
-# libtorch networks of the learner, kept in their own library so that only
-# these translation units include torch (with a precompiled header).
+# libtorch networks of the learner and the prediction network's libtorch twin
+# (training), kept in their own library so that only these translation units
+# include torch (with a precompiled header). The prediction network's graphs
+# and Eigen inference are torch-free and live in coadm_rl (rl/predict).
 coadm_add_library(rl_nets
-  SOURCES nets.cpp
+  SOURCES nets.cpp predictor_net.cpp
   DEPS coadm_rl ${TORCH_LIBRARIES})
 target_precompile_headers(coadm_rl_nets PRIVATE torch_pch.hpp)

@@ -1,6 +1,6 @@
 // The learner's prediction network, trained online (DESIGN.md section 5),
 // behind a torch-free header so the training job compiles without libtorch
-// (the implementation lives with the libtorch twin, predictor_net.cpp).
+// (the implementation lives with the libtorch twin, rl/nets/predictor_net.cpp).
 //
 // A FIFO ring of the newest `capacity` windows, filled with whole UAV
 // flights of graph frames as the edges send them (PredictionSamples); one

@@ -1,5 +1,5 @@
 // The environment-information prediction network (the paper's Eq. 5, Fig. 3),
-// torch-free: the inference twin of rl/predict/predictor_net.hpp, run by the
+// torch-free: the inference twin of rl/nets/predictor_net.hpp, run by the
 // edges, the evaluation harness and the onboard module (Eigen).
 //
 // For one window of T graph frames (rl/predict/graph.hpp: X_t in R^{N x F},

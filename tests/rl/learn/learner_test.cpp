@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 
 #include "core/error.hpp"
 #include "core/rng.hpp"
@@ -120,7 +121,16 @@ TEST(Learner, UpdatesChangeEveryNetworkAndReturnPriorities) {
   CoadmLearner l(LearnerConfig{}, fx.L);
   const std::vector<float> before = actor_params(l);
   const std::string s0 = l.save();
+  const std::map<std::string, double> nets0 = l.module_checksums();
   const UpdateStats st = l.update(fx.batch, fx.w, fx.on, fx.sn, fx.td);
+  // Every network moves: the actor, both utility critics, both mixers, and
+  // their targets (soft updates).
+  const std::map<std::string, double> nets1 = l.module_checksums();
+  ASSERT_EQ(nets0.size(), 9u);
+  for (const char* k : {"actor", "q1", "q2", "m1", "m2", "q1t", "q2t", "m1t", "m2t"}) {
+    ASSERT_TRUE(nets1.count(k)) << k;
+    EXPECT_NE(nets1.at(k), nets0.at(k)) << k << " did not move";
+  }
   EXPECT_FALSE(st.skipped);
   EXPECT_TRUE(std::isfinite(st.critic_loss) && st.critic_loss > 0);
   EXPECT_EQ(l.updates(), 1u);

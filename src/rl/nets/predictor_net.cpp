@@ -1,4 +1,4 @@
-#include "rl/predict/predictor_net.hpp"
+#include "rl/nets/predictor_net.hpp"
 
 #include <algorithm>
 #include <limits>

@@ -14,7 +14,7 @@
 // precision over Bullet's own support mapping of each shape and its world
 // transform, which agrees with exact geometry to ~1e-6 m.
 // Contacts use Bullet's contactTest unchanged.
-#include "geometry/bullet_scene.hpp"
+#include "support/bullet_scene.hpp"
 
 #include <btBulletCollisionCommon.h>
 
