@@ -60,19 +60,35 @@ const std::string& Bundle::at(const std::string& name, const std::string& origin
   return it->second;
 }
 
-std::string Bundle::serialize() const {
-  std::string out(kMagic, sizeof(kMagic));
-  put<uint32_t>(out, kVersion);
-  put<uint32_t>(out, static_cast<uint32_t>(kind.size()));
-  out += kind;
-  put<uint32_t>(out, static_cast<uint32_t>(sections.size()));
-  for (const auto& [name, data] : sections) {
-    put<uint32_t>(out, static_cast<uint32_t>(name.size()));
-    out += name;
-    put<uint64_t>(out, data.size());
-    out += data;
-    put<uint64_t>(out, fnv1a(data));
+// The bundle's bytes in order, to `emit` piece by piece: a checkpoint's
+// sections (gigabytes with the pools) are never copied into one string.
+template <class Emit>
+void emit_bundle(const Bundle& b, Emit&& emit) {
+  std::string head(kMagic, sizeof(kMagic));
+  put<uint32_t>(head, kVersion);
+  put<uint32_t>(head, static_cast<uint32_t>(b.kind.size()));
+  head += b.kind;
+  put<uint32_t>(head, static_cast<uint32_t>(b.sections.size()));
+  emit(head.data(), head.size());
+  for (const auto& [name, data] : b.sections) {
+    std::string pre;
+    put<uint32_t>(pre, static_cast<uint32_t>(name.size()));
+    pre += name;
+    put<uint64_t>(pre, data.size());
+    emit(pre.data(), pre.size());
+    emit(data.data(), data.size());
+    std::string post;
+    put<uint64_t>(post, fnv1a(data));
+    emit(post.data(), post.size());
   }
+}
+
+std::string Bundle::serialize() const {
+  size_t total = sizeof(kMagic) + 12 + kind.size();
+  for (const auto& [name, data] : sections) total += 20 + name.size() + data.size();
+  std::string out;
+  out.reserve(total);
+  emit_bundle(*this, [&out](const char* p, size_t n) { out.append(p, n); });
   return out;
 }
 
@@ -104,9 +120,12 @@ Bundle Bundle::parse(const std::string& bytes, const std::string& origin) {
 }
 
 void Bundle::write(const std::filesystem::path& path) const {
-  const std::string bytes = serialize();
-  write_file_atomic(path, [&](std::ostream& os) { os.write(bytes.data(), static_cast<std::streamsize>(bytes.size())); },
-                    true);
+  write_file_atomic(
+      path,
+      [&](std::ostream& os) {
+        emit_bundle(*this, [&os](const char* p, size_t n) { os.write(p, static_cast<std::streamsize>(n)); });
+      },
+      true);
 }
 
 Bundle Bundle::read(const std::filesystem::path& path, const std::string& expect_kind) {

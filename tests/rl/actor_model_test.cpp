@@ -206,6 +206,9 @@ TEST(ActorModel, ThePredictorTravelsInTheActorFile) {
   EXPECT_NE(actions[0], actions[2]);
   // A file whose predictor weights do not fit its meta.
   Bundle b = m.to_bundle();
+  // The file is written section by section, the same bytes as serialize().
+  b.write(tmp("streamed.pt"));
+  EXPECT_EQ(read_file(tmp("streamed.pt")), b.serialize());
   b.sections["predictor"].resize(b.sections["predictor"].size() - 4);
   try {
     ActorModel::from_bundle(b, "short.pt");

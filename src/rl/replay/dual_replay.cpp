@@ -109,6 +109,11 @@ void PriorityPool::save(std::string& out) const {
   put_array(out, td_.data(), size_);
 }
 
+size_t PriorityPool::saved_bytes() const {
+  return 7 * sizeof(uint64_t) + sizeof(double) + size_ * payload_dim_ * sizeof(float) +
+         size_ * key_dim_ * sizeof(float) + size_ * (sizeof(uint64_t) + sizeof(uint32_t) + sizeof(double));
+}
+
 void PriorityPool::load(const std::string& in, size_t& pos, const std::string& origin) {
   uint64_t h[7];
   get(in, pos, h, 7, origin);
@@ -250,6 +255,10 @@ void DualReplay::update_td(const SampledBatch& b, std::span<const float> td) {
 
 std::string DualReplay::save() const {
   std::string out;
+  // Its exact size up front: a pool of gigabytes grown by appends would
+  // hold up to twice that while it reallocates.
+  out.reserve(sizeof(uint64_t) * 5 + safe_.saved_bytes() + danger_.saved_bytes() +
+              recent_keys_.size() * sizeof(recent_keys_[0]));
   const uint64_t magic = 0x59414c5045524443ull;  // "CDREPLAY"
   put(out, magic);
   safe_.save(out);

@@ -83,6 +83,7 @@ class PriorityPool {
   void refresh();
   // Contents and counters as bytes (appended to out); load checks the sizes.
   void save(std::string& out) const;
+  size_t saved_bytes() const;  // what save() appends
   void load(const std::string& in, size_t& pos, const std::string& origin);
 
  private:

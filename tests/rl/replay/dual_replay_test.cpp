@@ -182,6 +182,16 @@ TEST(DualReplay, SaveAndLoadKeepItemsPrioritiesAndRouting) {
   const SampledBatch b = r.sample(4);
   r.update_td(b, std::vector<float>{0.5f, 2.0f, 1.0f, 3.0f});
   const std::string bytes = r.save();
+  // save() reserves its exact size (no reallocation of gigabytes): the pools
+  // say what they append.
+  for (PoolId id : {PoolId::kSafe, PoolId::kDanger}) {
+    std::string one;
+    r.pool(id).save(one);
+    EXPECT_EQ(one.size(), r.pool(id).saved_bytes());
+  }
+  // The reserve is exact: magic, the two pools, the danger keys' ring.
+  EXPECT_EQ(bytes.size(), 5 * sizeof(uint64_t) + r.pool(PoolId::kSafe).saved_bytes() +
+                              r.pool(PoolId::kDanger).saved_bytes() + c.danger_keys * 3 * sizeof(float));
   DualReplay back(c, 2, 3, 99);
   back.load(bytes, "ckpt");
   for (PoolId id : {PoolId::kSafe, PoolId::kDanger}) {
