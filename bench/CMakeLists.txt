@@ -19,7 +19,7 @@ file(GLOB COADM_PLANNER_BENCHES CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURC
 foreach(b ${COADM_PLANNER_BENCHES})
   coadm_add_bench(${b} coadm_planners)
 endforeach()
-coadm_add_bench(rl_bench.cpp coadm_rl_learn)
+coadm_add_bench(rl_bench.cpp coadm_rl_learn coadm_edgecloud)
 target_precompile_headers(rl_bench REUSE_FROM coadm_rl_nets)
 target_include_directories(rl_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # support/rl_items.hpp
 coadm_add_bench(baselines_bench.cpp coadm_rl_learn)
@@ -33,5 +33,5 @@ target_include_directories(credit_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # 
 coadm_add_bench(onboard_bench.cpp coadm_onboard coadm_sim)
 target_compile_definitions(onboard_bench PRIVATE COADM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Edge/cloud through a private redis-server (tests/support/redis_server.hpp).
-coadm_add_bench(dist_bench.cpp coadm_dist)
+coadm_add_bench(dist_bench.cpp coadm_edgecloud)
 target_include_directories(dist_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)

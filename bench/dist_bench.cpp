@@ -21,8 +21,8 @@
 #include <thread>
 
 #include "core/rng.hpp"
-#include "dist/collector.hpp"
-#include "dist/redis_transport.hpp"
+#include "edgecloud/collector.hpp"
+#include "edgecloud/redis_transport.hpp"
 #include "rl/actor_model.hpp"
 #include "sim/config.hpp"
 #include "support/redis_server.hpp"
@@ -45,8 +45,8 @@ rl::ActorModel bench_actor(const sim::WorldConfig& w) {
   return m;
 }
 
-rl::CollectorConfig bench_collector(int edge) {
-  rl::CollectorConfig cc;
+edgecloud::CollectorConfig bench_collector(int edge) {
+  edgecloud::CollectorConfig cc;
   cc.num_envs = 4;
   cc.threads = 1;
   cc.seed = 11 + static_cast<uint64_t>(edge);
@@ -80,41 +80,41 @@ void BM_Experience(benchmark::State& state) {
   const int edges = static_cast<int>(state.range(1));
   const sim::WorldConfig w = bench_world();
   const rl::ActorModel actor = bench_actor(w);
-  rl::PolicySnapshot snap{1, actor.to_bundle().serialize()};
+  edgecloud::PolicySnapshot snap{1, actor.to_bundle().serialize()};
 
   std::unique_ptr<testing::RedisServer> server;
-  std::unique_ptr<dist::CloudLink> cloud;
-  std::vector<std::unique_ptr<dist::EdgeLink>> links;
-  rl::InProcessTransport local(64);
+  std::unique_ptr<edgecloud::CloudLink> cloud;
+  std::vector<std::unique_ptr<edgecloud::EdgeLink>> links;
+  edgecloud::InProcessTransport local(64);
   Drain drain;
   if (redis) {
     server = std::make_unique<testing::RedisServer>(mode == 1 ? testing::RedisServer::Persistence::kLaunch
                                                               : testing::RedisServer::Persistence::kEverySec);
     rl::SequenceLayout L;
     {
-      rl::InProcessTransport probe;
+      edgecloud::InProcessTransport probe;
       probe.publish(snap);
-      rl::Collector c(w, bench_collector(0), probe, probe);
+      edgecloud::Collector c(w, bench_collector(0), probe, probe);
       L = c.layout();
     }
-    dist::CloudLink::Options co;
+    edgecloud::CloudLink::Options co;
     co.broker = server->cloud();
     co.run = "bench";
-    co.shape = dist::ExperienceShape{"bench", L.size(), L.key_dim(), 0};
-    cloud = std::make_unique<dist::CloudLink>(co);
-    dist::RunSpec spec;
+    co.shape = edgecloud::ExperienceShape{"bench", L.size(), L.key_dim(), 0};
+    cloud = std::make_unique<edgecloud::CloudLink>(co);
+    edgecloud::RunSpec spec;
     spec.run = "bench";
     spec.stream_maxlen = 4096;
     cloud->start(spec);
     cloud->publish(snap);
     for (int e = 0; e < edges; ++e) {
-      dist::EdgeLink::Options eo;
+      edgecloud::EdgeLink::Options eo;
       eo.broker = server->edge();
       eo.run = "bench";
       eo.edge = "edge-" + std::to_string(e);
       eo.stream_maxlen = 4096;
       eo.backlog_limit = 1 << 20;  // no flow control: the consumer drains
-      links.push_back(std::make_unique<dist::EdgeLink>(eo));
+      links.push_back(std::make_unique<edgecloud::EdgeLink>(eo));
     }
     drain.start(*cloud);
   } else {
@@ -125,9 +125,9 @@ void BM_Experience(benchmark::State& state) {
   std::vector<std::thread> collectors;
   for (int e = 0; e < edges; ++e) {
     collectors.emplace_back([&, e] {
-      rl::ExperienceSink& sink = redis ? static_cast<rl::ExperienceSink&>(*links[static_cast<size_t>(e)]) : local;
-      rl::PolicySource& source = redis ? static_cast<rl::PolicySource&>(*links[static_cast<size_t>(e)]) : local;
-      rl::Collector c(w, bench_collector(e), sink, source);
+      edgecloud::ExperienceSink& sink = redis ? static_cast<edgecloud::ExperienceSink&>(*links[static_cast<size_t>(e)]) : local;
+      edgecloud::PolicySource& source = redis ? static_cast<edgecloud::PolicySource&>(*links[static_cast<size_t>(e)]) : local;
+      edgecloud::Collector c(w, bench_collector(e), sink, source);
       while (!stop.load() && c.step()) {
       }
     });
@@ -162,20 +162,20 @@ void BM_Broadcast(benchmark::State& state) {
   const int poll_ms = static_cast<int>(state.range(0));
   testing::RedisServer server;
   const rl::ActorModel actor = bench_actor(bench_world());
-  dist::CloudLink::Options co;
+  edgecloud::CloudLink::Options co;
   co.broker = server.cloud();
   co.run = "bench";
-  dist::CloudLink cloud(co);
-  dist::RunSpec spec;
+  edgecloud::CloudLink cloud(co);
+  edgecloud::RunSpec spec;
   spec.run = "bench";
   cloud.start(spec);
-  dist::EdgeLink::Options eo;
+  edgecloud::EdgeLink::Options eo;
   eo.broker = server.edge();
   eo.run = "bench";
   eo.edge = "edge-0";
   eo.poll = std::chrono::milliseconds(poll_ms);
-  dist::EdgeLink edge(eo);
-  rl::PolicySnapshot snap{1, actor.to_bundle().serialize()};
+  edgecloud::EdgeLink edge(eo);
+  edgecloud::PolicySnapshot snap{1, actor.to_bundle().serialize()};
   cloud.publish(snap);
   edge.wait_first();
   uint64_t v = 1;

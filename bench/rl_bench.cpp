@@ -18,7 +18,7 @@
 
 #include "core/rng.hpp"
 #include "rl/actor_model.hpp"
-#include "dist/collector.hpp"
+#include "edgecloud/collector.hpp"
 #include "rl/learn/learner.hpp"
 #include "rl/predict/record.hpp"
 #include "sim/config.hpp"
@@ -86,13 +86,13 @@ void BM_ActorInferencePortable(benchmark::State& state) {
 BENCHMARK(BM_ActorInferencePortable)->Arg(7)->Unit(benchmark::kMicrosecond);
 
 // A sink that drops what it gets and a source with one fixed actor.
-struct NullSink : rl::ExperienceSink {
-  bool push(rl::ExperienceChunk&&) override { return true; }
+struct NullSink : edgecloud::ExperienceSink {
+  bool push(edgecloud::ExperienceChunk&&) override { return true; }
 };
-struct FixedSource : rl::PolicySource {
-  rl::PolicySnapshot snap;
-  std::optional<rl::PolicySnapshot> latest(uint64_t) override { return std::nullopt; }
-  std::optional<rl::PolicySnapshot> wait_first() override { return snap; }
+struct FixedSource : edgecloud::PolicySource {
+  edgecloud::PolicySnapshot snap;
+  std::optional<edgecloud::PolicySnapshot> latest(uint64_t) override { return std::nullopt; }
+  std::optional<edgecloud::PolicySnapshot> wait_first() override { return snap; }
 };
 
 // The predictor of the full configurations: window 8, G = L = 16.
@@ -126,8 +126,8 @@ void BM_Collection(benchmark::State& state) {
   const rl::ActorModel m = bench_actor(w, predictor);
   NullSink sink;
   FixedSource src;
-  src.snap = rl::PolicySnapshot{1, m.to_bundle().serialize()};
-  rl::CollectorConfig cc;
+  src.snap = edgecloud::PolicySnapshot{1, m.to_bundle().serialize()};
+  edgecloud::CollectorConfig cc;
   cc.num_envs = 8;
   cc.threads = static_cast<int>(state.range(0));
   if (predictor) {
@@ -135,7 +135,7 @@ void BM_Collection(benchmark::State& state) {
     cc.predictor.embedding_dim = kEmbedding;
     cc.predictor.reward_blend = 1.0;  // rewards at the predicted state
   }
-  rl::Collector col(w, cc, sink, src);
+  edgecloud::Collector col(w, cc, sink, src);
   int64_t decisions = 0;
   for (auto _ : state) {
     col.step();

@@ -20,8 +20,8 @@
 #include "core/files.hpp"
 #include "core/process.hpp"
 #include "core/progress.hpp"
-#include "dist/collector.hpp"
-#include "dist/redis_transport.hpp"
+#include "edgecloud/collector.hpp"
+#include "edgecloud/redis_transport.hpp"
 #include "eval/registry.hpp"
 #include "rl/predict/record.hpp"
 
@@ -40,15 +40,15 @@ struct BrokerOptions {
                     "file whose first line is USER's password (mode 0600; also $COADM_BROKER_PASSWORD_FILE)");
     cmd->add_option("--run", run, "run name (the broker's keys coadm:RUN:*)")->required();
   }
-  dist::BrokerAddress resolve() const {
-    dist::BrokerAddress a = dist::BrokerAddress::parse(url);
+  edgecloud::BrokerAddress resolve() const {
+    edgecloud::BrokerAddress a = edgecloud::BrokerAddress::parse(url);
     std::string file = password_file;
     if (file.empty()) {
       if (const char* env = std::getenv("COADM_BROKER_PASSWORD_FILE")) file = env;
     }
-    if (!file.empty()) a.password = dist::read_password_file(file);
-    dist::check_broker_security(a);
-    dist::RunKeys::of(run);  // validates the name
+    if (!file.empty()) a.password = edgecloud::read_password_file(file);
+    edgecloud::check_broker_security(a);
+    edgecloud::RunKeys::of(run);  // validates the name
     return a;
   }
 };
@@ -79,10 +79,10 @@ void add_cloud_command(CLI::App& app) {
       ->capture_default_str();
   add_train_options(cmd, o);
   cmd->callback([o, b, maxlen, backlog] {
-    const dist::BrokerAddress address = b->resolve();
-    rl::TrainRun run = make_train_run(*o, fmt::format("coadm cloud --run {}", b->run), "runs/" + b->run);
-    const rl::SequenceLayout layout = rl::sequence_layout(run.cfg, run.world);
-    dist::RunSpec spec;
+    const edgecloud::BrokerAddress address = b->resolve();
+    edgecloud::TrainRun run = make_train_run(*o, fmt::format("coadm cloud --run {}", b->run), "runs/" + b->run);
+    const rl::SequenceLayout layout = edgecloud::sequence_layout(run.cfg, run.world);
+    edgecloud::RunSpec spec;
     spec.run = b->run;
     spec.algo = run.cfg.algo;
     spec.uav = run.cfg.airframe;
@@ -97,7 +97,7 @@ void add_cloud_command(CLI::App& app) {
     }
     spec.obstacles = o->obstacles;
     spec.seed = run.cfg.seed;
-    spec.collection = rl::collection_config(run.cfg);
+    spec.collection = edgecloud::collection_config(run.cfg);
     spec.expert = run.cfg.expert;
     spec.item_size = layout.size();
     spec.key_dim = layout.key_dim();
@@ -105,7 +105,7 @@ void add_cloud_command(CLI::App& app) {
     spec.obs_dim = layout.obs_dim;
     spec.stream_maxlen = *maxlen;
     spec.backlog_limit = *backlog;
-    dist::CloudLink::Options lo;
+    edgecloud::CloudLink::Options lo;
     lo.broker = address;
     lo.run = b->run;
     lo.shape.run = b->run;
@@ -118,7 +118,7 @@ void add_cloud_command(CLI::App& app) {
         run.cfg.predictor ? rl::predict::graph_shape(run.world, run.cfg.predictor_window).nodes() : 0;
     lo.resume = o->resume;
     lo.stream_maxlen = *maxlen;
-    dist::CloudLink link(lo);
+    edgecloud::CloudLink link(lo);
     run.source = &link;
     run.publisher = &link;
     const StopSignals stop;
@@ -126,15 +126,15 @@ void add_cloud_command(CLI::App& app) {
                sim::to_string(run.world.airframe.type), b->run, address.url(), run.out_dir);
     std::fflush(stdout);
     link.start(spec, stop.flag());
-    const rl::TrainSummary s = rl::train(run, stop.flag());
+    const edgecloud::TrainSummary s = edgecloud::train(run, stop.flag());
     if (!link.flush(std::chrono::seconds(10))) {
       fmt::print(stderr, "cloud: the broker is away; the final actor was not published (edges stop by "
                          "themselves only with --minutes or Ctrl-C)\n");
     }
-    const dist::CloudLink::Counters& c = link.counters();
+    const edgecloud::CloudLink::Counters& c = link.counters();
     nlohmann::json refused;
-    for (int r = 0; r < dist::kNumRefusals; ++r) {
-      refused[dist::to_string(static_cast<dist::Refusal>(r))] = c.refused[static_cast<size_t>(r)];
+    for (int r = 0; r < edgecloud::kNumRefusals; ++r) {
+      refused[edgecloud::to_string(static_cast<edgecloud::Refusal>(r))] = c.refused[static_cast<size_t>(r)];
     }
     const nlohmann::json broker = {{"broker", address.url()}, {"run", b->run},
                                    {"accepted", c.accepted}, {"redelivered", c.redelivered},
@@ -177,7 +177,7 @@ void add_edge_command(CLI::App& app) {
   cmd->add_option("--seed", o->seed, "scenario seed base (default: from the run's seed and the edge id)");
   cmd->add_flag("--quiet", o->quiet, "no progress line");
   cmd->callback([o] {
-    const dist::BrokerAddress address = o->broker.resolve();
+    const edgecloud::BrokerAddress address = o->broker.resolve();
     const std::string run_name = o->broker.run;
     const std::string id = o->id.empty() ? fmt::format("{}-{}", hostname(), ::getpid()) : o->id;
     if (id.size() > 128 || id.find_first_of(" \t\n") != std::string::npos) {
@@ -188,26 +188,26 @@ void add_edge_command(CLI::App& app) {
     // than in fresh mmaps (page faults on every copy otherwise), as the trainer does.
     mallopt(M_MMAP_THRESHOLD, 32 << 20);
     mallopt(M_TRIM_THRESHOLD, 256 << 20);
-    const dist::RunKeys keys = dist::RunKeys::of(run_name);
+    const edgecloud::RunKeys keys = edgecloud::RunKeys::of(run_name);
 
     // The run's spec, once the cloud has published it.
-    dist::RunSpec spec;
+    edgecloud::RunSpec spec;
     {
-      dist::Redis redis(address);
-      dist::Backoff backoff;
+      edgecloud::Redis redis(address);
+      edgecloud::Backoff backoff;
       bool said = false;
       while (true) {
         if (stop.requested()) return;
         try {
-          dist::Reply r = redis.checked({"GET", keys.spec});
+          edgecloud::Reply r = redis.checked({"GET", keys.spec});
           if (!r.is_nil()) {
-            spec = dist::decode_spec(r.str(), run_name);
+            spec = edgecloud::decode_spec(r.str(), run_name);
             break;
           }
           if (!said) fmt::print(stderr, "edge {}: waiting for the cloud to publish run {}\n", id, run_name);
           said = true;
           std::this_thread::sleep_for(std::chrono::milliseconds(500));
-        } catch (const dist::BrokerError& e) {
+        } catch (const edgecloud::BrokerError& e) {
           if (!said) fmt::print(stderr, "edge {}: broker not reachable ({}); retrying\n", id, e.what());
           said = true;
           backoff.failed();
@@ -236,7 +236,7 @@ void add_edge_command(CLI::App& app) {
     }
     fs::remove_all(tmp);
 
-    rl::CollectorConfig cc = rl::for_worlds(spec.collection, o->worlds, 0);
+    edgecloud::CollectorConfig cc = edgecloud::for_worlds(spec.collection, o->worlds, 0);
     cc.threads = o->threads;
     cc.follow_learner_clock = true;
     cc.seed = o->seed != 0 ? o->seed
@@ -249,7 +249,7 @@ void add_edge_command(CLI::App& app) {
       args.airframe = world.airframe.type;
       cc.make_expert = [&registry, name = spec.expert, args] { return registry.make(name, args); };
     }
-    dist::EdgeLink::Options lo;
+    edgecloud::EdgeLink::Options lo;
     lo.broker = address;
     lo.run = run_name;
     lo.edge = id;
@@ -258,8 +258,8 @@ void add_edge_command(CLI::App& app) {
     lo.backlog_limit = spec.backlog_limit;
     lo.worlds = o->worlds;
     lo.interrupt = stop.flag();
-    dist::EdgeLink link(lo);
-    rl::Collector collector(world, cc, link, link);
+    edgecloud::EdgeLink link(lo);
+    edgecloud::Collector collector(world, cc, link, link);
     if (collector.layout().size() != spec.item_size || collector.layout().key_dim() != spec.key_dim) {
       throw UserError(fmt::format("edge {}: this edge's items ({} floats, {} keys) differ from run {}'s ({}, {}): "
                                   "another coadm version or scenario files",
@@ -293,7 +293,7 @@ void add_edge_command(CLI::App& app) {
         const double rate = static_cast<double>(decisions - report_steps) /
                             std::chrono::duration<double>(now - last_report).count();
         link.report(decisions, rate, collector.policy_version());
-        const dist::EdgeLink::Counters c = link.counters();
+        const edgecloud::EdgeLink::Counters c = link.counters();
         progress.update(static_cast<uint64_t>(elapsed),
                         fmt::format("steps {} ({:.0f}/s)  actor v{}  sent {}  buffered {}  dropped {}  paused {:.0f} s{}",
                                     decisions, rate, collector.policy_version(), c.sent, c.buffered, c.dropped,
@@ -307,7 +307,7 @@ void add_edge_command(CLI::App& app) {
       }
     }
     link.close();
-    const dist::EdgeLink::Counters c = link.counters();
+    const edgecloud::EdgeLink::Counters c = link.counters();
     const std::string summary =
         fmt::format("{}: {} world decisions, {} messages sent, {} dropped, {} reconnects, paused {:.0f} s for the cloud",
                     why, collector.steps() * o->worlds, c.sent, c.dropped, c.reconnects, paused_s);

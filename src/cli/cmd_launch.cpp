@@ -31,8 +31,8 @@
 #include "core/error.hpp"
 #include "core/files.hpp"
 #include "core/process.hpp"
-#include "dist/redis.hpp"
-#include "dist/redis_transport.hpp"
+#include "edgecloud/redis.hpp"
+#include "edgecloud/redis_transport.hpp"
 
 namespace coadm::cli {
 
@@ -138,7 +138,7 @@ void add_launch_command(CLI::App& app) {
     fs::path out = fs::absolute(o->out).lexically_normal();
     if (out.filename().empty()) out = out.parent_path();  // a trailing separator
     std::string run = o->run.empty() ? out.filename().string() : o->run;
-    dist::RunKeys::of(run);  // a valid run name before anything starts
+    edgecloud::RunKeys::of(run);  // a valid run name before anything starts
     ensure_directory(out);
 
     char tmpl[] = "/tmp/coadm-launch-XXXXXX";
@@ -151,11 +151,11 @@ void add_launch_command(CLI::App& app) {
     // The roles' rights (README "Several hosts"): edges append experience,
     // read the spec and the actor and write their status; the cloud reads,
     // acknowledges and resets experience and writes the spec and the actor.
-    write_private(tmp / "users.acl", dist::acl_rules(cloud_pw, edge_pw));
+    write_private(tmp / "users.acl", edgecloud::acl_rules(cloud_pw, edge_pw));
     write_private(tmp / "redis.conf",
                   fmt::format("bind 127.0.0.1\nport {}\nprotected-mode yes\ndaemonize no\ndir {}\n"
                               "aclfile {}/users.acl\n{}save \"\"\nlogfile {}/redis.log\n",
-                              port, tmp.string(), tmp.string(), dist::kLaunchPersistence, tmp.string()));
+                              port, tmp.string(), tmp.string(), edgecloud::kLaunchPersistence, tmp.string()));
     const std::string self = fs::read_symlink("/proc/self/exe").string();
     const std::string cloud_url = fmt::format("redis://coadm-cloud@127.0.0.1:{}", port);
     const std::string edge_url = fmt::format("redis://coadm-edge@127.0.0.1:{}", port);
@@ -199,14 +199,14 @@ void add_launch_command(CLI::App& app) {
       redis.pid = spawn(redis);
       // Wait for the broker (as the cloud user: the ACL file is in force).
       {
-        dist::BrokerAddress a = dist::BrokerAddress::parse(cloud_url);
+        edgecloud::BrokerAddress a = edgecloud::BrokerAddress::parse(cloud_url);
         a.password = cloud_pw;
-        dist::Redis probe(a, milliseconds(500));
+        edgecloud::Redis probe(a, milliseconds(500));
         const auto until = Clock::now() + std::chrono::seconds(15);
         while (true) {
           try {
             if (probe.checked({"PING"}).str() == "PONG") break;
-          } catch (const dist::BrokerError&) {
+          } catch (const edgecloud::BrokerError&) {
           }
           if (const auto st = poll_child(redis.pid)) {
             redis.pid = -1;

@@ -13,7 +13,7 @@
 #include "core/error.hpp"
 #include "core/process.hpp"
 #include "eval/registry.hpp"
-#include "rl/learn/trainer.hpp"
+#include "edgecloud/trainer.hpp"
 #include "rl/train_config.hpp"
 
 namespace coadm::cli {
@@ -70,10 +70,10 @@ void add_train_options(CLI::App* cmd, const std::shared_ptr<TrainOptions>& o) {
   cmd->add_flag("--quiet", o->quiet, "no progress line");
 }
 
-rl::TrainRun make_train_run(const TrainOptions& o, const std::string& command, const std::string& default_out) {
+edgecloud::TrainRun make_train_run(const TrainOptions& o, const std::string& command, const std::string& default_out) {
   const rl::Preset preset = rl::preset_from_string(o.preset);
   const std::string config = train_config_path(o);
-  rl::TrainRun run;
+  edgecloud::TrainRun run;
   run.cfg = rl::load_train_config(config, preset);
   if (!o.algo.empty() && o.algo != run.cfg.algo) {
     throw UserError(fmt::format("--algo {}: {} trains {} (its algo key); pass a config of {} or leave out --algo",
@@ -127,27 +127,27 @@ void add_train_command(CLI::App& app) {
   add_train_options(cmd, o);
   cmd->callback([o] {
     const std::string config = train_config_path(*o);
-    rl::TrainRun run = make_train_run(*o, "coadm train");
+    edgecloud::TrainRun run = make_train_run(*o, "coadm train");
     fmt::print("train: {} from {} on the {}, {} -> {}\n", run.cfg.algo, config,
                sim::to_string(run.world.airframe.type), run.world.source, run.out_dir);
     std::fflush(stdout);
     // Ctrl-C or SIGTERM: the run stops at its next step with its checkpoint
     // and actor written (exit 130); a second one ends it at once.
-    rl::TrainSummary s;
+    edgecloud::TrainSummary s;
     {
       const StopSignals stop;
-      s = rl::train(run, stop.flag());
+      s = edgecloud::train(run, stop.flag());
     }
     fmt::print("trained {} world decisions, {} episodes, {} updates ({} skipped) in {:.0f} s\n",
                s.env_steps, s.episodes, s.updates, s.skipped, s.wall_s);
     if (!s.evals.empty()) {
-      const rl::EvalResult& e = s.evals.back();
+      const edgecloud::EvalResult& e = s.evals.back();
       fmt::print("final evaluation ({} validation episodes): success {:.0f}%, UAVs at goal {:.0f}%, "
                  "crashed {:.0f}%, return {:.1f}\n",
                  e.episodes, 100 * e.success_rate, 100 * e.uav_done_rate, 100 * e.crash_rate, e.return_mean);
     }
     if (!s.ema_evals.empty()) {
-      const rl::EvalResult& e = s.ema_evals.back();
+      const edgecloud::EvalResult& e = s.ema_evals.back();
       fmt::print("weight-averaged actor on the same episodes: success {:.0f}%, UAVs at goal {:.0f}%, "
                  "crashed {:.0f}%, return {:.1f} ({})\n",
                  100 * e.success_rate, 100 * e.uav_done_rate, 100 * e.crash_rate, e.return_mean, s.ema_actor_path);

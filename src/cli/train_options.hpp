@@ -1,6 +1,6 @@
 // The options of a training job, shared by `coadm train` (one process) and
 // `coadm cloud` (the learner of a distributed run): the same flags build the
-// same rl::TrainRun.
+// same edgecloud::TrainRun.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "rl/learn/trainer.hpp"
+#include "edgecloud/trainer.hpp"
 
 namespace coadm::cli {
 
@@ -34,7 +34,7 @@ void add_train_options(CLI::App* cmd, const std::shared_ptr<TrainOptions>& o);
 // expert planner from the evaluation registry); `command` starts run.json's
 // description. default_out is used when --out is not given (empty: the
 // config's name and preset under runs/).
-rl::TrainRun make_train_run(const TrainOptions& o, const std::string& command,
+edgecloud::TrainRun make_train_run(const TrainOptions& o, const std::string& command,
                             const std::string& default_out = "");
 // The config file the options name (--config, or the algorithm's default).
 std::string train_config_path(const TrainOptions& o);

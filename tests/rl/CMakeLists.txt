@@ -1,7 +1,7 @@
 coadm_add_test(train_config_test.cpp coadm_rl)
 coadm_add_test(replay/dual_replay_test.cpp coadm_rl)
 coadm_add_test(normalizer_test.cpp coadm_rl)
-coadm_add_test(sequence_test.cpp coadm_dist coadm_rl)
+coadm_add_test(sequence_test.cpp coadm_edgecloud coadm_rl)
 coadm_add_test(actor_model_test.cpp coadm_rl)
 coadm_add_test(credit/credit_test.cpp coadm_rl GLPK::GLPK)
 coadm_add_test(predict/graph_test.cpp coadm_rl coadm_planners)

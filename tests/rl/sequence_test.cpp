@@ -7,9 +7,12 @@
 #include <chrono>
 #include <thread>
 
-#include "dist/transport.hpp"
+#include "edgecloud/transport.hpp"
 
 namespace coadm::rl {
+
+using edgecloud::ExperienceChunk;  // the in-process transport test below
+using edgecloud::InProcessTransport;
 
 namespace {
 

@@ -24,7 +24,7 @@
 #include <string>
 #include <thread>
 
-#include "dist/redis.hpp"
+#include "edgecloud/redis.hpp"
 
 namespace coadm::testing {
 
@@ -36,14 +36,14 @@ class RedisServer {
     if (!::mkdtemp(tmpl)) throw std::runtime_error("mkdtemp");
     dir_ = tmpl;
     port_ = free_port();
-    write(dir_ / "users.acl", "user admin on >admin-pw ~* &* +@all\n" + dist::acl_rules("cloud-pw", "edge-pw"));
+    write(dir_ / "users.acl", "user admin on >admin-pw ~* &* +@all\n" + edgecloud::acl_rules("cloud-pw", "edge-pw"));
     write(dir_ / "redis.conf",
           fmt::format("bind 127.0.0.1\nport {}\ndaemonize no\ndir {}\naclfile {}/users.acl\n{}save \"\"\n"
                       "logfile {}/redis.log\n",
                       port_, dir_.string(), dir_.string(),
                       persistence == Persistence::kAlways     ? std::string("appendonly yes\nappendfsync always\n")
                       : persistence == Persistence::kEverySec ? std::string("appendonly yes\nappendfsync everysec\n")
-                                                              : std::string(dist::kLaunchPersistence),
+                                                              : std::string(edgecloud::kLaunchPersistence),
                       dir_.string()));
     start();
   }
@@ -57,17 +57,17 @@ class RedisServer {
 
   int port() const { return port_; }
   pid_t pid() const { return pid_; }
-  dist::BrokerAddress address(const std::string& user, const std::string& password) const {
-    dist::BrokerAddress a;
+  edgecloud::BrokerAddress address(const std::string& user, const std::string& password) const {
+    edgecloud::BrokerAddress a;
     a.host = "127.0.0.1";
     a.port = port_;
     a.user = user;
     a.password = password;
     return a;
   }
-  dist::BrokerAddress admin() const { return address("admin", "admin-pw"); }
-  dist::BrokerAddress cloud() const { return address("coadm-cloud", "cloud-pw"); }
-  dist::BrokerAddress edge() const { return address("coadm-edge", "edge-pw"); }
+  edgecloud::BrokerAddress admin() const { return address("admin", "admin-pw"); }
+  edgecloud::BrokerAddress cloud() const { return address("coadm-cloud", "cloud-pw"); }
+  edgecloud::BrokerAddress edge() const { return address("coadm-edge", "edge-pw"); }
 
   void start() {
     pid_ = ::fork();
@@ -79,11 +79,11 @@ class RedisServer {
       ::execlp("redis-server", "redis-server", conf.c_str(), static_cast<char*>(nullptr));
       ::_exit(127);
     }
-    dist::Redis probe(admin(), std::chrono::milliseconds(300));
+    edgecloud::Redis probe(admin(), std::chrono::milliseconds(300));
     for (int i = 0; i < 100; ++i) {
       try {
         if (probe.checked({"PING"}).str() == "PONG") return;
-      } catch (const dist::BrokerError&) {
+      } catch (const edgecloud::BrokerError&) {
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }

@@ -12,10 +12,16 @@
 
 #include "core/error.hpp"
 #include "rl/actor_model.hpp"
-#include "rl/learn/trainer.hpp"
+#include "edgecloud/trainer.hpp"
 #include "sim/world.hpp"
 
 namespace coadm::rl {
+
+using edgecloud::EvalResult;  // the baselines learn through the training job
+using edgecloud::TrainRun;
+using edgecloud::TrainSummary;
+using edgecloud::evaluate_actor;
+using edgecloud::train;
 
 namespace fs = std::filesystem;
 

@@ -15,13 +15,16 @@
 
 #include "core/error.hpp"
 #include "core/rng.hpp"
-#include "dist/collector.hpp"
+#include "edgecloud/collector.hpp"
 #include "rl/discrete_actions.hpp"
 #include "rl/learn/baseline_math.hpp"
 #include "rl/nets/nets.hpp"
 #include "support/learner_batch.hpp"
 
 namespace coadm::rl {
+
+using edgecloud::CollectorConfig;  // the exploration schedule is the collector's
+using edgecloud::epsilon_at;
 
 namespace {
 

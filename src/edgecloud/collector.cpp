@@ -1,4 +1,4 @@
-#include "dist/collector.hpp"
+#include "edgecloud/collector.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,9 @@
 #include "core/error.hpp"
 #include "rl/predict/record.hpp"
 
-namespace coadm::rl {
+namespace coadm::edgecloud {
+
+using namespace coadm::rl;  // the learners, pools, items and configs the roles compose
 
 Collector::Collector(const sim::WorldConfig& world, const CollectorConfig& cfg,
                      ExperienceSink& sink, PolicySource& source)
@@ -427,9 +429,9 @@ void Collector::run(const std::atomic<bool>& stop) {
   }
 }
 
-}  // namespace coadm::rl
+}  // namespace coadm::edgecloud
 
-namespace coadm::rl {
+namespace coadm::edgecloud {
 
 CollectorConfig collection_config(const TrainConfig& cfg) {
   CollectorConfig cc;
@@ -474,4 +476,4 @@ CollectorConfig for_worlds(CollectorConfig c, int num_envs, int64_t env_steps) {
   return c;
 }
 
-}  // namespace coadm::rl
+}  // namespace coadm::edgecloud

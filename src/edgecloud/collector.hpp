@@ -18,10 +18,18 @@
 #include "rl/predict/predicted_reward.hpp"
 #include "rl/sequence.hpp"
 #include "rl/train_config.hpp"
-#include "dist/transport.hpp"
+#include "edgecloud/transport.hpp"
 #include "sim/vec_env.hpp"
 
-namespace coadm::rl {
+namespace coadm::edgecloud {
+
+// The learning types the roles carry.
+using rl::ActorModel;
+using rl::SequenceBuilder;
+using rl::SequenceLayout;
+using rl::TrainConfig;
+using rl::SequenceItems;
+namespace predict = rl::predict;
 
 // Behaviour at VecEnv step k (counted from step0, so a resumed run continues
 // its schedules), for every flying UAV:
@@ -180,4 +188,4 @@ class Collector {
           steps_in_chunk_ = 0, since_poll_ = 0;
 };
 
-}  // namespace coadm::rl
+}  // namespace coadm::edgecloud

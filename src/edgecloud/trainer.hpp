@@ -40,7 +40,12 @@
 #include "rl/train_config.hpp"
 #include "sim/config.hpp"
 
-namespace coadm::rl {
+namespace coadm::edgecloud {
+
+// The learning types the roles carry.
+using rl::ActorModel;
+using rl::SequenceLayout;
+using rl::TrainConfig;
 
 class ExperienceSource;
 class PolicyPublisher;
@@ -102,4 +107,4 @@ SequenceLayout sequence_layout(const TrainConfig& cfg, const sim::WorldConfig& w
 EvalResult evaluate_actor(const ActorModel& model, const sim::WorldConfig& world, int episodes,
                           uint64_t seed0);
 
-}  // namespace coadm::rl
+}  // namespace coadm::edgecloud

@@ -1,4 +1,4 @@
-#include "dist/wire.hpp"
+#include "edgecloud/wire.hpp"
 
 #include <fmt/format.h>
 
@@ -8,7 +8,7 @@
 #include "core/error.hpp"
 #include "wire.pb.h"  // generated from dist/wire.proto
 
-namespace coadm::dist {
+namespace coadm::edgecloud {
 
 namespace {
 
@@ -40,7 +40,7 @@ const char* to_string(Refusal r) {
   return "?";
 }
 
-std::string encode_experience(const rl::ExperienceChunk& c, const std::string& run, uint64_t seq) {
+std::string encode_experience(const edgecloud::ExperienceChunk& c, const std::string& run, uint64_t seq) {
   wire::Experience m;
   m.set_protocol(kProtocolVersion);
   m.set_run(run);
@@ -70,7 +70,7 @@ std::string encode_experience(const rl::ExperienceChunk& c, const std::string& r
     w->set_numerical_failures(e.numerical_failures);
     w->set_by_expert(j < c.by_expert.size() && c.by_expert[j]);
   }
-  for (const rl::GraphSegment& g : c.graph_segments) {
+  for (const edgecloud::GraphSegment& g : c.graph_segments) {
     wire::GraphSegment* ws = m.add_graph_segments();
     ws->set_first(g.first);
     for (const rl::predict::GraphFrame& f : g.frames) {
@@ -168,7 +168,7 @@ Decoded decode_experience(std::string_view bytes, const ExperienceShape& shape,
     }
   }
 
-  rl::ExperienceChunk c;
+  edgecloud::ExperienceChunk c;
   c.edge = m.edge();
   c.policy_version = m.policy_version();
   c.env_steps = m.env_steps();
@@ -194,7 +194,7 @@ Decoded decode_experience(std::string_view bytes, const ExperienceShape& shape,
     c.by_expert.push_back(w.by_expert() ? 1 : 0);
   }
   for (const wire::GraphSegment& ws : m.graph_segments()) {
-    rl::GraphSegment g;
+    edgecloud::GraphSegment g;
     g.first = ws.first();
     for (const wire::GraphFrame& wf : ws.frames()) {
       rl::predict::GraphFrame f;
@@ -215,7 +215,7 @@ Decoded decode_experience(std::string_view bytes, const ExperienceShape& shape,
   return c;
 }
 
-std::string encode_policy(const rl::PolicySnapshot& snap, const std::string& run) {
+std::string encode_policy(const edgecloud::PolicySnapshot& snap, const std::string& run) {
   wire::Policy m;
   m.set_protocol(kProtocolVersion);
   m.set_run(run);
@@ -226,7 +226,7 @@ std::string encode_policy(const rl::PolicySnapshot& snap, const std::string& run
   return m.SerializeAsString();
 }
 
-rl::PolicySnapshot decode_policy(std::string_view bytes, const std::string& run) {
+edgecloud::PolicySnapshot decode_policy(std::string_view bytes, const std::string& run) {
   wire::Policy m;
   if (bytes.size() > kMaxMessageBytes || !m.ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) {
     throw UserError(fmt::format("run {}: the broker's actor is no Policy message ({} bytes)", run, bytes.size()));
@@ -236,7 +236,7 @@ rl::PolicySnapshot decode_policy(std::string_view bytes, const std::string& run)
                                 "version on both)", run, m.protocol(), kProtocolVersion));
   }
   if (m.run() != run) throw UserError(fmt::format("the broker's actor is for run '{}', not '{}'", m.run(), run));
-  rl::PolicySnapshot s;
+  edgecloud::PolicySnapshot s;
   s.version = m.version();
   s.env_steps = m.env_steps();
   s.actor_bytes = m.actor();
@@ -255,7 +255,7 @@ std::string encode_spec(const RunSpec& r) {
   m.set_scenario_is_yaml(r.scenario_is_yaml);
   m.set_obstacles(r.obstacles);
   m.set_seed(r.seed);
-  const rl::CollectorConfig& c = r.collection;
+  const edgecloud::CollectorConfig& c = r.collection;
   wire::Collection* w = m.mutable_collection();
   w->set_random_steps(c.random_steps);
   w->set_demo_steps(c.demo_steps);
@@ -309,7 +309,7 @@ RunSpec decode_spec(std::string_view bytes, const std::string& run) {
   r.obstacles = m.obstacles();
   r.seed = m.seed();
   const wire::Collection& w = m.collection();
-  rl::CollectorConfig& c = r.collection;
+  edgecloud::CollectorConfig& c = r.collection;
   c.num_envs = 1;
   c.random_steps = w.random_steps();
   c.demo_steps = w.demo_steps();
@@ -385,4 +385,4 @@ EdgeStatus decode_status(std::string_view bytes) {
   return s;
 }
 
-}  // namespace coadm::dist
+}  // namespace coadm::edgecloud

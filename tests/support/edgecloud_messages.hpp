@@ -5,15 +5,15 @@
 
 #include <string>
 
-#include "dist/transport.hpp"
+#include "edgecloud/transport.hpp"
 
 namespace coadm::testing {
 
 inline constexpr size_t kItem = 10, kKey = 2;
 inline constexpr int kNodes = 3;
 
-inline rl::ExperienceChunk sample_chunk(bool graphs = true) {
-  rl::ExperienceChunk c;
+inline edgecloud::ExperienceChunk sample_chunk(bool graphs = true) {
+  edgecloud::ExperienceChunk c;
   c.edge = "edge-1";
   c.policy_version = 42;
   c.env_steps = 32;
@@ -36,7 +36,7 @@ inline rl::ExperienceChunk sample_chunk(bool graphs = true) {
   c.episodes = {e, e};
   c.by_expert = {1, 0};
   if (graphs) {
-    rl::GraphSegment g;
+    edgecloud::GraphSegment g;
     g.first = 1;
     for (int f = 0; f < 2; ++f) {
       rl::predict::GraphFrame fr;

@@ -3,7 +3,7 @@
 // cloud's pending entries, the cloud's refusals through the broker, the ACL
 // users' rights and wrong passwords, an edge through a broker crash, and the
 // edges' flow control. Every wait is bounded.
-#include "dist/redis_transport.hpp"
+#include "edgecloud/redis_transport.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,11 +11,11 @@
 #include <functional>
 #include <thread>
 
-#include "support/dist_messages.hpp"
+#include "support/edgecloud_messages.hpp"
 #include "support/redis_server.hpp"
 #include "wire.pb.h"
 
-namespace coadm::dist {
+namespace coadm::edgecloud {
 
 namespace {
 
@@ -63,8 +63,8 @@ bool eventually(const std::function<bool()>& ok, std::chrono::milliseconds limit
 }
 
 // Pops until n chunks came or the limit passed.
-std::vector<rl::ExperienceChunk> pop_n(CloudLink& cloud, size_t n, std::chrono::milliseconds limit = 10s) {
-  std::vector<rl::ExperienceChunk> got;
+std::vector<edgecloud::ExperienceChunk> pop_n(CloudLink& cloud, size_t n, std::chrono::milliseconds limit = 10s) {
+  std::vector<edgecloud::ExperienceChunk> got;
   eventually(
       [&] {
         if (auto c = cloud.pop(20ms)) got.push_back(std::move(*c));
@@ -94,11 +94,11 @@ TEST(RedisTransport, DeliversValidatedChunksAndAcknowledgesAfterCommit) {
   cloud.start(spec());
   EdgeLink edge(edge_options(server));
   for (int k = 0; k < 5; ++k) {
-    rl::ExperienceChunk c = sample_chunk();
+    edgecloud::ExperienceChunk c = sample_chunk();
     c.env_steps = 10 + k;
     ASSERT_TRUE(edge.push(std::move(c)));
   }
-  const std::vector<rl::ExperienceChunk> got = pop_n(cloud, 5);
+  const std::vector<edgecloud::ExperienceChunk> got = pop_n(cloud, 5);
   ASSERT_EQ(got.size(), 5u);
   for (int k = 0; k < 5; ++k) {
     EXPECT_EQ(got[static_cast<size_t>(k)].env_steps, 10 + k);  // in order
@@ -111,7 +111,7 @@ TEST(RedisTransport, DeliversValidatedChunksAndAcknowledgesAfterCommit) {
   EXPECT_EQ(pending(server), 0);
 
   // Actors: the first, a newer one, and the final one.
-  rl::PolicySnapshot p;
+  edgecloud::PolicySnapshot p;
   p.version = 3;
   p.actor_bytes = "actor-v3";
   cloud.publish(p);
@@ -137,7 +137,7 @@ TEST(RedisTransport, ARestartedCloudIsHandedWhatItsCheckpointDoesNotHold) {
     CloudLink cloud(cloud_options(server));
     cloud.start(spec());
     for (int k = 0; k < 4; ++k) {
-      rl::ExperienceChunk c = sample_chunk();
+      edgecloud::ExperienceChunk c = sample_chunk();
       c.env_steps = 10 + k;
       edge.push(std::move(c));
     }
@@ -148,10 +148,10 @@ TEST(RedisTransport, ARestartedCloudIsHandedWhatItsCheckpointDoesNotHold) {
   }
   CloudLink again(cloud_options(server, /*resume=*/true));
   again.start(spec());
-  rl::ExperienceChunk c = sample_chunk();
+  edgecloud::ExperienceChunk c = sample_chunk();
   c.env_steps = 14;
   edge.push(std::move(c));
-  const std::vector<rl::ExperienceChunk> got = pop_n(again, 3);
+  const std::vector<edgecloud::ExperienceChunk> got = pop_n(again, 3);
   ASSERT_EQ(got.size(), 3u);
   EXPECT_EQ(got[0].env_steps, 12);
   EXPECT_EQ(got[1].env_steps, 13);
@@ -179,10 +179,10 @@ TEST(RedisTransport, RefusesBadMessagesWithACountedReasonAndKeepsThemFromTheLear
   add(with([](wire::Experience& m) { m.set_edge("intruder"); }));                   // edge
   add(with([](wire::Experience& m) { m.set_item_size(11); }));                      // shape
   add(with([](wire::Experience& m) { m.set_payload(0, std::nanf("")); }));          // non-finite
-  rl::ExperienceChunk good = sample_chunk();
+  edgecloud::ExperienceChunk good = sample_chunk();
   good.env_steps = 99;
   add(encode_experience(good, kRun, 2));
-  const std::vector<rl::ExperienceChunk> got = pop_n(cloud, 1);
+  const std::vector<edgecloud::ExperienceChunk> got = pop_n(cloud, 1);
   ASSERT_EQ(got.size(), 1u);
   EXPECT_EQ(got[0].env_steps, 99);
   EXPECT_FALSE(cloud.pop(200ms));
@@ -232,7 +232,7 @@ TEST(RedisTransport, AnEdgeCollectsOnThroughABrokerCrashWithBoundedMemoryAndReco
   EdgeLink::Options o = edge_options(server);
   o.buffer_messages = 4;
   EdgeLink edge(o);
-  rl::PolicySnapshot p;
+  edgecloud::PolicySnapshot p;
   p.version = 1;
   p.actor_bytes = "actor";
   cloud.publish(p);
@@ -242,7 +242,7 @@ TEST(RedisTransport, AnEdgeCollectsOnThroughABrokerCrashWithBoundedMemoryAndReco
   server.kill9();
   const auto t0 = std::chrono::steady_clock::now();
   for (int k = 0; k < 12; ++k) {
-    rl::ExperienceChunk c = sample_chunk();
+    edgecloud::ExperienceChunk c = sample_chunk();
     c.env_steps = 100 + k;
     ASSERT_TRUE(edge.push(std::move(c)));
     EXPECT_LE(edge.counters().buffered, 5);  // the buffer, plus at most one message in flight
@@ -256,7 +256,7 @@ TEST(RedisTransport, AnEdgeCollectsOnThroughABrokerCrashWithBoundedMemoryAndReco
   EXPECT_TRUE(eventually([&] { return edge.counters().connected && edge.counters().reconnects >= 1; }));
   // What reaches the cloud: the buffer's newest 4 (and at most the one
   // message that was in flight when the broker died), the newest last.
-  std::vector<rl::ExperienceChunk> got;
+  std::vector<edgecloud::ExperienceChunk> got;
   EXPECT_TRUE(eventually([&] {
     if (auto c = cloud.pop(20ms)) got.push_back(std::move(*c));
     return !got.empty() && got.back().env_steps == 111;
@@ -278,7 +278,7 @@ TEST(RedisTransport, AResumedCloudsLowerVersionReplacesTheActorFlown) {
   {
     CloudLink cloud(cloud_options(server));
     cloud.start(spec());
-    rl::PolicySnapshot p;
+    edgecloud::PolicySnapshot p;
     p.version = 120;
     p.actor_bytes = "killed cloud's";
     cloud.publish(p);
@@ -286,7 +286,7 @@ TEST(RedisTransport, AResumedCloudsLowerVersionReplacesTheActorFlown) {
   }
   CloudLink again(cloud_options(server, /*resume=*/true));
   again.start(spec());
-  rl::PolicySnapshot p;
+  edgecloud::PolicySnapshot p;
   p.version = 100;  // its checkpoint's
   p.actor_bytes = "resumed cloud's";
   again.publish(p);
@@ -303,7 +303,7 @@ TEST(RedisTransport, TheFinalActorReleasesPausedEdges) {
   EdgeLink edge(o);
   for (int k = 0; k < 2; ++k) edge.push(sample_chunk());
   ASSERT_TRUE(eventually([&] { return edge.backlogged(); }));
-  rl::PolicySnapshot p;
+  edgecloud::PolicySnapshot p;
   p.version = 7;
   p.final = true;
   cloud.publish(p);
@@ -350,4 +350,4 @@ TEST(RedisTransport, AnEdgePausesWhileItsMessagesAreUnread) {
   }));
 }
 
-}  // namespace coadm::dist
+}  // namespace coadm::edgecloud

@@ -1,4 +1,4 @@
-#include "dist/redis_transport.hpp"
+#include "edgecloud/redis_transport.hpp"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -9,7 +9,7 @@
 
 #include "core/error.hpp"
 
-namespace coadm::dist {
+namespace coadm::edgecloud {
 
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
@@ -64,7 +64,7 @@ void EdgeLink::rethrow_fatal() const {
   if (!fatal_.empty()) throw UserError(fatal_);
 }
 
-bool EdgeLink::push(rl::ExperienceChunk&& chunk) {
+bool EdgeLink::push(edgecloud::ExperienceChunk&& chunk) {
   std::unique_lock<std::mutex> lock(mu_);
   rethrow_fatal();
   if (closing_) return false;
@@ -86,7 +86,7 @@ bool EdgeLink::push(rl::ExperienceChunk&& chunk) {
   return true;
 }
 
-std::optional<rl::PolicySnapshot> EdgeLink::latest(uint64_t have) {
+std::optional<edgecloud::PolicySnapshot> EdgeLink::latest(uint64_t have) {
   std::lock_guard<std::mutex> lock(mu_);
   rethrow_fatal();
   // Any other version: a resumed cloud may publish a lower one than the
@@ -95,7 +95,7 @@ std::optional<rl::PolicySnapshot> EdgeLink::latest(uint64_t have) {
   return std::nullopt;
 }
 
-std::optional<rl::PolicySnapshot> EdgeLink::wait_first() {
+std::optional<edgecloud::PolicySnapshot> EdgeLink::wait_first() {
   std::unique_lock<std::mutex> lock(mu_);
   while (!policy_ && fatal_.empty() && !closing_) {
     if (o_.interrupt && o_.interrupt->load()) return std::nullopt;
@@ -197,7 +197,7 @@ void EdgeLink::loop() {
         if (!v.is_nil() && v.str() != seen_version) {
           Reply a = redis.checked({"GET", keys_.actor});
           if (!a.is_nil()) {
-            rl::PolicySnapshot snap = decode_policy(a.str(), o_.run);
+            edgecloud::PolicySnapshot snap = decode_policy(a.str(), o_.run);
             seen_version = std::string(v.str());
             if (snap.final) finished = true;
             std::lock_guard<std::mutex> lock(mu_);
@@ -226,7 +226,7 @@ void EdgeLink::loop() {
           if (!closing_) cv_.wait_until(lock, until, [&] { return closing_ || !buffer_.empty(); });
           if (buffer_.empty()) continue;
         }
-        rl::ExperienceChunk c = std::move(buffer_.front());
+        edgecloud::ExperienceChunk c = std::move(buffer_.front());
         buffer_.pop_front();
         counters_.buffered = static_cast<int64_t>(buffer_.size()) + 1;
         cv_.notify_all();
@@ -396,7 +396,7 @@ void CloudLink::take(const std::string& id, std::string_view bytes, bool pending
   ++counters_.accepted;
   if (pending) ++counters_.redelivered;
   held_.insert(id);
-  ready_.emplace_back(id, std::move(std::get<rl::ExperienceChunk>(d)));
+  ready_.emplace_back(id, std::move(std::get<edgecloud::ExperienceChunk>(d)));
 }
 
 void CloudLink::read(milliseconds block) {
@@ -471,7 +471,7 @@ void CloudLink::ack(std::vector<std::string>& ids) {
   }
 }
 
-std::optional<rl::ExperienceChunk> CloudLink::pop(milliseconds timeout) {
+std::optional<edgecloud::ExperienceChunk> CloudLink::pop(milliseconds timeout) {
   if (ready_.empty()) {
     if (!ensure_connected()) {
       std::this_thread::sleep_for(timeout);
@@ -487,7 +487,7 @@ std::optional<rl::ExperienceChunk> CloudLink::pop(milliseconds timeout) {
   }
   if (ready_.empty()) return std::nullopt;
   popped_.push_back(std::move(ready_.front().first));
-  rl::ExperienceChunk c = std::move(ready_.front().second);
+  edgecloud::ExperienceChunk c = std::move(ready_.front().second);
   ready_.pop_front();
   return c;
 }
@@ -502,7 +502,7 @@ void CloudLink::commit() {
   }
 }
 
-void CloudLink::publish(rl::PolicySnapshot snapshot) {
+void CloudLink::publish(edgecloud::PolicySnapshot snapshot) {
   unpublished_ = std::move(snapshot);
   if (!ensure_connected()) return;
   try {
@@ -551,4 +551,4 @@ void CloudLink::flush_publish() {
   unpublished_.reset();
 }
 
-}  // namespace coadm::dist
+}  // namespace coadm::edgecloud

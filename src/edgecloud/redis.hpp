@@ -23,7 +23,7 @@
 struct redisContext;
 struct redisReply;
 
-namespace coadm::dist {
+namespace coadm::edgecloud {
 
 struct BrokerAddress {
   std::string host = "127.0.0.1";
@@ -139,4 +139,4 @@ class Redis {
   redisContext* ctx_ = nullptr;
 };
 
-}  // namespace coadm::dist
+}  // namespace coadm::edgecloud

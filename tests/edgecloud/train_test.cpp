@@ -1,6 +1,6 @@
 // The training job end to end: files, resume, refusal of mismatched runs,
 // and the learning smoke test (2 UAVs, open field: success from ~0 to >= 80%).
-#include "rl/learn/trainer.hpp"
+#include "edgecloud/trainer.hpp"
 
 #include <gtest/gtest.h>
 
@@ -15,7 +15,9 @@
 #include "sim/scripted.hpp"
 #include "sim/world.hpp"
 
-namespace coadm::rl {
+namespace coadm::edgecloud {
+
+using namespace coadm::rl;  // the learners, pools, items and configs the roles compose
 
 namespace fs = std::filesystem;
 
@@ -453,4 +455,4 @@ TEST(Train, LearnsTheTinyOpenFieldTask) {
   EXPECT_EQ(s.skipped, 0);
 }
 
-}  // namespace coadm::rl
+}  // namespace coadm::edgecloud

@@ -26,7 +26,11 @@
 #include "rl/sequence.hpp"
 #include "sim/vec_env.hpp"
 
-namespace coadm::rl {
+namespace coadm::edgecloud {
+
+// The learning types the roles carry.
+using rl::SequenceItems;
+namespace predict = rl::predict;
 
 // A piece of one UAV's flight for the prediction network: consecutive graph
 // frames (one per decision, oldest first); windows start at frames[first]
@@ -123,4 +127,4 @@ class InProcessTransport final : public ExperienceSink,
   std::optional<PolicySnapshot> policy_;
 };
 
-}  // namespace coadm::rl
+}  // namespace coadm::edgecloud

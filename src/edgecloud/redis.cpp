@@ -1,4 +1,4 @@
-#include "dist/redis.hpp"
+#include "edgecloud/redis.hpp"
 
 #include <fmt/format.h>
 #include <hiredis/hiredis.h>
@@ -10,7 +10,7 @@
 #include <fstream>
 #include <regex>
 
-namespace coadm::dist {
+namespace coadm::edgecloud {
 
 namespace {
 
@@ -192,4 +192,4 @@ Reply Redis::checked(const std::vector<std::string_view>& args) {
   return r;
 }
 
-}  // namespace coadm::dist
+}  // namespace coadm::edgecloud

@@ -1,6 +1,8 @@
-#include "dist/transport.hpp"
+#include "edgecloud/transport.hpp"
 
-namespace coadm::rl {
+namespace coadm::edgecloud {
+
+using namespace coadm::rl;  // the learners, pools, items and configs the roles compose
 
 bool InProcessTransport::push(ExperienceChunk&& chunk) {
   std::unique_lock lock(mu_);
@@ -52,4 +54,4 @@ size_t InProcessTransport::queued() const {
   return queue_.size();
 }
 
-}  // namespace coadm::rl
+}  // namespace coadm::edgecloud

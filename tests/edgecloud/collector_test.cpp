@@ -1,7 +1,7 @@
 // The collector's behaviour schedule with an expert: DAgger mixing flies
 // whole episodes by the expert with the configured probability, records who
 // flew each finished episode, and otherwise flies the actor.
-#include "dist/collector.hpp"
+#include "edgecloud/collector.hpp"
 
 #include <gtest/gtest.h>
 
@@ -14,7 +14,9 @@
 #include "sim/config.hpp"
 #include "sim/scripted.hpp"
 
-namespace coadm::rl {
+namespace coadm::edgecloud {
+
+using namespace coadm::rl;
 
 namespace {
 
@@ -240,11 +242,11 @@ TEST(Collector, TheExpertShareDecaysLinearly) {
   EXPECT_DOUBLE_EQ(collector.expert_share_at(1000), 0.0);
 }
 
-}  // namespace coadm::rl
+}  // namespace coadm::edgecloud
 
 // ---- The prediction network at the edge ------------------------------------
 
-namespace coadm::rl {
+namespace coadm::edgecloud {
 
 namespace {
 
@@ -415,9 +417,9 @@ TEST(Collector, PredictorFlightsAndPredictedRewards) {
   EXPECT_GT(changed, total / 2) << changed << " of " << total;
 }
 
-}  // namespace coadm::rl
+}  // namespace coadm::edgecloud
 
-namespace coadm::rl {
+namespace coadm::edgecloud {
 
 // An edge of a distributed run: its schedules follow the whole run's world
 // decisions as the learner reports them, never going back; the final
@@ -473,4 +475,4 @@ TEST(Collector, AnEdgesSchedulesFollowTheLearnersClockAndTheFinalActorStopsIt) {
   EXPECT_EQ(four.epsilon_decay_steps, 250);
 }
 
-}  // namespace coadm::rl
+}  // namespace coadm::edgecloud

@@ -1,4 +1,4 @@
-#include "rl/learn/trainer.hpp"
+#include "edgecloud/trainer.hpp"
 
 #include <algorithm>
 #include <array>
@@ -26,17 +26,19 @@
 #include "core/progress.hpp"
 #include "metrics/metrics.hpp"
 #include "rl/bundle.hpp"
-#include "dist/collector.hpp"
+#include "edgecloud/collector.hpp"
 #include "rl/learn/learner.hpp"
 #include "rl/predict/online.hpp"
 #include "rl/predict/predicted_reward.hpp"
 #include "rl/predict/record.hpp"
 #include "rl/replay/dual_replay.hpp"
-#include "dist/transport.hpp"
+#include "edgecloud/transport.hpp"
 #include "sim/rollout.hpp"
 #include "sim/trajectory.hpp"
 
-namespace coadm::rl {
+namespace coadm::edgecloud {
+
+using namespace coadm::rl;  // the learners, pools, items and configs the roles compose
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -1103,4 +1105,4 @@ TrainSummary train(const TrainRun& run, const std::atomic<bool>* interrupt) {
   return job.run();
 }
 
-}  // namespace coadm::rl
+}  // namespace coadm::edgecloud

@@ -24,10 +24,10 @@
 #include <string_view>
 #include <variant>
 
-#include "dist/collector.hpp"
-#include "dist/transport.hpp"
+#include "edgecloud/collector.hpp"
+#include "edgecloud/transport.hpp"
 
-namespace coadm::dist {
+namespace coadm::edgecloud {
 
 inline constexpr uint32_t kProtocolVersion = 2;  // 2: frames carry the team reward; curriculum
 inline constexpr size_t kMaxMessageBytes = size_t{64} << 20;
@@ -52,14 +52,14 @@ struct ExperienceShape {
   int64_t max_env_steps = 0;
 };
 
-std::string encode_experience(const rl::ExperienceChunk& chunk, const std::string& run, uint64_t seq);
-using Decoded = std::variant<rl::ExperienceChunk, Refused>;
+std::string encode_experience(const edgecloud::ExperienceChunk& chunk, const std::string& run, uint64_t seq);
+using Decoded = std::variant<edgecloud::ExperienceChunk, Refused>;
 Decoded decode_experience(std::string_view bytes, const ExperienceShape& shape,
                           const std::function<bool(const std::string&)>& known_edge);
 
 // Policy messages; decode throws UserError (named origin) on anything invalid.
-std::string encode_policy(const rl::PolicySnapshot& snap, const std::string& run);
-rl::PolicySnapshot decode_policy(std::string_view bytes, const std::string& run);
+std::string encode_policy(const edgecloud::PolicySnapshot& snap, const std::string& run);
+edgecloud::PolicySnapshot decode_policy(std::string_view bytes, const std::string& run);
 
 // What an edge needs to collect for a run (published by the cloud).
 struct RunSpec {
@@ -70,7 +70,7 @@ struct RunSpec {
   bool scenario_is_yaml = false;
   int obstacles = -1;
   uint64_t seed = 1;
-  rl::CollectorConfig collection;   // one world, schedules in world decisions (collection_config)
+  edgecloud::CollectorConfig collection;   // one world, schedules in world decisions (collection_config)
   std::string expert = "none";
   size_t item_size = 0, key_dim = 0;
   int n_uav = 0, obs_dim = 0;
@@ -92,4 +92,4 @@ struct EdgeStatus {
 std::string encode_status(const EdgeStatus& s);
 EdgeStatus decode_status(std::string_view bytes);  // throws UserError
 
-}  // namespace coadm::dist
+}  // namespace coadm::edgecloud

@@ -64,11 +64,11 @@
 #include <string>
 #include <thread>
 
-#include "dist/redis.hpp"
-#include "dist/transport.hpp"
-#include "dist/wire.hpp"
+#include "edgecloud/redis.hpp"
+#include "edgecloud/transport.hpp"
+#include "edgecloud/wire.hpp"
 
-namespace coadm::dist {
+namespace coadm::edgecloud {
 
 struct RunKeys {
   std::string experience, spec, actor, actor_version, actor_notify, edges, read;
@@ -77,7 +77,7 @@ struct RunKeys {
   static RunKeys of(const std::string& run);
 };
 
-class EdgeLink final : public rl::ExperienceSink, public rl::PolicySource {
+class EdgeLink final : public edgecloud::ExperienceSink, public edgecloud::PolicySource {
  public:
   struct Options {
     BrokerAddress broker;
@@ -92,9 +92,9 @@ class EdgeLink final : public rl::ExperienceSink, public rl::PolicySource {
   explicit EdgeLink(Options o);
   ~EdgeLink() override;  // close()
 
-  bool push(rl::ExperienceChunk&& chunk) override;
-  std::optional<rl::PolicySnapshot> latest(uint64_t have) override;
-  std::optional<rl::PolicySnapshot> wait_first() override;
+  bool push(edgecloud::ExperienceChunk&& chunk) override;
+  std::optional<edgecloud::PolicySnapshot> latest(uint64_t have) override;
+  std::optional<edgecloud::PolicySnapshot> wait_first() override;
   // Sends what is buffered for up to `flush` and stops the thread.
   void close(std::chrono::milliseconds flush = std::chrono::milliseconds(2000));
 
@@ -116,8 +116,8 @@ class EdgeLink final : public rl::ExperienceSink, public rl::PolicySource {
   RunKeys keys_;
   mutable std::mutex mu_;
   std::condition_variable cv_;
-  std::deque<rl::ExperienceChunk> buffer_;
-  std::optional<rl::PolicySnapshot> policy_;
+  std::deque<edgecloud::ExperienceChunk> buffer_;
+  std::optional<edgecloud::PolicySnapshot> policy_;
   EdgeStatus status_;
   Counters counters_;
   std::string fatal_;
@@ -128,7 +128,7 @@ class EdgeLink final : public rl::ExperienceSink, public rl::PolicySource {
   std::thread thread_;
 };
 
-class CloudLink final : public rl::ExperienceSource, public rl::PolicyPublisher {
+class CloudLink final : public edgecloud::ExperienceSource, public edgecloud::PolicyPublisher {
  public:
   struct Options {
     BrokerAddress broker;
@@ -147,7 +147,7 @@ class CloudLink final : public rl::ExperienceSource, public rl::PolicyPublisher 
   // set; throws BrokerAuthError when it refuses the credentials.
   void start(const RunSpec& spec, const std::atomic<bool>* interrupt = nullptr);
 
-  std::optional<rl::ExperienceChunk> pop(std::chrono::milliseconds timeout) override;
+  std::optional<edgecloud::ExperienceChunk> pop(std::chrono::milliseconds timeout) override;
   void commit() override;
   // True when half the stream's length has been read since the last commit:
   // a checkpoint now keeps MAXLEN from trimming what a restarted cloud would
@@ -155,7 +155,7 @@ class CloudLink final : public rl::ExperienceSource, public rl::PolicyPublisher 
   bool wants_commit() const override {
     return redis_.connected() && popped_.size() >= std::max<size_t>(1, o_.stream_maxlen / 2);
   }
-  void publish(rl::PolicySnapshot snapshot) override;
+  void publish(edgecloud::PolicySnapshot snapshot) override;
   // Retries an actor not yet published (the final one, when the broker is
   // away at the end) for up to `limit`; false when it still is not.
   bool flush(std::chrono::milliseconds limit);
@@ -187,16 +187,16 @@ class CloudLink final : public rl::ExperienceSource, public rl::PolicyPublisher 
   bool was_connected_ = false;
   bool pending_phase_;
   std::string pending_from_ = "0";
-  std::deque<std::pair<std::string, rl::ExperienceChunk>> ready_;
+  std::deque<std::pair<std::string, edgecloud::ExperienceChunk>> ready_;
   std::vector<std::string> popped_, refused_ids_;
   std::set<std::string> held_;  // accepted, not yet acknowledged (in ready_ or popped_)
   std::set<std::string> edges_;
   std::chrono::steady_clock::time_point edges_checked_{};
-  std::optional<rl::PolicySnapshot> unpublished_, published_;
+  std::optional<edgecloud::PolicySnapshot> unpublished_, published_;
   std::string spec_bytes_;  // set again after a reconnection (a broker that lost its data)
   Clock::time_point read_at_{};
   std::string last_read_;  // the id of the newest entry read
   Counters counters_;
 };
 
-}  // namespace coadm::dist
+}  // namespace coadm::edgecloud

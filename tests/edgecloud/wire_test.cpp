@@ -2,7 +2,7 @@
 // cloud's validation, one test per refusal reason (each would otherwise let
 // the message through: the same message without the defect is accepted).
 // Also the broker address, password files and the loopback rule.
-#include "dist/wire.hpp"
+#include "edgecloud/wire.hpp"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>
@@ -13,11 +13,11 @@
 #include <fstream>
 #include <limits>
 
-#include "dist/redis.hpp"
-#include "support/dist_messages.hpp"
+#include "edgecloud/redis.hpp"
+#include "support/edgecloud_messages.hpp"
 #include "wire.pb.h"
 
-namespace coadm::dist {
+namespace coadm::edgecloud {
 
 namespace {
 
@@ -49,10 +49,10 @@ std::string mutated(F&& change) {
 }  // namespace
 
 TEST(Wire, ExperienceRoundTripsEveryField) {
-  const rl::ExperienceChunk a = sample_chunk();
+  const edgecloud::ExperienceChunk a = sample_chunk();
   const Decoded d = decode(encode_experience(a, "run-a", 7));
-  ASSERT_TRUE(std::holds_alternative<rl::ExperienceChunk>(d));
-  const rl::ExperienceChunk& b = std::get<rl::ExperienceChunk>(d);
+  ASSERT_TRUE(std::holds_alternative<edgecloud::ExperienceChunk>(d));
+  const edgecloud::ExperienceChunk& b = std::get<edgecloud::ExperienceChunk>(d);
   EXPECT_EQ(b.edge, a.edge);
   EXPECT_EQ(b.policy_version, a.policy_version);
   EXPECT_EQ(b.env_steps, a.env_steps);
@@ -129,7 +129,7 @@ TEST(Wire, RefusesWrongShapes) {
   ExperienceShape no_graphs = shape();
   no_graphs.graph_nodes = 0;
   EXPECT_EQ(refusal_of(decode_experience(bytes, no_graphs, any_edge)), Refusal::kShape);
-  EXPECT_TRUE(std::holds_alternative<rl::ExperienceChunk>(
+  EXPECT_TRUE(std::holds_alternative<edgecloud::ExperienceChunk>(
       decode_experience(encode_experience(sample_chunk(false), "run-a", 1), no_graphs, any_edge)));
 }
 
@@ -141,7 +141,7 @@ TEST(Wire, RefusesCountsOutOfBounds) {
   auto refused = [&](auto change) {
     return refusal_of(decode_experience(mutated(change), bounded, any_edge)) == Refusal::kShape;
   };
-  EXPECT_TRUE(std::holds_alternative<rl::ExperienceChunk>(
+  EXPECT_TRUE(std::holds_alternative<edgecloud::ExperienceChunk>(
       decode_experience(encode_experience(sample_chunk(), "run-a", 1), bounded, any_edge)));
   EXPECT_TRUE(refused([](wire::Experience& m) { m.set_env_steps(1001); }));  // would end or overflow the budget
   EXPECT_TRUE(refused([](wire::Experience& m) { m.set_loss_frames(25); }));  // 3 items x 8
@@ -167,12 +167,12 @@ TEST(Wire, RefusesNonFiniteValues) {
 }
 
 TEST(Wire, PolicyAndSpecRoundTripAndRefuseOthers) {
-  rl::PolicySnapshot p;
+  edgecloud::PolicySnapshot p;
   p.version = 9;
   p.actor_bytes = std::string("actor\0bytes", 11);
   p.env_steps = 1234;
   p.final = true;
-  const rl::PolicySnapshot q = decode_policy(encode_policy(p, "run-a"), "run-a");
+  const edgecloud::PolicySnapshot q = decode_policy(encode_policy(p, "run-a"), "run-a");
   EXPECT_EQ(q.version, 9u);
   EXPECT_EQ(q.actor_bytes, p.actor_bytes);
   EXPECT_EQ(q.env_steps, 1234);
@@ -262,4 +262,4 @@ TEST(Broker, PasswordFilesMustBePrivate) {
   EXPECT_THROW(read_password_file(p.string()), UserError);
 }
 
-}  // namespace coadm::dist
+}  // namespace coadm::edgecloud
