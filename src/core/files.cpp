@@ -1,8 +1,13 @@
 #include "core/files.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <sstream>
-#include <unistd.h>
 
 #include "core/error.hpp"
 
@@ -64,6 +69,31 @@ std::vector<std::string> split_fields(const std::string& line, char sep) {
   while (std::getline(ss, cell, sep)) out.push_back(cell);
   if (!line.empty() && line.back() == sep) out.emplace_back();
   return out;
+}
+
+DirectoryLock::DirectoryLock(const fs::path& dir, const std::string& what) {
+  const fs::path p = dir / ".lock";
+  fd_ = ::open(p.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw UserError("cannot open " + p.string() + ": " + std::strerror(errno));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    char pid[32] = {0};
+    const ssize_t n = ::pread(fd_, pid, sizeof(pid) - 1, 0);
+    ::close(fd_);
+    fd_ = -1;
+    std::string holder(pid, n > 0 ? static_cast<size_t>(n) : 0);
+    while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
+    throw UserError(dir.string() + " is in use by another " + what +
+                    (holder.empty() ? std::string() : " (pid " + holder + ")") +
+                    "; wait for it to end or choose another directory");
+  }
+  const std::string me = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, me.data(), me.size(), 0) != static_cast<ssize_t>(me.size())) {
+    // The lock holds without the pid; only the message of a second holder lacks it.
+  }
+}
+
+DirectoryLock::~DirectoryLock() {
+  if (fd_ >= 0) ::close(fd_);  // releases the lock
 }
 
 }  // namespace coadm

@@ -25,6 +25,21 @@ std::string read_file(const std::filesystem::path& path);
 // Creates a directory (and parents); throws UserError naming it on failure.
 void ensure_directory(const std::filesystem::path& dir);
 
+// An exclusive lock on a directory for the life of the object (flock on
+// DIR/.lock, which records the holder's pid): a second holder, in this or
+// another process, gets a UserError naming the directory, `what` holds it
+// and that pid. The kernel releases it when the process ends, killed or not.
+class DirectoryLock {
+ public:
+  DirectoryLock(const std::filesystem::path& dir, const std::string& what);
+  ~DirectoryLock();
+  DirectoryLock(const DirectoryLock&) = delete;
+  DirectoryLock& operator=(const DirectoryLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 // The fields of one delimited text line (CSV rows): "a,,b," -> {"a", "", "b", ""}.
 std::vector<std::string> split_fields(const std::string& line, char sep = ',');
 

@@ -613,6 +613,9 @@ void Job::load_checkpoint() {
 
 TrainSummary Job::run() {
   ensure_directory(dir_);
+  // One trainer per run folder: a second one (or an experiment restarted
+  // while its run still trains) would interleave the logs and checkpoints.
+  const DirectoryLock lock(dir_, "training run");
   const fs::path ckpt = dir_ / "checkpoint.bin";
   if (run_.resume) {
     if (!fs::exists(ckpt)) {
@@ -626,6 +629,12 @@ TrainSummary Job::run() {
     if (fs::exists(ckpt)) {
       throw UserError(dir_.string() + " already holds a training run; pass --resume to continue it "
                       "or choose another --out");
+    }
+    // A finished run's actor without its checkpoint (a shipped model, or an
+    // experiment's finished run): never overwritten by a new start.
+    if (fs::exists(dir_ / "actor.pt")) {
+      throw UserError(dir_.string() + " holds a trained actor (actor.pt) and no checkpoint to resume: a "
+                      "finished run or a shipped model; choose another --out");
     }
     write_text_atomic(dir_ / "train_log.csv", train_log_table().header() + "\n");
     write_text_atomic(dir_ / "eval.csv", eval_table().header() + "\n");

@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "core/files.hpp"
 #include "support/run_coadm.hpp"
 #include "sim/trajectory.hpp"
 
@@ -323,6 +324,32 @@ TEST(Coadm, AnInterruptedTrainingExits130AndResumes) {
   EXPECT_EQ(again.output.find("interrupted"), std::string::npos) << again.output;
 }
 
+
+// A run folder has one trainer, and a finished run's actor (a shipped
+// model's folder) is never overwritten by a new start.
+TEST(Coadm, TrainRefusesABusyFolderAndOneHoldingAnActor) {
+  const std::string cfg = std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-multirotor.yaml";
+  const fs::path shipped = tmpdir("train_shipped");
+  fs::create_directories(shipped);
+  fs::copy_file(fs::path(COADM_SOURCE_DIR) / "models" / "coadm-multirotor-forest20" / "actor.pt", shipped / "actor.pt");
+  const std::string before = read_all(shipped / "actor.pt");
+  const Result r = run("train --config " + cfg + " --preset smoke --steps 200 --no-plots --quiet --out " +
+                       shipped.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("holds a trained actor (actor.pt)"), std::string::npos) << r.output;
+  EXPECT_EQ(read_all(shipped / "actor.pt"), before);
+  EXPECT_FALSE(fs::exists(shipped / "train_log.csv"));
+
+  const fs::path busy = tmpdir("train_busy");
+  fs::create_directories(busy);
+  const coadm::DirectoryLock held(busy, "training run");  // as a trainer running there holds it
+  const Result b = run("train --config " + cfg + " --preset smoke --steps 200 --no-plots --quiet --out " +
+                       busy.string());
+  EXPECT_EQ(b.code, 2) << b.output;
+  EXPECT_NE(b.output.find("is in use by another training run (pid " + std::to_string(::getpid()) + ")"),
+            std::string::npos)
+      << b.output;
+}
 
 // Ctrl-C reaches an experiment alone (its runs have their own process
 // groups); it passes the stop on once, each run saves its checkpoint, and the

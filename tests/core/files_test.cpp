@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <stdexcept>
 
@@ -32,6 +34,27 @@ TEST(Files, AtomicWriteReplacesAndFailureKeepsOld) {
   write_text_atomic(f, "second");
   EXPECT_EQ(read_file(f), "second");
   EXPECT_THROW(read_file(dir / "missing.txt"), UserError);
+  fs::remove_all(dir);
+}
+
+TEST(Files, ADirectoryLockHasOneHolderAtATime) {
+  const fs::path dir = fs::temp_directory_path() / "coadm_files_lock_test";
+  fs::remove_all(dir);
+  ensure_directory(dir);
+  {
+    const DirectoryLock first(dir, "training run");
+    try {
+      const DirectoryLock second(dir, "training run");
+      FAIL() << "two holders";
+    } catch (const UserError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find(dir.string() + " is in use by another training run (pid " + std::to_string(::getpid()) + ")"),
+                std::string::npos)
+          << m;
+    }
+  }
+  // Released with its holder.
+  EXPECT_NO_THROW(DirectoryLock again(dir, "training run"));
   fs::remove_all(dir);
 }
 
