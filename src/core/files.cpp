@@ -1,6 +1,7 @@
 #include "core/files.hpp"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/file.h>
 #include <unistd.h>
 
@@ -69,6 +70,24 @@ std::vector<std::string> split_fields(const std::string& line, char sep) {
   while (std::getline(ss, cell, sep)) out.push_back(cell);
   if (!line.empty() && line.back() == sep) out.emplace_back();
   return out;
+}
+
+int remove_stale_temporaries(const fs::path& dir) {
+  int removed = 0;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    const size_t tag = name.rfind(".tmp.");
+    if (name.empty() || name[0] != '.' || tag == std::string::npos || tag == 0) continue;
+    const std::string pid = name.substr(tag + 5);
+    if (pid.empty() || pid.size() > 10 || pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    const long long p = std::stoll(pid);
+    if (p <= 0 || p > 2147483647) continue;
+    if (::kill(static_cast<pid_t>(p), 0) == 0 || errno != ESRCH) continue;  // alive (or not ours to judge)
+    std::error_code rm;
+    if (fs::remove(e.path(), rm)) ++removed;
+  }
+  return removed;
 }
 
 DirectoryLock::DirectoryLock(const fs::path& dir, const std::string& what) {

@@ -19,6 +19,11 @@ void write_file_atomic(const std::filesystem::path& path,
 
 void write_text_atomic(const std::filesystem::path& path, const std::string& text);
 
+// Removes the temporaries of write_file_atomic in dir (".NAME.tmp.PID") whose
+// writer is no longer alive (a process killed in the middle of a write, e.g.
+// SIGKILL during a checkpoint); returns how many. A live writer's are kept.
+int remove_stale_temporaries(const std::filesystem::path& dir);
+
 // Reads a whole file; throws UserError naming the path if it cannot be read.
 std::string read_file(const std::filesystem::path& path);
 

@@ -616,6 +616,11 @@ TrainSummary Job::run() {
   // One trainer per run folder: a second one (or an experiment restarted
   // while its run still trains) would interleave the logs and checkpoints.
   const DirectoryLock lock(dir_, "training run");
+  // A checkpoint half-written by a killed run: its temporary goes (the
+  // checkpoint itself is the last complete one).
+  if (const int stale = remove_stale_temporaries(dir_); stale > 0) {
+    fmt::print(stderr, "train: removed {} temporary file(s) a killed run left in {}\n", stale, dir_.string());
+  }
   const fs::path ckpt = dir_ / "checkpoint.bin";
   if (run_.resume) {
     if (!fs::exists(ckpt)) {

@@ -317,11 +317,17 @@ TEST(Coadm, AnInterruptedTrainingExits130AndResumes) {
   EXPECT_NE(printed.find("--resume"), std::string::npos) << printed;
   EXPECT_TRUE(fs::exists(out / "actor.pt"));
   EXPECT_TRUE(fs::exists(out / "checkpoint.bin"));
+  // A checkpoint's temporary left by a run killed while writing it (SIGKILL:
+  // nothing could clean up) goes when the run resumes.
+  const fs::path stale = out / ".checkpoint.bin.tmp.2147483646";
+  std::ofstream(stale) << "half a checkpoint";
   // Resumed with a budget it has already reached, it finishes at once, exit 0.
   const Result again = run("train --config " + cfg + " --preset smoke --obstacles 10 --envs 2 --steps 1 "
                            "--no-plots --quiet --resume --out " + out.string());
   EXPECT_EQ(again.code, 0) << again.output;
   EXPECT_EQ(again.output.find("interrupted"), std::string::npos) << again.output;
+  EXPECT_FALSE(fs::exists(stale));
+  EXPECT_NE(again.output.find("removed 1 temporary file(s) a killed run left"), std::string::npos) << again.output;
 }
 
 

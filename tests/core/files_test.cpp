@@ -58,4 +58,22 @@ TEST(Files, ADirectoryLockHasOneHolderAtATime) {
   fs::remove_all(dir);
 }
 
+TEST(Files, TemporariesOfDeadWritersAreRemovedOnlyThose) {
+  const fs::path dir = fs::temp_directory_path() / "coadm_files_stale_test";
+  fs::remove_all(dir);
+  ensure_directory(dir);
+  const fs::path dead = dir / ".checkpoint.bin.tmp.2147483646";  // no such process
+  const fs::path live = dir / (".actor.pt.tmp." + std::to_string(::getpid()));  // this process: alive
+  for (const fs::path& p : {dead, live, dir / "checkpoint.bin", dir / ".tmp.12", dir / ".x.tmp.abc"}) {
+    write_text_atomic(p, "x");
+  }
+  EXPECT_EQ(remove_stale_temporaries(dir), 1);
+  EXPECT_FALSE(fs::exists(dead));
+  EXPECT_TRUE(fs::exists(live));
+  EXPECT_TRUE(fs::exists(dir / "checkpoint.bin"));
+  EXPECT_TRUE(fs::exists(dir / ".tmp.12"));
+  EXPECT_TRUE(fs::exists(dir / ".x.tmp.abc"));
+  fs::remove_all(dir);
+}
+
 }  // namespace coadm
