@@ -20,7 +20,9 @@ using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
 
 std::string ExitStatus::describe() const {
-  return exited ? fmt::format("exited with code {}", code) : fmt::format("killed by signal {}", signal);
+  if (exited) return fmt::format("exited with code {}", code);
+  if (signal == 0) return "ended, its status unknown (reaped elsewhere)";
+  return fmt::format("killed by signal {}", signal);
 }
 
 ExitStatus ExitStatus::from_wait(int raw) {

@@ -35,7 +35,7 @@ struct ExitStatus {
   bool exited = false;  // exited (code) rather than killed (signal)
   int code = 0, signal = 0;
   bool ok() const { return exited && code == 0; }
-  std::string describe() const;  // "exited with code 2", "killed by signal 9"
+  std::string describe() const;  // "exited with code 2", "killed by signal 9" (signal 0: unknown)
   static ExitStatus from_wait(int raw);
 };
 

@@ -52,6 +52,8 @@ TEST_F(Process, ExitCodesAndSignalsAreReportedAsSuch) {
   EXPECT_FALSE(k.exited);
   EXPECT_EQ(k.signal, SIGTERM);
   EXPECT_EQ(k.describe(), "killed by signal 15");
+  // A child reaped elsewhere: no status to report, and no made-up signal.
+  EXPECT_EQ(ExitStatus{}.describe(), "ended, its status unknown (reaped elsewhere)");
 }
 
 TEST_F(Process, AProgramThatCannotStartIsAUserErrorNamingIt) {

@@ -2,7 +2,6 @@
 #include "rl/learn/baselines.hpp"
 
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <utility>
 
@@ -18,10 +17,7 @@ using baseline::write_td;
 
 namespace {
 
-using StepFn = std::function<std::pair<torch::Tensor, torch::Tensor>(const torch::Tensor&, const torch::Tensor&,
-                                                                     const torch::Tensor&)>;
-
-StepFn actor_step(Actor& a) {
+UnrollStep actor_step(Actor& a) {
   return [&a](const torch::Tensor& o, const torch::Tensor& id, const torch::Tensor& h) {
     ActorOutput out = a->forward(o, id, h);
     return std::make_pair(out.mean, out.hidden);

@@ -116,9 +116,7 @@ StagedBatch BatchStager::stage(std::span<const float> items, std::span<const flo
   return b;
 }
 
-torch::Tensor unroll(const StagedBatch& b, bool no_grad,
-                     const std::function<std::pair<torch::Tensor, torch::Tensor>(
-                         const torch::Tensor&, const torch::Tensor&, const torch::Tensor&)>& step) {
+torch::Tensor unroll(const StagedBatch& b, bool no_grad, const UnrollStep& step) {
   torch::Tensor h = b.h0;
   {
     torch::NoGradGuard g;

@@ -81,9 +81,9 @@ class BatchStager {
 // [burn_in, T) with gradients unless no_grad; returns the K + 1 outputs of
 // the later frames stacked (K + 1, S*n, ...). step(obs_t, ids, h) returns
 // (output, new hidden); padding frames keep the hidden state.
-torch::Tensor unroll(const StagedBatch& b, bool no_grad,
-                     const std::function<std::pair<torch::Tensor, torch::Tensor>(
-                         const torch::Tensor&, const torch::Tensor&, const torch::Tensor&)>& step);
+using UnrollStep = std::function<std::pair<torch::Tensor, torch::Tensor>(const torch::Tensor&, const torch::Tensor&,
+                                                                         const torch::Tensor&)>;
+torch::Tensor unroll(const StagedBatch& b, bool no_grad, const UnrollStep& step);
 
 // n-step TD targets of the loss frames (K, S) or (K, S, n): for loss frame k,
 //   y_k = sum_{i<m} gamma^i r[k+i] + gamma^m v[k+m-1]

@@ -2,7 +2,6 @@
 #include "rl/learn/baselines.hpp"
 
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <utility>
 
@@ -18,10 +17,7 @@ using baseline::write_td;
 
 namespace {
 
-using StepFn = std::function<std::pair<torch::Tensor, torch::Tensor>(const torch::Tensor&, const torch::Tensor&,
-                                                                     const torch::Tensor&)>;
-
-StepFn q_step(RecurrentQ& q) {
+UnrollStep q_step(RecurrentQ& q) {
   return [&q](const torch::Tensor& o, const torch::Tensor& id, const torch::Tensor& h) {
     QOutput out = q->forward(o, id, h);
     return std::make_pair(out.q, out.hidden);
