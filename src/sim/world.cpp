@@ -6,6 +6,8 @@
 
 #include "core/error.hpp"
 #include "sim/actions.hpp"
+#include "sim/parking.hpp"
+#include "sim/reward_input.hpp"
 
 namespace coadm::sim {
 
@@ -91,26 +93,14 @@ World::World(const WorldConfig& config, uint64_t seed) : cfg_(config), rng_(seed
   s.just_finished.resize(un);
   s.clearance_m.assign(un, std::numeric_limits<double>::infinity());
   s.events.reserve(2 * un);
-  s.received.resize(un * un);
-  s.history.assign(static_cast<size_t>(cfg_.comm.latency_decisions + 1),
-                   std::vector<WorldState::Packet>(un));
-  s.comm_adjacency.resize(un * un);
   obs_own_.resize(un * static_cast<size_t>(layout_.size));
   gstate_own_.resize(static_cast<size_t>(layout_.global_size));
   obs_ = obs_own_;
   gstate_ = gstate_own_;
-  views_.resize(un);
-  nbrs_.assign(un, std::vector<NeighbourInfo>(static_cast<size_t>(std::max(1, layout_.neighbours))));
-  ranges_.assign(un, std::vector<float>(static_cast<size_t>(layout_.rays)));
-  ray_world_.assign(un, std::vector<Vector3d>(static_cast<size_t>(layout_.rays)));
-  sensed_.assign(un, {});
-  for (auto& v : sensed_) v.reserve(256);
-  nearest_.resize(un);
-  near_obs_.assign(un, std::vector<LocalView::ObstaclePoint>(static_cast<size_t>(std::max(1, layout_.obstacles))));
-  scratch_obs_.reserve(256);
-  scratch_ids_.reserve(256);
-  scratch_nbr_.reserve(un);
-  scratch_others_.resize(un);
+  comm_ = std::make_unique<CommNetwork>(cfg_.comm, n_);
+  sensing_ = std::make_unique<Sensing>(cfg_, layout_, n_);
+  linked_.resize(un);
+  scratch_others_.reserve(un);
   team_present_.resize(un);
   team_crashed_.resize(un);
   team_x_.resize(un * (un - 1) / 2 + 1);
@@ -195,13 +185,9 @@ void World::start_episode(uint64_t seed) {
   s.team_reward = 0.0f;
   s.team_terms.fill(0.0f);
   std::fill(s.clearance_m.begin(), s.clearance_m.end(), std::numeric_limits<double>::infinity());
-  for (auto& p : s.received) p = WorldState::Packet{Vector3d::Zero(), Vector3d::Zero(), -1e9};
-  for (auto& h : s.history) {
-    for (auto& p : h) p = WorldState::Packet{Vector3d::Zero(), Vector3d::Zero(), -1e9};
-  }
-  s.history_head = 0;
+  comm_->reset();
   update_comm();
-  for (int i = 0; i < n_; ++i) sense(i, false);
+  sense_all(false);
   write_global_state();
   if (sanitize_outputs() > 0) {
     ++s.numerical_failures;
@@ -229,18 +215,6 @@ Vector3d World::swarm_centre() const {
 }
 
 Vector3d World::slot(int i) const { return swarm_centre() + offsets_[static_cast<size_t>(i)]; }
-
-void World::inject_blowup_for_test(int uav) {
-  COADM_CHECK(uav >= 0 && uav < n_, "inject_blowup_for_test: no such UAV");
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  if (mr_model_) {
-    state_.mr[static_cast<size_t>(uav)].pos.setConstant(nan);
-    state_.mr[static_cast<size_t>(uav)].vel.setConstant(nan);
-  } else {
-    state_.fw[static_cast<size_t>(uav)].pos.setConstant(nan);
-    state_.fw[static_cast<size_t>(uav)].airspeed = nan;
-  }
-}
 
 bool World::diverged(int i) const {
   const WorldState& s = state_;
@@ -305,16 +279,6 @@ void World::set_obstacle_count(int obstacles) {
   cfg_.scenario.obstacles = obstacles;
 }
 
-void World::set_position_for_test(int uav, const Vector3d& pos) {
-  COADM_CHECK(uav >= 0 && uav < n_, "set_position_for_test: no such UAV");
-  if (mr_model_) {
-    state_.mr[static_cast<size_t>(uav)].pos = pos;
-  } else {
-    state_.fw[static_cast<size_t>(uav)].pos = pos;
-  }
-  sync_kinematics(uav, true);
-}
-
 bool World::uav_present(int i) const {
   const UavStatus st = state_.status[i];
   return st == UavStatus::kFlying || (st == UavStatus::kDone && done_mode_ == DoneMode::kHold);
@@ -348,23 +312,12 @@ void World::step(std::span<const float> actions) {
     if (s.status[i] == UavStatus::kDone) {
       if (done_mode_ == DoneMode::kRemove) continue;
       // Parked: hold the goal slot (multi-rotor) or loiter about it (fixed-wing).
-      const Vector3d to_goal = final_goal(i) - s.pos[i];
-      Vector3d v = to_goal;
-      if (!mr_model_) {
-        const Vector3d radial(-to_goal.x(), -to_goal.y(), 0.0);
-        const double r = std::max(radial.norm(), 1e-6);
-        const double r_loiter = 1.5 * cfg_.airframe.fixedwing.max_speed_mps /
-                                cfg_.airframe.fixedwing.max_turn_rate_rps;
-        const Vector3d tangent(-radial.y() / r, radial.x() / r, 0.0);
-        v = cfg_.airframe.fixedwing.min_speed_mps * tangent + 0.5 * (r_loiter - r) * radial / r;
-        v.z() = 0.5 * to_goal.z();
-      }
-      LocalView tv = views_[static_cast<size_t>(i)];
-      tv.pos = s.pos[i];
-      tv.vel = s.vel[i];
-      tv.rpy = s.rpy[i];
-      tv.airspeed = mr_model_ ? s.vel[i].norm() : s.fw[i].airspeed;
-      action_from_velocity(tv, v, 0.0, a);
+      LocalView truth = sensing_->view(i);
+      truth.pos = s.pos[i];
+      truth.vel = s.vel[i];
+      truth.rpy = s.rpy[i];
+      truth.airspeed = mr_model_ ? s.vel[i].norm() : s.fw[i].airspeed;
+      parked_action(truth, final_goal(i), a);
     }
     s.bad_actions += sanitize_action(a);
     if (mr_model_) {
@@ -487,7 +440,7 @@ void World::finish_decision() {
   ++s.decision;
   for (int i = 0; i < n_; ++i) sync_kinematics(i, true);
   update_comm();
-  for (int i = 0; i < n_; ++i) sense(i, true);
+  sense_all(true);
   compute_rewards();
   write_global_state();
   // Nothing non-finite leaves the world: such a value counts as a blow-up.
@@ -500,199 +453,30 @@ void World::finish_decision() {
 }
 
 void World::update_comm() {
-  WorldState& s = state_;
-  const size_t un = static_cast<size_t>(n_);
-  const double nsig = s.noise_scale;
-  const NoiseConfig& nc = cfg_.sensor.noise;
-  // Each UAV broadcasts its sensed position and velocity.
-  const int depth = static_cast<int>(s.history.size());
-  s.history_head = (s.history_head + 1) % depth;
-  auto& snap = s.history[static_cast<size_t>(s.history_head)];
-  for (int j = 0; j < n_; ++j) {
-    snap[j].pos = s.pos[j];
-    snap[j].vel = s.vel[j];
-    if (nsig > 0) {
-      for (int a = 0; a < 3; ++a) {
-        snap[j].pos(a) += noise_rng_.normal(0.0, nc.pos_sigma_m * nsig);
-        snap[j].vel(a) += noise_rng_.normal(0.0, nc.vel_sigma_mps * nsig);
-      }
-    }
-    snap[j].time_s = s.time_s;
-  }
-  // Oldest snapshot in the ring is `latency` decisions old.
-  const auto& delayed = s.history[static_cast<size_t>((s.history_head + 1) % depth)];
-  const double eps2 = cfg_.comm.range_m * cfg_.comm.range_m;
-  auto removed = [&](int u) {
-    return s.status[u] == UavStatus::kDone && done_mode_ == DoneMode::kRemove;
-  };
+  const WorldState& s = state_;
   for (int i = 0; i < n_; ++i) {
-    for (int j = 0; j < n_; ++j) {
-      uint8_t& adj = s.comm_adjacency[static_cast<size_t>(i) * un + static_cast<size_t>(j)];
-      adj = 0;
-      if (i == j || s.status[i] == UavStatus::kCrashed || s.status[j] == UavStatus::kCrashed) continue;
-      if (removed(i) || removed(j) || (s.pos[i] - s.pos[j]).squaredNorm() >= eps2) continue;
-      adj = 1;
-      if (cfg_.comm.packet_loss > 0 && noise_rng_.uniform() < cfg_.comm.packet_loss) continue;
-      if (delayed[j].time_s > -1e8) s.received[static_cast<size_t>(i) * un + static_cast<size_t>(j)] = delayed[j];
-    }
+    const bool removed = s.status[i] == UavStatus::kDone && done_mode_ == DoneMode::kRemove;
+    linked_[static_cast<size_t>(i)] = s.status[i] != UavStatus::kCrashed && !removed ? 1 : 0;
   }
+  comm_->exchange(s.pos, s.vel, linked_, s.time_s, cfg_.sensor.noise, s.noise_scale, noise_rng_);
 }
 
-void World::sense(int i, bool advance_waypoint) {
-  WorldState& s = state_;
-  const auto ui = static_cast<size_t>(i);
-  const SensorConfig& sc = cfg_.sensor;
-  const NoiseConfig& nc = sc.noise;
-  const double nsig = s.noise_scale;
-  const geom::ObstacleField& field = scenario_->field;
-  LocalView& v = views_[ui];
-
-  // Own state as sensed.
-  v.uav = i;
-  v.time_s = s.time_s;
-  v.airframe = &cfg_.airframe;
-  v.pos = s.pos[i];
-  v.vel = s.vel[i];
-  v.rpy = s.rpy[i];
-  v.omega = s.omega[i];
-  v.airspeed = mr_model_ ? s.vel[i].norm() : s.fw[i].airspeed;
-  if (nsig > 0) {
-    for (int a = 0; a < 3; ++a) {
-      v.pos(a) += noise_rng_.normal(0.0, nc.pos_sigma_m * nsig);
-      v.vel(a) += noise_rng_.normal(0.0, nc.vel_sigma_mps * nsig);
-      v.rpy(a) += noise_rng_.normal(0.0, nc.att_sigma_rad * nsig);
-      v.omega(a) += noise_rng_.normal(0.0, nc.rate_sigma_rps * nsig);
-    }
+void World::sense_all(bool advance_waypoint) {
+  const auto d = static_cast<size_t>(layout_.size);
+  for (int i = 0; i < n_; ++i) {
+    sensing_->sense(i, advance_waypoint, state_, *scenario_, offsets_, *comm_, noise_rng_,
+                    obs_.subspan(static_cast<size_t>(i) * d, d));
   }
-  v.offset = offsets_[ui];
-  v.formation_offsets = offsets_;
-  v.formation_heading = scenario_->heading;
-  v.field = &field;
-  v.sensing_range = sc.range_m;
-
-  // Obstacles within sensing range (true geometry) and the nearest one.
-  std::vector<int>& ids = sensed_[ui];
-  field.gather(s.pos[i], sc.range_m, ids);
-  nearest_[ui] = field.nearest(s.pos[i], ids);
-  if (nearest_[ui].distance > sc.range_m) nearest_[ui] = geom::Nearest{};
-  v.sensed_obstacles = ids;
-  // The nearest sensed obstacles: closest surface point and clearance.
-  {
-    auto& cand = scratch_obs_;
-    cand.clear();
-    const double body = cfg_.airframe.body_radius();
-    for (int id : ids) {
-      Vector3d c;
-      const double d = field.distance(id, s.pos[i], &c);
-      if (d > sc.range_m) continue;
-      cand.push_back({c, d - body, id});
-    }
-    const size_t k = std::min(cand.size(), static_cast<size_t>(layout_.obstacles));
-    std::partial_sort(cand.begin(), cand.begin() + static_cast<std::ptrdiff_t>(k), cand.end(),
-                      [](const auto& a, const auto& b) { return a.clearance < b.clearance; });
-    auto& out = near_obs_[ui];
-    for (size_t q = 0; q < k; ++q) {
-      out[q] = cand[q];
-      if (nsig > 0) {
-        for (int a = 0; a < 3; ++a) out[q].closest(a) += noise_rng_.normal(0.0, nc.range_sigma_m * nsig);
-      }
-    }
-    v.nearest_obstacles = std::span<const LocalView::ObstaclePoint>(out.data(), k);
-  }
-
-  // Range finder in the heading frame; the ground plane z = 0 is sensed too.
-  const double yaw = s.rpy[i].z();
-  std::vector<float>& rng_out = ranges_[ui];
-  std::vector<Vector3d>& dirs = ray_world_[ui];
-  for (int r = 0; r < layout_.rays; ++r) {
-    const Vector3d d = rotate_yaw(layout_.ray_dirs[static_cast<size_t>(r)], yaw);
-    dirs[static_cast<size_t>(r)] = d;
-    double t = sc.range_m;
-    if (!ids.empty()) t = std::min(t, field.raycast(s.pos[i], d, sc.range_m, ids).t);
-    if (d.z() < -1e-9) t = std::min(t, std::max(0.0, s.pos[i].z()) / -d.z());
-    if (nsig > 0 && t < sc.range_m) t += noise_rng_.normal(0.0, nc.range_sigma_m * nsig);
-    rng_out[static_cast<size_t>(r)] = static_cast<float>(std::clamp(t, 0.0, sc.range_m));
-  }
-  v.ranges = rng_out;
-  v.ray_dirs = dirs;
-
-  // Neighbours from received data: within comm range and fresh, nearest first.
-  auto& cand = scratch_nbr_;
-  cand.clear();
-  const size_t un = static_cast<size_t>(n_);
-  for (int j = 0; j < n_; ++j) {
-    if (j == i) continue;
-    const WorldState::Packet& p = s.received[ui * un + static_cast<size_t>(j)];
-    if (p.time_s < -1e8 || s.time_s - p.time_s > cfg_.comm.max_age_s + 1e-9) continue;
-    if (s.status[j] == UavStatus::kCrashed) continue;
-    const double d = (p.pos - v.pos).norm();
-    if (d < cfg_.comm.range_m) cand.emplace_back(d, j);
-  }
-
-  // Formation centre estimate (one-hop consensus, sim/observation.hpp): the
-  // mean of p_j - d_j over itself (sensed) and every fresh neighbour it hears
-  // (received, so latency and loss apply), summed in id order (cand is still
-  // in id order here).
-  Vector3d c = Vector3d::Zero();
-  for (size_t q = 0, j = 0; j < un; ++j) {
-    if (j == ui) {
-      c += v.pos - offsets_[ui];
-    } else if (q < cand.size() && static_cast<size_t>(cand[q].second) == j) {
-      c += s.received[ui * un + j].pos - offsets_[j];
-      ++q;
-    }
-  }
-  c /= static_cast<double>(cand.size() + 1);
-  s.centre_estimate[ui] = c;
-  // Own target: it moves on when its own centre estimate is close enough.
-  const int last = static_cast<int>(scenario_->waypoints.size()) - 1;
-  int& wp = s.waypoint[ui];
-  if (advance_waypoint && wp < last &&
-      (c - scenario_->waypoints[static_cast<size_t>(wp)]).norm() < cfg_.episode.waypoint_radius_m) {
-    ++wp;
-  }
-  v.goal = scenario_->waypoints[static_cast<size_t>(wp)] + offsets_[ui];
-  v.slot = c + offsets_[ui];
-  v.final_target = wp == last;
-
-  std::sort(cand.begin(), cand.end());
-  const size_t k = std::min(cand.size(), static_cast<size_t>(layout_.neighbours));
-  std::vector<NeighbourInfo>& nb = nbrs_[ui];
-  for (size_t q = 0; q < k; ++q) {
-    const int j = cand[q].second;
-    const WorldState::Packet& p = s.received[ui * un + static_cast<size_t>(j)];
-    nb[q] = NeighbourInfo{j, p.pos - v.pos, p.vel - v.vel, s.time_s - p.time_s};
-  }
-  v.neighbours = std::span<const NeighbourInfo>(nb.data(), k);
-
-  // Flat features (sim/observation.hpp).
-  encode_local_observation(
-      v, cfg_, layout_,
-      obs_.subspan(ui * static_cast<size_t>(layout_.size), static_cast<size_t>(layout_.size)));
 }
 
 void World::compute_rewards() {
   WorldState& s = state_;
-  const Vector3d centre = swarm_centre();  // the formation term is judged on the truth
   for (int i = 0; i < n_; ++i) {
     const auto ui = static_cast<size_t>(i);
     std::span<float> t(&s.reward_terms[ui * kNumRewardTerms], kNumRewardTerms);
     const double dist = (final_goal(i) - s.pos[i]).norm();
     if (s.status[i] == UavStatus::kFlying || s.just_finished[i]) {
-      RewardInput in;
-      in.pos = s.pos[i];
-      in.vel = s.vel[i];
-      in.omega = s.omega[i];
-      in.goal = views_[ui].goal;
-      in.slot = centre + offsets_[ui];
-      in.prev_goal_dist_m = s.goal_dist_m[ui];
-      in.goal_dist_m = dist;
-      in.nearest = nearest_[ui];
-      size_t k = 0;
-      for (int j = 0; j < n_; ++j) {
-        if (j != i && uav_present(j)) scratch_others_[k++] = s.pos[j];
-      }
-      in.others = std::span<const Vector3d>(scratch_others_.data(), k);
+      RewardInput in = reward_input(*this, i, s.goal_dist_m[ui], scratch_others_);
       in.arrived = s.just_finished[i] && s.status[i] == UavStatus::kDone;
       in.crashed = s.just_finished[i] && s.status[i] == UavStatus::kCrashed;
       s.clearance_m[ui] = reward_terms(in, cfg_, t);
@@ -735,8 +519,8 @@ void World::write_global_state() {
     g.omega = s.omega[i];
     g.final_goal = final_goal(i);
     g.slot = centre + offsets_[ui];
-    g.obstacle_sensed = nearest_[ui].obstacle >= 0;
-    g.obstacle_point = nearest_[ui].closest;
+    g.obstacle_sensed = sensing_->nearest(i).obstacle >= 0;
+    g.obstacle_point = sensing_->nearest(i).closest;
     g.flying = s.status[i] == UavStatus::kFlying;
     g.done = s.status[i] == UavStatus::kDone;
     g.crashed = s.status[i] == UavStatus::kCrashed;
@@ -747,7 +531,7 @@ void World::write_global_state() {
 Observation World::observation(int uav) const {
   const size_t d = static_cast<size_t>(layout_.size);
   return Observation{std::span<const float>(obs_.data() + static_cast<size_t>(uav) * d, d),
-                     views_[static_cast<size_t>(uav)]};
+                     sensing_->view(uav)};
 }
 
 }  // namespace coadm::sim

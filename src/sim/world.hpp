@@ -12,6 +12,14 @@
 // rewards and the communication graph update once per decision. Nothing is
 // allocated inside step(); buffers are sized at construction. Observations
 // and state can be written straight into external batch buffers (bind()).
+//
+// World owns the episode's lifecycle, the physics and the events (crashes,
+// arrivals, the episode's end) and composes the rest, each in its own file:
+// the communication network (sim/comm.hpp), what each UAV senses with its
+// centre estimate and waypoint (sim/sensing.hpp), the parked UAVs' controller
+// (sim/parking.hpp), the reward inputs (sim/reward_input.hpp) and terms
+// (sim/reward.hpp), the observation and global-state encoders
+// (sim/observation.hpp).
 #pragma once
 
 #include <array>
@@ -22,6 +30,7 @@
 #include <vector>
 
 #include "core/rng.hpp"
+#include "sim/comm.hpp"
 #include "sim/config.hpp"
 #include "sim/fixedwing.hpp"
 #include "sim/multirotor.hpp"
@@ -29,6 +38,7 @@
 #include "sim/policy.hpp"
 #include "sim/reward.hpp"
 #include "sim/scenario.hpp"
+#include "sim/sensing.hpp"
 
 namespace coadm::sim {
 
@@ -97,15 +107,6 @@ struct WorldState {
   int numerical_failures = 0;          // numerical blow-ups this episode (the first ends it)
   double noise_scale = 1.0;            // this episode's sensor-noise scale
 
-  // Communication: received neighbour data (n x n), history ring of snapshots.
-  struct Packet {
-    Eigen::Vector3d pos, vel;
-    double time_s = -1e9;  // sensed time; < 0 never received
-  };
-  std::vector<Packet> received;             // [i * n + j]: what i holds about j
-  std::vector<std::vector<Packet>> history; // (latency + 1) x n
-  int history_head = 0;
-  std::vector<uint8_t> comm_adjacency;      // (n x n) 1 where |p_i - p_j| < epsilon
 };
 
 class World {
@@ -176,13 +177,11 @@ class World {
   void set_obstacle_count(int obstacles);
   int obstacle_count() const { return cfg_.scenario.obstacles; }
 
-  // Test hooks, never called by the simulator itself.
-  // Moves UAV uav to pos (world [m]), keeping its velocity and attitude; the
-  // next decision senses and broadcasts it there.
-  void set_position_for_test(int uav, const Eigen::Vector3d& pos);
-  // Sets UAV uav's dynamic state (position, velocity) to NaN, as a diverged
-  // integrator would; the next physics step detects the blow-up.
-  void inject_blowup_for_test(int uav);
+  // The communication network at the last decision (what each UAV holds).
+  const CommNetwork& comm() const { return *comm_; }
+  // Ground truth: the nearest of the obstacles UAV uav sensed at the last
+  // decision, from its true position (obstacle < 0: none in range).
+  const geom::Nearest& nearest_obstacle(int uav) const { return sensing_->nearest(uav); }
 
   // Called after every decision (and once after reset) with the world, for
   // recording; at most one observer.
@@ -200,7 +199,7 @@ class World {
   void check_events(int i);
   void finish_decision();
   void update_comm();
-  void sense(int i, bool advance_waypoint);  // advance: at a decision (not at reset)
+  void sense_all(bool advance_waypoint);  // advance: at a decision (not at reset)
   void compute_rewards();
   void write_global_state();
   bool diverged(int i) const;     // non-finite or runaway state
@@ -221,23 +220,18 @@ class World {
   int numerical_failures_ = 0;
   Observer* observer_ = nullptr;
 
-  // Observation buffers (own or bound) and per-UAV views.
+  // Observation buffers (own or bound).
   std::vector<float> obs_own_, gstate_own_;
   std::span<float> obs_, gstate_;
-  std::vector<LocalView> views_;
-  std::vector<std::vector<NeighbourInfo>> nbrs_;   // (n) x k capacity
-  std::vector<std::vector<float>> ranges_;         // (n) x R
-  std::vector<std::vector<Eigen::Vector3d>> ray_world_;  // (n) x R
-  std::vector<std::vector<int>> sensed_;           // (n) obstacle ids in range
-  std::vector<geom::Nearest> nearest_;             // (n) nearest sensed obstacle
-  std::vector<std::vector<LocalView::ObstaclePoint>> near_obs_;  // (n) x obstacle_features
-  std::vector<LocalView::ObstaclePoint> scratch_obs_;
-  std::vector<int> scratch_ids_;
-  std::vector<Eigen::Vector3d> scratch_others_;  // (n) reward: other UAVs present
+  std::unique_ptr<CommNetwork> comm_;
+  std::unique_ptr<Sensing> sensing_;
+  std::vector<uint8_t> linked_;                  // (n) communication: sends and receives
+  std::vector<Eigen::Vector3d> scratch_others_;  // reward: other UAVs present
   std::vector<uint8_t> team_present_, team_crashed_;  // (n) team reward inputs
   std::vector<double> team_x_, team_y_;            // (n(n-1)/2) pairwise distances
   std::vector<GlobalUavState> global_in_;        // (n) global state: ground truth
-  std::vector<std::pair<double, int>> scratch_nbr_;
+
+  friend struct WorldTestAccess;  // tests/support/world_test_access.hpp
 };
 
 }  // namespace coadm::sim

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "support/world_test_access.hpp"
+
 namespace coadm::sim {
 
 namespace {
@@ -108,7 +110,7 @@ TEST(VecEnv, NumericalBlowUpIsCountedTheWorldResetAndBuffersFinite) {
   std::vector<float> acts(2 * 7 * 4, 0.0f);
   for (int k = 0; k < 3; ++k) env.step(acts);
   EXPECT_EQ(env.numerical_failures(), 0);
-  env.world(1).inject_blowup_for_test(4);
+  WorldTestAccess::inject_blowup(env.world(1), 4);
   env.step(acts);
   EXPECT_EQ(env.ended()[0], 0);
   EXPECT_EQ(env.ended()[1], 1);

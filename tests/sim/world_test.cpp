@@ -14,6 +14,7 @@
 #include "sim/scripted.hpp"
 
 #include "support/count_allocations.hpp"
+#include "support/world_test_access.hpp"
 
 using coadm::test_support::g_allocs;
 using coadm::test_support::g_count_allocs;
@@ -243,7 +244,7 @@ TEST(World, NeighboursLatencyAndPacketLoss) {
     fly(w, {1, 0, 0, 0}, 5);
     EXPECT_TRUE(w.observation(0).view.neighbours.empty());
     // The communication graph itself is still there; only the data is lost.
-    EXPECT_EQ(w.state().comm_adjacency[1], 1);
+    EXPECT_TRUE(w.comm().adjacent(0, 1));
   }
 }
 
@@ -413,7 +414,7 @@ TEST(World, ObservationIgnoresAUavOutOfCommRange) {
   auto run = [&](double dy) {
     World w(c, 1);
     w.reset(1);
-    w.set_position_for_test(3, w.state().pos[3] + Eigen::Vector3d(0, dy, 0));
+    WorldTestAccess::set_position(w, 3, w.state().pos[3] + Eigen::Vector3d(0, dy, 0));
     std::vector<float> hover(28, 0.0f);
     for (int k = 0; k < 5; ++k) w.step(hover);
     Run r;
@@ -480,7 +481,7 @@ TEST(World, NumericalBlowUpIsCountedEndsTheEpisodeAndOutputsStayFinite) {
     for (int k = 0; k < 10; ++k) decide();
     ASSERT_FALSE(w.episode_over());
     const Eigen::Vector3d last = w.state().pos[2];
-    w.inject_blowup_for_test(2);
+    WorldTestAccess::inject_blowup(w, 2);
     decide();
     const WorldState& s = w.state();
     EXPECT_TRUE(w.episode_over()) << to_string(a);

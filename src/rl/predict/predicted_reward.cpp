@@ -6,6 +6,7 @@
 
 #include "core/error.hpp"
 #include "sim/reward.hpp"
+#include "sim/reward_input.hpp"
 
 namespace coadm::rl::predict {
 
@@ -55,7 +56,6 @@ double predicted_dense_reward(const sim::World& w, int uav, const GraphFrame& fr
   COADM_CHECK(prediction.size() == nodes * kTargetSize && uav >= 0 && uav < n &&
                   static_cast<size_t>(n) <= nodes && frame.mask[static_cast<size_t>(uav)] > 0.0f,
               "predicted_dense_reward: frame, prediction and UAV do not fit");
-  const sim::WorldState& s = w.state();
   const sim::LocalView& view = w.observation(uav).view;
   const double h = view.formation_heading;
   auto displacement = [&](int q) -> Vector3d {
@@ -67,29 +67,23 @@ double predicted_dense_reward(const sim::World& w, int uav, const GraphFrame& fr
     return formation_to_world(Vector3d(y[3], y[4], y[5]), h) * scale.speed_mps;
   };
 
-  sim::RewardInput in;
-  in.pos = s.pos[static_cast<size_t>(uav)] + displacement(uav);
-  in.vel = s.vel[static_cast<size_t>(uav)] + velocity_change(uav);
-  in.omega = s.omega[static_cast<size_t>(uav)];
-  in.goal = view.goal;
+  // The predicted motion: every UAV heard this decision moves by its
+  // predicted displacement (the others stay), the slot with their mean.
+  thread_local std::vector<Vector3d> moved, others;  // scratch: no allocation once grown
+  moved.assign(static_cast<size_t>(n), Vector3d::Zero());
   Vector3d mean_disp = Vector3d::Zero();
-  int moved = 0;
-  thread_local std::vector<Vector3d> others;  // scratch: no allocation once grown
-  others.clear();
+  int heard = 0;
   for (int j = 0; j < n; ++j) {
-    const bool heard = frame.mask[static_cast<size_t>(j)] > 0.0f;
-    if (heard) mean_disp += displacement(j), ++moved;
-    if (j == uav || !w.uav_present(j)) continue;
-    others.push_back(heard ? Vector3d(s.pos[static_cast<size_t>(j)] + displacement(j)) : s.pos[static_cast<size_t>(j)]);
+    if (frame.mask[static_cast<size_t>(j)] <= 0.0f) continue;
+    moved[static_cast<size_t>(j)] = displacement(j);
+    mean_disp += moved[static_cast<size_t>(j)];
+    ++heard;
   }
-  in.others = others;
-  in.slot = w.slot(uav) + mean_disp / std::max(1, moved);
-  in.prev_goal_dist_m = prev_goal_dist_m;
-  in.goal_dist_m = (w.final_goal(uav) - in.pos).norm();
-  if (view.field && !view.sensed_obstacles.empty()) {
-    in.nearest = view.field->nearest(in.pos, view.sensed_obstacles);
-    if (in.nearest.distance > view.sensing_range) in.nearest = geom::Nearest{};
-  }
+  sim::SwarmMotion motion;
+  motion.displacement = moved;
+  motion.velocity_change = velocity_change(uav);
+  motion.slot_shift = mean_disp / std::max(1, heard);
+  const sim::RewardInput in = sim::reward_input(w, uav, prev_goal_dist_m, others, motion);
   std::array<float, sim::kNumRewardTerms> t{};
   sim::reward_terms(in, w.config(), t);
   t[sim::kRProgress] /= static_cast<float>(1 + horizon);  // the distance covers 1 + H decisions
