@@ -20,6 +20,7 @@ target_link_libraries(coadm_wire_proto PUBLIC protobuf::libprotobuf)
 set_target_properties(coadm_wire_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 coadm_add_library(edgecloud
-  SOURCES transport.cpp collector.cpp wire.cpp redis.cpp redis_transport.cpp trainer.cpp train_logs.cpp launch.cpp
+  SOURCES transport.cpp collector.cpp wire.cpp redis.cpp redis_transport.cpp trainer.cpp train_logs.cpp
+          checkpoint.cpp launch.cpp
   DEPS coadm_rl_learn coadm_rl coadm_sim coadm_metrics Threads::Threads fmt::fmt spdlog::spdlog)
 target_link_libraries(coadm_edgecloud PRIVATE coadm_wire_proto PkgConfig::HIREDIS)

@@ -16,7 +16,6 @@
 #include <cstring>
 #include <mutex>
 #include <optional>
-#include <sstream>
 #include <thread>
 
 #include "core/error.hpp"
@@ -25,7 +24,7 @@
 #include "core/process.hpp"
 #include "core/progress.hpp"
 #include "metrics/metrics.hpp"
-#include "rl/bundle.hpp"
+#include "edgecloud/checkpoint.hpp"
 #include "edgecloud/collector.hpp"
 #include "rl/learn/learner.hpp"
 #include "rl/predict/online.hpp"
@@ -46,7 +45,6 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-constexpr int kCheckpointFormat = 1;
 constexpr uint64_t kValidationSeed0 = 1000001;
 
 }  // namespace
@@ -100,21 +98,6 @@ EvalResult evaluate_actor(const ActorModel& model, const sim::WorldConfig& world
 }
 
 namespace {
-
-struct Counters {
-  int64_t env_steps = 0, episodes = 0, collected = 0, sampled = 0, uav_decisions = 0;
-  int64_t next_eval = 0, evals = 0;
-  double wall_s = 0;  // wall time of earlier sessions of this run
-  // The best validation evaluation so far (success, then return): actor_best.pt.
-  double best_success = -1, best_return = -1e300;
-};
-
-nlohmann::json counters_json(const Counters& c) {
-  return {{"env_steps", c.env_steps}, {"episodes", c.episodes}, {"collected", c.collected},
-          {"sampled", c.sampled},     {"uav_decisions", c.uav_decisions},
-          {"next_eval", c.next_eval}, {"evals", c.evals},       {"wall_s", c.wall_s},
-          {"best_success", c.best_success}, {"best_return", c.best_return}};
-}
 
 class Job {
  public:
@@ -242,6 +225,9 @@ class Job {
   }
   void ingest(ExperienceChunk&& chunk);
   void learn_once();
+  // The run's parts as the checkpoint holds them (loading: the pool too,
+  // whatever save_replay says).
+  CheckpointParts checkpoint_parts(bool loading);
   void write_checkpoint();
   void load_checkpoint();
   void write_log_row(double wall, double steps_rate, double upd_rate);
@@ -312,7 +298,7 @@ class Job {
   };
   std::map<std::string, EdgeStats> edges_;
   int sequences_;
-  Counters c_;
+  RunCounters c_;
   Clock::time_point start_ = Clock::now();
   uint64_t collected_version_ = 0;
   // Recent training episodes: success, return, crashed share, crashed shares by cause.
@@ -502,113 +488,31 @@ void Job::run_eval(double wall_s) {
   std::ofstream(dir_ / "eval.csv", std::ios::app) << eval_table().row(row) << "\n";
 }
 
+CheckpointParts Job::checkpoint_parts(bool loading) {
+  CheckpointParts p;
+  p.layout = layout_;
+  p.airframe = sim::to_string(run_.world.airframe.type);
+  p.counters = c_;
+  p.counters.wall_s = wall();
+  p.obs_norm = &obs_norm_;
+  p.state_norm = &state_norm_;
+  p.learner = learner_.get();
+  p.predictor = predictor_.get();
+  // A pool in the file is loaded whatever save_replay says now.
+  p.replay = loading || cfg_.save_replay ? &replay_ : nullptr;
+  p.actor_ema = cfg_.actor_ema > 0 ? &ema_ : nullptr;
+  return p;
+}
+
 void Job::write_checkpoint() {
-  Counters c = c_;
-  c.wall_s = wall();
-  nlohmann::json meta = {{"format", kCheckpointFormat},
-                         {"obs_dim", layout_.obs_dim},
-                         {"state_dim", layout_.state_dim},
-                         {"n_agents", layout_.n},
-                         {"hidden", layout_.hidden},
-                         {"burn_in", layout_.burn_in},
-                         {"sequence_length", layout_.length},
-                         {"airframe", sim::to_string(run_.world.airframe.type)},
-                         {"counters", counters_json(c)},
-                         {"obs_normalizer", obs_norm_.to_json()},
-                         {"state_normalizer", state_norm_.to_json()}};
-  Bundle b;
-  b.kind = "checkpoint";
-  b.sections["meta"] = meta.dump();
-  b.sections["learner"] = learner_->save();
-  if (predictor_) {
-    std::ostringstream p;
-    predictor_->save(p);
-    b.sections["predictor"] = p.str();
-    meta["predictor"] = predict::to_json(predictor_->shape());
-    b.sections["meta"] = meta.dump();
-  }
-  if (cfg_.save_replay) b.sections["replay"] = replay_.save();
-  if (!ema_.empty()) {
-    b.sections["actor_ema"] = std::string(reinterpret_cast<const char*>(ema_.data()), ema_.size() * sizeof(float));
-  }
-  b.write(dir_ / "checkpoint.bin");
+  save_checkpoint(dir_ / "checkpoint.bin", checkpoint_parts(false));
   // Everything ingested is in the checkpoint now: a durable transport may forget it.
   source_.commit();
 }
 
 void Job::load_checkpoint() {
-  const fs::path path = dir_ / "checkpoint.bin";
-  const std::string origin = path.string();
-  const Bundle b = Bundle::read(path, "checkpoint");
-  nlohmann::json meta;
-  try {
-    meta = nlohmann::json::parse(b.at("meta", origin));
-  } catch (const nlohmann::json::exception& e) {
-    throw UserError(origin + ": malformed checkpoint meta: " + e.what());
-  }
-  auto expect = [&](const char* key, const nlohmann::json& want) {
-    if (!meta.contains(key) || meta[key] != want) {
-      throw UserError(fmt::format("{}: checkpoint has {} = {}, this run has {} (other airframe, "
-                                  "sensors, swarm size or network settings)",
-                                  origin, key, meta.contains(key) ? meta[key].dump() : "nothing",
-                                  want.dump()));
-    }
-  };
-  expect("format", kCheckpointFormat);
-  expect("airframe", sim::to_string(run_.world.airframe.type));
-  expect("obs_dim", layout_.obs_dim);
-  expect("state_dim", layout_.state_dim);
-  expect("n_agents", layout_.n);
-  expect("hidden", layout_.hidden);
-  expect("burn_in", layout_.burn_in);
-  expect("sequence_length", layout_.length);
-  try {
-    const auto& c = meta.at("counters");
-    c_.env_steps = c.at("env_steps");
-    c_.episodes = c.at("episodes");
-    c_.collected = c.at("collected");
-    c_.sampled = c.at("sampled");
-    c_.uav_decisions = c.at("uav_decisions");
-    c_.next_eval = c.at("next_eval");
-    c_.evals = c.at("evals");
-    c_.wall_s = c.at("wall_s");
-    c_.best_success = c.value("best_success", -1.0);  // absent in older checkpoints
-    c_.best_return = c.value("best_return", -1e300);
-  } catch (const nlohmann::json::exception& e) {
-    throw UserError(origin + ": checkpoint counters malformed: " + e.what());
-  }
-  obs_norm_ = RunningNormalizer::from_json(meta.at("obs_normalizer"), static_cast<size_t>(layout_.obs_dim));
-  state_norm_ = RunningNormalizer::from_json(meta.at("state_normalizer"), static_cast<size_t>(layout_.state_dim));
-  learner_->load(b.at("learner", origin), origin);
-  const nlohmann::json have_predictor = meta.value("predictor", nlohmann::json());
-  const nlohmann::json want_predictor = predictor_ ? predict::to_json(predictor_->shape()) : nlohmann::json();
-  if (have_predictor != want_predictor) {
-    throw UserError(fmt::format("{}: checkpoint has predictor = {}, this run has {} (turn predictor "
-                                "on or off, or change its sizes, in a new run)",
-                                origin, have_predictor.dump(), want_predictor.dump()));
-  }
-  if (predictor_) {
-    std::istringstream p(b.at("predictor", origin));
-    try {
-      predictor_->load(p);
-    } catch (const UserError& e) {
-      throw UserError(origin + ": " + e.what());
-    }
-  }
-  if (b.has("replay")) replay_.load(b.at("replay", origin), origin);
-  // The weight average goes on where it stopped; a run that turns it on at a
-  // resume starts it from the live weights.
-  ema_.clear();
-  if (cfg_.actor_ema > 0 && b.has("actor_ema")) {
-    const std::string& raw = b.at("actor_ema", origin);
-    const size_t want = ActorModel(learner_->actor_shape()).parameters().size();
-    if (raw.size() != want * sizeof(float)) {
-      throw UserError(fmt::format("{}: checkpoint's actor_ema holds {} bytes, the actor has {} parameters",
-                                  origin, raw.size(), want));
-    }
-    ema_.resize(want);
-    std::memcpy(ema_.data(), raw.data(), raw.size());
-  }
+  CheckpointParts p = checkpoint_parts(true);
+  c_ = edgecloud::load_checkpoint(dir_ / "checkpoint.bin", p);
 }
 
 TrainSummary Job::run() {

@@ -11,7 +11,8 @@
 //                     validation seeds 1000001..): success, crashes, return and
 //                     every aggregated metric of metrics::metric_fields() over
 //                     the successful episodes (as the harness reports them)
-//   checkpoint.bin    networks, optimizers, temperatures, normalizers,
+//   checkpoint.bin    (edgecloud/checkpoint.hpp) networks, optimizers,
+//                     temperatures, normalizers,
 //                     counters and, with save_replay, the experience pool
 //                     (atomic write, every checkpoint_every_s and at the end)
 //   edges.csv         one row per collecting edge every log_every_s: its
