@@ -20,7 +20,7 @@ coadm=./build/src/cli/coadm
 mkdir -p "$out"
 jobs=()
 for algo in qmix ma2d3qn matd3 maddpg; do
-  for cfg in "configs/train/$algo-multirotor.yaml" configs/train/tuning/"$algo"-multirotor-*.yaml; do
+  for cfg in "configs/train/$algo.yaml" configs/train/tuning/"$algo"-multirotor-*.yaml; do
     [ -f "$cfg" ] || continue
     for s in $seeds; do jobs+=("$cfg|$s"); done
   done
@@ -44,7 +44,7 @@ for ((i = 0; i < ${#jobs[@]}; i += parallel)); do
 done
 for algo in qmix ma2d3qn matd3 maddpg; do
   arms=()
-  for cfg in "configs/train/$algo-multirotor.yaml" configs/train/tuning/"$algo"-multirotor-*.yaml; do
+  for cfg in "configs/train/$algo.yaml" configs/train/tuning/"$algo"-multirotor-*.yaml; do
     [ -f "$cfg" ] || continue
     name="$(basename "$cfg" .yaml)"
     dirs=""

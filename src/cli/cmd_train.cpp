@@ -19,19 +19,17 @@
 namespace coadm::cli {
 
 std::string train_config_path(const TrainOptions& o) {
-  return o.config.empty() ? rl::default_train_config(o.algo.empty() ? "coadm" : o.algo,
-                                                     o.uav.empty() ? "multirotor" : o.uav)
-                          : o.config;
+  return o.config.empty() ? rl::default_train_config(o.algo.empty() ? "coadm" : o.algo) : o.config;
 }
 
 void add_train_options(CLI::App* cmd, const std::shared_ptr<TrainOptions>& o) {
   cmd->add_option("--config", o->config,
-                  "training YAML (default: configs/train/<algo>-<uav>.yaml)")
+                  "training YAML, one recipe for both airframes (default: configs/train/<algo>.yaml)")
       ->check(CLI::ExistingFile);
   cmd->add_option("--algo", o->algo,
                   fmt::format("algorithm: {} (default: the config's algo key)", fmt::join(rl::algorithms(), ", ")))
       ->check(CLI::IsMember(rl::algorithms()));
-  cmd->add_option("--uav", o->uav, "airframe, overriding the config's: multirotor or fixedwing")
+  cmd->add_option("--uav", o->uav, "airframe: multirotor or fixedwing (default: the config's); picks the config's per_airframe block")
       ->check(CLI::IsMember({"multirotor", "fixedwing"}));
   cmd->add_option("--scenario", o->scenario,
                   "scenario name or YAML, overriding the config's (agent_num follows its swarm size)");
@@ -74,12 +72,11 @@ edgecloud::TrainRun make_train_run(const TrainOptions& o, const std::string& com
   const rl::Preset preset = rl::preset_from_string(o.preset);
   const std::string config = train_config_path(o);
   edgecloud::TrainRun run;
-  run.cfg = rl::load_train_config(config, preset);
+  run.cfg = rl::load_train_config(config, preset, o.uav);
   if (!o.algo.empty() && o.algo != run.cfg.algo) {
     throw UserError(fmt::format("--algo {}: {} trains {} (its algo key); pass a config of {} or leave out --algo",
                                 o.algo, config, run.cfg.algo, o.algo));
   }
-  if (!o.uav.empty()) run.cfg.airframe = o.uav;
   if (!o.scenario.empty()) run.cfg.scenario = o.scenario;
   if (!o.device.empty()) run.cfg.device = o.device;
   if (o.minutes >= 0) run.cfg.max_minutes = o.minutes;

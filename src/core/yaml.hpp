@@ -76,6 +76,9 @@ class YamlMap {
 
   [[noreturn]] void fail(const std::string& key, const std::string& why) const;
 
+  // The parsed map itself (for loaders that layer files before reading keys).
+  const YAML::Node& node() const { return node_; }
+
  private:
   const YAML::Node* find(const std::string& key) const;
   double read_number(const std::string& key) const;

@@ -67,18 +67,15 @@ std::string train_dir(const PaperPlan& p, const std::string& algo, const std::st
   return (fs::path(p.out) / "train" / (algo + "-" + airframe)).string();
 }
 
-std::string config_of(const std::string& algo, const std::string& airframe) {
-  return rl::default_train_config(algo, airframe);
-}
+// One recipe per algorithm for both airframes (--uav picks its block).
+std::string config_of(const std::string& algo) { return rl::default_train_config(algo); }
 
 std::string scenario_of(const PaperPlan& p) { return p.scenario.empty() ? "forest" : p.scenario; }
 
 nlohmann::json plan_identity(const PaperPlan& p) {
   nlohmann::json configs = nlohmann::json::object();
   for (const std::string& a : rl::algorithms()) {
-    for (const std::string& u : paper_airframes()) {
-      configs[a + "-" + u] = fmt::format("{:016x}", fnv1a(read_file(config_of(a, u))));
-    }
+    configs[a] = fmt::format("{:016x}", fnv1a(read_file(config_of(a))));
   }
   // The evaluation world's flight area and tree heights (world decisions the
   // files' hashes do not hold).
@@ -163,7 +160,7 @@ void validate_paper_plan(const PaperPlan& p) {
   if (p.obstacles.empty()) throw UserError("--obstacles: the list is empty");
   if (p.parallel < 1 || p.threads < 1) throw UserError("--parallel and --threads must be at least 1");
   for (const std::string& a : rl::algorithms()) {
-    for (const std::string& u : paper_airframes()) rl::load_train_config(config_of(a, u), rl::Preset::kDemo);
+    for (const std::string& u : paper_airframes()) rl::load_train_config(config_of(a), rl::Preset::kDemo, u);
   }
   if (!p.scenario.empty() && !fs::is_regular_file(p.scenario)) {
     throw UserError("--scenario: no scenario YAML at '" + p.scenario + "'");
@@ -180,7 +177,7 @@ void run_paper_experiment(const PaperPlan& plan, const std::string& exe, bool pr
       TrainJob j;
       j.label = fmt::format("training {} on the {}", a, u);
       j.dir = train_dir(plan, a, u);
-      j.args = {exe,         "train",         "--config", config_of(a, u), "--uav",       u,
+      j.args = {exe,         "train",         "--config", config_of(a), "--uav",       u,
                 "--preset",  "demo",          "--minutes", fmt::format("{}", plan.minutes_per_run),
                 "--seed",    std::to_string(plan.seed), "--obstacles", std::to_string(plan.train_obstacles),
                 "--out",     j.dir,           "--quiet"};

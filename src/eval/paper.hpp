@@ -6,8 +6,8 @@
 //
 // Stages, each resumable (rerunning the same command continues):
 //   1. train   OUT/train/<algo>-<airframe>/ (a `coadm train` run each, its log
-//              beside it): coadm with configs/train/coadm-<airframe>.yaml, a
-//              baseline with configs/train/<algo>-<airframe>.yaml;
+//              beside it): each method with its recipe configs/train/<algo>.yaml
+//              and --uav <airframe>;
 //              preset demo, --minutes M (or --steps N: the same world decisions
 //              for every method), --seed S, --obstacles train_obstacles
 //   2. evaluate OUT/eval/ (the harness, eval/evaluation.hpp): every method x

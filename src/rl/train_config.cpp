@@ -77,9 +77,9 @@ void check_algorithm(const std::string& algo) {
   }
 }
 
-std::string default_train_config(const std::string& algo, const std::string& uav) {
+std::string default_train_config(const std::string& algo) {
   check_algorithm(algo);
-  return find_project_file("configs/train/" + algo + "-" + uav + ".yaml");
+  return find_project_file("configs/train/" + algo + ".yaml");
 }
 
 std::string find_project_file(const std::string& rel) {
@@ -99,8 +99,117 @@ double learning_rate_scale_at(const TrainConfig& c, int64_t env_steps) {
   return 1.0 + (c.lr_final_scale - 1.0) * f;
 }
 
-TrainConfig load_train_config(const std::string& file, Preset preset) {
-  YamlMap m = YamlMap::load(file);
+namespace {
+
+bool is_config_path(const std::string& s) { return s.ends_with(".yaml") || s.ends_with(".yml"); }
+
+// A relative path named in `file` as the working directory sees it: kept when
+// it exists from here, else taken relative to the file.
+std::string relative_to(const std::string& file, const std::string& p) {
+  if (!is_config_path(p) || std::filesystem::path(p).is_absolute() || std::filesystem::exists(p)) return p;
+  return (std::filesystem::path(file).parent_path() / p).lexically_normal().string();
+}
+
+void resolve_paths(const std::string& file, YAML::Node map) {
+  for (const char* key : {"airframe", "scenario", "base"}) {
+    if (map[key] && map[key].IsScalar()) map[key] = relative_to(file, map[key].as<std::string>());
+  }
+}
+
+// `file` with its bases applied: one map, paths resolved, per_airframe
+// merged by type (a file's block keys over its base's).
+YAML::Node layered_node(const std::string& file, std::vector<std::string>& chain) {
+  if (std::find(chain.begin(), chain.end(), file) != chain.end()) {
+    throw ConfigError(file, "base", file, "a base cycle: " + fmt::format("{}", fmt::join(chain, " -> ")));
+  }
+  chain.push_back(file);
+  const YamlMap m = YamlMap::load(file);  // syntax, duplicate keys
+  YAML::Node own = YAML::Clone(m.node());
+  resolve_paths(file, own);
+  if (own["per_airframe"]) {
+    if (!own["per_airframe"].IsMap()) throw ConfigError(file, "per_airframe", "", "expected a map of airframe types");
+    for (auto kv : own["per_airframe"]) {
+      const std::string type = kv.first.as<std::string>();
+      try {
+        sim::airframe_type_from_string(type);
+      } catch (const UserError&) {
+        throw ConfigError(file, "per_airframe." + type, "", "expected multirotor or fixedwing");
+      }
+      if (!kv.second.IsMap()) throw ConfigError(file, "per_airframe." + type, "", "expected a map of keys");
+      for (auto entry : kv.second) {
+        const std::string key = entry.first.as<std::string>();
+        if (key == "base" || key == "per_airframe") {
+          throw ConfigError(file, "per_airframe." + type + "." + key, "", "not allowed inside an airframe's block");
+        }
+      }
+      resolve_paths(file, kv.second);
+    }
+  }
+  YAML::Node merged(YAML::NodeType::Map);
+  if (own["base"]) {
+    if (!own["base"].IsScalar()) throw ConfigError(file, "base", "", "expected a training YAML file");
+    merged = layered_node(own["base"].as<std::string>(), chain);
+    merged.remove("description");  // a description is the file's own
+  }
+  for (auto kv : own) {
+    const std::string key = kv.first.as<std::string>();
+    if (key == "base") continue;
+    if (key == "per_airframe" && merged["per_airframe"]) {
+      for (auto block : kv.second) {
+        const std::string type = block.first.as<std::string>();
+        if (!merged["per_airframe"][type]) merged["per_airframe"][type] = YAML::Node(YAML::NodeType::Map);
+        for (auto entry : block.second) merged["per_airframe"][type][entry.first.as<std::string>()] = entry.second;
+      }
+      continue;
+    }
+    merged[key] = kv.second;
+  }
+  chain.pop_back();
+  return merged;
+}
+
+// The airframe type a name or airframe YAML names.
+std::string airframe_type_of(const std::string& file, const std::string& airframe) {
+  try {
+    if (sim::is_yaml_path(airframe)) return sim::to_string(sim::load_airframe(airframe).type);
+    return sim::to_string(sim::airframe_type_from_string(airframe));
+  } catch (const ConfigError&) {
+    throw;
+  } catch (const UserError& e) {
+    throw ConfigError(file, "airframe", airframe, e.what());
+  }
+}
+
+// The file as one map for airframe `uav` (empty: the file's): its bases, then
+// its per_airframe block of that type, then uav itself.
+YAML::Node recipe_node(const std::string& file, const std::string& uav) {
+  std::vector<std::string> chain;
+  YAML::Node node = layered_node(file, chain);
+  const std::string named = node["airframe"] ? node["airframe"].as<std::string>() : std::string("multirotor");
+  const std::string chosen = uav.empty() ? named : uav;
+  const std::string type = airframe_type_of(uav.empty() ? file : "--uav", chosen);
+  bool block_names_airframe = false;
+  if (node["per_airframe"]) {
+    const YAML::Node blocks = node["per_airframe"];
+    if (blocks[type]) {
+      for (auto entry : blocks[type]) {
+        const std::string key = entry.first.as<std::string>();
+        block_names_airframe |= key == "airframe";
+        node[key] = entry.second;
+      }
+    }
+    node.remove("per_airframe");
+  }
+  // --uav NAME picks the block (and its airframe file, if it names one);
+  // --uav FILE is the airframe.
+  if (!uav.empty() && (sim::is_yaml_path(uav) || !block_names_airframe)) node["airframe"] = uav;
+  return node;
+}
+
+}  // namespace
+
+TrainConfig load_train_config(const std::string& file, Preset preset, const std::string& uav) {
+  YamlMap m(recipe_node(file, uav), file, "");
   TrainConfig c;
   c.source = file;
   m.get("algo", c.algo);
@@ -228,14 +337,6 @@ TrainConfig load_train_config(const std::string& file, Preset preset) {
   std::string description;
   m.get("description", description);
   m.finish();
-  // Relative config paths are relative to the training file.
-  const auto dir = std::filesystem::path(file).parent_path();
-  for (std::string* p : {&c.airframe, &c.scenario}) {
-    if (p->ends_with(".yaml") && std::filesystem::path(*p).is_relative() &&
-        !std::filesystem::exists(*p)) {
-      *p = (dir / *p).lexically_normal().string();
-    }
-  }
   // The evaluation period is not a budget: a file that names it keeps it
   // under every preset.
   const int64_t eval_every = c.eval_every;

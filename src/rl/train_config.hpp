@@ -22,11 +22,11 @@ Preset preset_from_string(const std::string& s);  // throws UserError
 const std::vector<std::string>& algorithms();
 // Throws UserError naming the algorithm and listing the known ones.
 void check_algorithm(const std::string& algo);
-// The configuration `coadm train --algo A --uav U` uses without --config:
-// configs/train/coadm-U.yaml for coadm, configs/train/A.yaml for a baseline
-// (its airframe then set to U), looked up from the working directory and
-// then from the source tree; UserError when neither has it.
-std::string default_train_config(const std::string& algo, const std::string& uav);
+// The configuration `coadm train --algo A` uses without --config:
+// configs/train/A.yaml (one recipe for both airframes; --uav picks one),
+// looked up from the working directory and then from the source tree;
+// UserError when neither has it.
+std::string default_train_config(const std::string& algo);
 // A file of the project (e.g. "configs/scenarios/tiny.yaml") from the working
 // directory, else from the source tree; UserError when neither has it.
 std::string find_project_file(const std::string& rel);
@@ -178,8 +178,23 @@ struct TrainConfig {
 std::string method_name(const TrainConfig& c);
 
 // Loads a training YAML; `preset` scales the budget (episodes, stepsize,
-// buffers) of the paper values down for demo and smoke runs.
-TrainConfig load_train_config(const std::string& file, Preset preset = Preset::kPaper);
+// buffers) of the paper values down for demo and smoke runs. One file holds a
+// recipe for every airframe; `uav` (a name or an airframe YAML; empty: the
+// file's `airframe:`) picks the airframe, and with it the file's
+// per_airframe block of that type, whose keys replace the file's:
+//
+//   airframe: multirotor          # the default airframe
+//   scenario: ../scenarios/forest.yaml
+//   per_airframe:
+//     multirotor: {airframe: ../airframes/multirotor.yaml, scenario: ...}
+//     fixedwing:  {airframe: ../airframes/fixedwing.yaml}
+//
+// A file may start from another (`base: coadm.yaml`, relative to the file):
+// the base's keys, then this file's (per_airframe merged by airframe type).
+// Relative paths are relative to the file that names them. ConfigError for an
+// unknown key, a bad value, an unknown airframe type or a base cycle.
+TrainConfig load_train_config(const std::string& file, Preset preset = Preset::kPaper,
+                              const std::string& uav = "");
 void apply_preset(TrainConfig& c, Preset p);
 // The parts of COADM an ablation can turn off (`coadm train --ablate`):
 //   predictor  no prediction network (predictor = false: world rewards, no embedding)

@@ -458,7 +458,7 @@ TEST(Coadm, TrainABaselineByNameAndEvaluateItBesideCoadm) {
   const Result r = run("train --algo matd3 --preset smoke --obstacles 10 --envs 2 --no-plots --quiet --out " +
                        out.string());
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("configs/train/matd3-multirotor.yaml"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("configs/train/matd3.yaml"), std::string::npos) << r.output;
   ASSERT_TRUE(fs::exists(out / "actor.pt"));
   const nlohmann::json run_json = nlohmann::json::parse(std::ifstream(out / "run.json"));
   EXPECT_EQ(run_json["algo"], "matd3");

@@ -10,31 +10,99 @@
 
 namespace coadm::rl {
 
-// Every training file the repository ships (method configs, lever and tuning
-// arms, ablation arms) loads and names a world that resolves.
+// Every training file the repository ships (method recipes, lever and tuning
+// arms) loads on both airframes and names a world that resolves.
 TEST(TrainConfig, EveryRepositoryTrainFileLoadsWithItsWorld) {
   int files = 0;
   for (const auto& e : std::filesystem::recursive_directory_iterator(COADM_SOURCE_DIR "/configs/train")) {
     if (e.path().extension() != ".yaml") continue;
-    SCOPED_TRACE(e.path().string());
-    const TrainConfig c = load_train_config(e.path().string(), Preset::kDemo);
-    EXPECT_NO_THROW(sim::resolve_world_config(c.airframe, c.scenario, 20));
+    for (const char* uav : {"", "multirotor", "fixedwing"}) {
+      SCOPED_TRACE(e.path().string() + " --uav " + uav);
+      const TrainConfig c = load_train_config(e.path().string(), Preset::kDemo, uav);
+      const sim::WorldConfig w = sim::resolve_world_config(c.airframe, c.scenario, 20);
+      if (*uav) EXPECT_EQ(sim::to_string(w.airframe.type), std::string(uav));
+    }
     ++files;
   }
-  EXPECT_GE(files, 30);
+  EXPECT_GE(files, 25);
+}
+
+// One recipe per method: --uav picks the airframe and its block; the
+// per-airframe names the shipped actors were trained under are the recipe on
+// that airframe.
+TEST(TrainConfig, OneRecipeServesBothAirframes) {
+  const std::string dir = std::string(COADM_SOURCE_DIR) + "/configs/train/";
+  for (const std::string recipe : {"coadm", "coadm-bc"}) {
+    for (const std::string uav : {"multirotor", "fixedwing"}) {
+      SCOPED_TRACE(recipe + " " + uav);
+      const TrainConfig picked = load_train_config(dir + recipe + ".yaml", Preset::kDemo, uav);
+      const TrainConfig named = load_train_config(dir + recipe + "-" + uav + ".yaml", Preset::kDemo);
+      EXPECT_TRUE(std::filesystem::equivalent(picked.airframe, dir + "../airframes/" + uav + ".yaml"));
+      EXPECT_EQ(picked.airframe, named.airframe);
+      EXPECT_EQ(picked.scenario, named.scenario);
+      EXPECT_EQ(picked.expert, named.expert);
+      EXPECT_EQ(picked.safety_buffer, named.safety_buffer);
+      EXPECT_DOUBLE_EQ(picked.network_noise, named.network_noise);
+    }
+  }
+  // The file's airframe is the default; the blocks differ where the airframes do.
+  const TrainConfig mr = load_train_config(dir + "coadm.yaml");
+  const TrainConfig fw = load_train_config(dir + "coadm.yaml", Preset::kPaper, "fixedwing");
+  EXPECT_NE(mr.airframe.find("multirotor"), std::string::npos);
+  EXPECT_NE(mr.scenario, fw.scenario);
+  EXPECT_EQ(mr.n_step, fw.n_step);
+}
+
+TEST(TrainConfig, BasesAndAirframeBlocksLayer) {
+  const auto dir = std::filesystem::temp_directory_path() / "coadm_train_layers";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir / "arms");
+  std::ofstream(dir / "base.yaml") << "algo: coadm\nseed: 4\nn_step: 3\nairframe: multirotor\n"
+                                      "per_airframe:\n  multirotor: {scenario: forest, seed: 5}\n"
+                                      "  fixedwing: {scenario: mine}\n";
+  std::ofstream(dir / "arms" / "arm.yaml") << "base: ../base.yaml\nn_step: 1\n"
+                                              "per_airframe:\n  fixedwing: {seed: 9}\n";
+  const std::string arm = (dir / "arms" / "arm.yaml").string();
+  const TrainConfig mr = load_train_config(arm);
+  EXPECT_EQ(mr.n_step, 1);            // the file over its base
+  EXPECT_EQ(mr.seed, 5u);             // the airframe's block over the file
+  EXPECT_EQ(mr.scenario, "forest");
+  EXPECT_EQ(mr.airframe, "multirotor");
+  const TrainConfig fw = load_train_config(arm, Preset::kPaper, "fixedwing");
+  EXPECT_EQ(fw.seed, 9u);             // the arm's block merged into the base's
+  EXPECT_EQ(fw.scenario, "mine");     // the base's block kept
+  EXPECT_EQ(fw.airframe, "fixedwing");
+  auto refusal = [](const std::string& file, const std::string& uav = "") -> std::string {
+    try {
+      load_train_config(file, Preset::kPaper, uav);
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  std::ofstream(dir / "cycle.yaml") << "base: cycle.yaml\n";
+  EXPECT_NE(refusal((dir / "cycle.yaml").string()).find("base cycle"), std::string::npos);
+  std::ofstream(dir / "type.yaml") << "per_airframe:\n  helicopter: {seed: 1}\n";
+  EXPECT_NE(refusal((dir / "type.yaml").string()).find("per_airframe.helicopter"), std::string::npos);
+  std::ofstream(dir / "typo.yaml") << "per_airframe:\n  multirotor: {sead: 1}\n";
+  EXPECT_NE(refusal((dir / "typo.yaml").string()).find("sead"), std::string::npos);
+  std::ofstream(dir / "missing.yaml") << "base: nowhere.yaml\n";
+  EXPECT_NE(refusal((dir / "missing.yaml").string()).find("nowhere.yaml"), std::string::npos);
+  EXPECT_NE(refusal(arm, "glider").find("glider"), std::string::npos);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(TrainConfig, RepositoryFilesCarryTable4) {
   // The paper-faithful files carry Table 4 as it is; the planner-free COADM
   // files (coadm-*) and the ones distilled from PICO (coadm-bc-*) differ in
   // the exploration noise only (their other levers are not in the table).
-  for (const char* file : {"multirotor-paper", "fixedwing-paper", "multirotor", "fixedwing", "bc-multirotor",
-                           "bc-fixedwing"}) {
-    const std::string f = std::string(COADM_SOURCE_DIR) + "/configs/train/coadm-" + file + ".yaml";
-    const TrainConfig c = load_train_config(f);
-    const bool paper = std::string(file).ends_with("-paper");
-    const bool bc = std::string(file).starts_with("bc-");
-    SCOPED_TRACE(f);
+  for (const std::string file : {"coadm-paper", "coadm", "coadm-bc"}) {
+   for (const std::string uav : {"multirotor", "fixedwing"}) {
+    const std::string f = std::string(COADM_SOURCE_DIR) + "/configs/train/" + file + ".yaml";
+    const TrainConfig c = load_train_config(f, Preset::kPaper, uav);
+    const bool paper = file == "coadm-paper";
+    const bool bc = file == "coadm-bc";
+    SCOPED_TRACE(f + " --uav " + uav);
     EXPECT_DOUBLE_EQ(c.actor_learning_rate, 3e-4);
     EXPECT_DOUBLE_EQ(c.critic_learning_rate, 3e-4);
     EXPECT_DOUBLE_EQ(c.alpha_learning_rate, 3e-4);
@@ -61,7 +129,9 @@ TEST(TrainConfig, RepositoryFilesCarryTable4) {
     EXPECT_TRUE(std::filesystem::exists(c.airframe)) << c.airframe;
     EXPECT_TRUE(std::filesystem::exists(c.scenario)) << c.scenario;
     const sim::WorldConfig w = sim::load_world_config(c.scenario, sim::load_airframe(c.airframe));
+    EXPECT_EQ(sim::to_string(w.airframe.type), uav);
     EXPECT_NO_THROW(validate(c, w));
+   }
   }
 }
 
@@ -69,10 +139,10 @@ TEST(TrainConfig, TheBaselineFilesCarryTable4WhereItAppliesAndNothingOfCoadm) {
   for (const std::string algo : {"qmix", "ma2d3qn", "matd3", "maddpg"}) {
    for (const std::string uav : {"multirotor", "fixedwing"}) {
     SCOPED_TRACE(algo + "-" + uav);
-    const std::string f = std::string(COADM_SOURCE_DIR) + "/configs/train/" + algo + "-" + uav + ".yaml";
-    EXPECT_TRUE(std::filesystem::equivalent(default_train_config(algo, uav), f));
-    const TrainConfig c = load_train_config(f);
-    const TrainConfig coadm = load_train_config(default_train_config("coadm", uav));
+    const std::string f = std::string(COADM_SOURCE_DIR) + "/configs/train/" + algo + ".yaml";
+    EXPECT_TRUE(std::filesystem::equivalent(default_train_config(algo), f));
+    const TrainConfig c = load_train_config(f, Preset::kPaper, uav);
+    const TrainConfig coadm = load_train_config(default_train_config("coadm"), Preset::kPaper, uav);
     // The levers of the planner-free COADM that are not its own parts, shared:
     // the world and its reward, the curriculum, n-step targets, the length
     // of the exploration schedule.
@@ -114,7 +184,7 @@ TEST(TrainConfig, TheBaselineFilesCarryTable4WhereItAppliesAndNothingOfCoadm) {
     EXPECT_NO_THROW(validate(c, w));
    }
   }
-  EXPECT_THROW(default_train_config("dqn", "multirotor"), UserError);
+  EXPECT_THROW(default_train_config("dqn"), UserError);
 }
 
 TEST(TrainConfig, TheAlgorithmAndWhatItCannotTrainWithAreChecked) {

@@ -1,57 +1,9 @@
-# MATD3: deterministic actors, twin centralized critics per agent, target policy smoothing, delayed actor updates
-# (rl/learn/baselines.hpp). A learned baseline of the paper: the same worlds,
-# budget presets and training infrastructure as COADM, none of COADM's parts
-# (no prediction network, credit allocation, dual pool or expert).
-# coadm train --algo matd3 uses this file (--uav fixedwing: matd3-fixedwing.yaml).
-# The levers of the planner-free COADM that are not COADM's own parts are
-# shared through this algorithm (marked 'as COADM'): the world and its reward
-# (coadm-<airframe>.yaml's scenario), the curriculum over obstacle density,
-# n-step targets and the exploration schedule's length.
-description: "matd3, multirotor, tuning arm: actor learning rate 1e-4 and action noise 0.1 (3e-4 and 0.2 in matd3-multirotor.yaml)"
-algo: matd3
-airframe: ../../airframes/multirotor.yaml
-scenario: ../../scenarios/levers/forest-progress-cap.yaml  # as COADM: progress rewarded up to 85% of the top speed
-# --- Table 4, where it applies ---
+# Tuning arm of MATD3 (../matd3.yaml) on the multi-rotor: a gentler actor,
+# learning rate 1e-4 and action noise 0.1 instead of 3e-4 and 0.2, everything
+# else the recipe's. scripts/baseline_tuning.sh trains it beside the recipe
+# on validation seeds.
+base: ../matd3.yaml
+description: "matd3, multirotor, tuning arm: actor learning rate 1e-4 and action noise 0.1 (3e-4 and 0.2 in matd3.yaml)"
+airframe: multirotor
 actor_learning_rate: 0.0001
-critic_learning_rate: 0.0003   # the Q-networks' rate for the value-based methods
-agent_num: 7
-safety_buffer: 400000      # the one experience pool: as many decisions as COADM's two (a shared lever; Table 4 has 50,000)
-rnn_hidden_dim: 128
-qmix_hidden_dim: 128
-gamma: 0.99
-n_step: 5                  # as COADM: 5-step TD targets
-episodes: 60000
-net_update_rate: 0.001     # tau (the demo preset raises it to 0.005)
-stepsize: 3000000
-simulation_stepsize: 0.01
-# --- as COADM's configuration (not in Table 4) ---
-critic_hidden_dim: 128
-batch_size: 256
-sequence_length: 8
-burn_in: 4
-num_envs: 8
-threads: 2
-seed: 1
-learning_starts: 4000
-eval_every: 50000
-eval_episodes: 20          # as COADM: validation episodes per evaluation (model choice)
-actor_ema: 0.9995          # as COADM: the weight-averaged actor evaluated beside the live one
-team_reward: mean
-dual_pool: false
-prioritized_replay: false
-predictor: false
-credit_weight: 0
-expert: none
-# --- exploration: Gaussian noise on the deterministic action (TD3's usual
-# scale; Table 4's 0.8 would make the behaviour nearly uniform) ---
-policy_sampling: false
 network_noise: 0.1
-noise_decay_steps: 300000  # as COADM
-random_steps: 4000
-action_l2: 0.001           # the MADDPG reference code penalizes the pre-activation by 1e-3
-policy_noise: 0.2          # target policy smoothing (TD3 paper)
-noise_clip: 0.5             # TD3
-policy_delay: 2             # TD3 (Fujimoto et al. 2018)
-# --- as COADM: curriculum over obstacle density (0 -> the scenario's count) ---
-curriculum_obstacles: 0
-curriculum_steps: 300000

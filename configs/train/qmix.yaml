@@ -2,15 +2,21 @@
 # (rl/learn/baselines.hpp). A learned baseline of the paper: the same worlds,
 # budget presets and training infrastructure as COADM, none of COADM's parts
 # (no prediction network, credit allocation, dual pool or expert).
-# coadm train --algo qmix uses this file (--uav fixedwing: qmix-fixedwing.yaml).
+# coadm train --algo qmix uses this file (--uav picks the airframe).
 # The levers of the planner-free COADM that are not COADM's own parts are
 # shared through this algorithm (marked 'as COADM'): the world and its reward
-# (coadm-<airframe>.yaml's scenario), the curriculum over obstacle density,
+# (coadm.yaml's scenario of each airframe), the curriculum over obstacle density,
 # n-step targets and the exploration schedule's length.
-description: "qmix (learned baseline), multirotor"
+description: "qmix (learned baseline)"
 algo: qmix
-airframe: ../airframes/multirotor.yaml
-scenario: ../scenarios/levers/forest-progress-cap.yaml  # as COADM: progress rewarded up to 85% of the top speed
+airframe: multirotor        # the default; --uav fixedwing takes the other block
+per_airframe:               # what differs between the airframes
+  multirotor:
+    airframe: ../airframes/multirotor.yaml
+    scenario: ../scenarios/levers/forest-progress-cap.yaml
+  fixedwing:
+    airframe: ../airframes/fixedwing.yaml
+    scenario: ../scenarios/forest.yaml
 # --- Table 4, where it applies ---
 actor_learning_rate: 0.0003
 critic_learning_rate: 0.0003   # the Q-networks' rate for the value-based methods

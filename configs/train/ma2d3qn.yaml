@@ -1,16 +1,22 @@
-# MADDPG: deterministic actors, one centralized critic per agent
+# MA2D3QN: multi-agent dueling double DQN over the discrete actions, prioritized replay
 # (rl/learn/baselines.hpp). A learned baseline of the paper: the same worlds,
 # budget presets and training infrastructure as COADM, none of COADM's parts
 # (no prediction network, credit allocation, dual pool or expert).
-# coadm train --algo maddpg uses this file (--uav fixedwing: maddpg-fixedwing.yaml).
+# coadm train --algo ma2d3qn uses this file (--uav picks the airframe).
 # The levers of the planner-free COADM that are not COADM's own parts are
 # shared through this algorithm (marked 'as COADM'): the world and its reward
-# (coadm-<airframe>.yaml's scenario), the curriculum over obstacle density,
+# (coadm.yaml's scenario of each airframe), the curriculum over obstacle density,
 # n-step targets and the exploration schedule's length.
-description: "maddpg (learned baseline), multirotor"
-algo: maddpg
-airframe: ../airframes/multirotor.yaml
-scenario: ../scenarios/levers/forest-progress-cap.yaml  # as COADM: progress rewarded up to 85% of the top speed
+description: "ma2d3qn (learned baseline)"
+algo: ma2d3qn
+airframe: multirotor        # the default; --uav fixedwing takes the other block
+per_airframe:               # what differs between the airframes
+  multirotor:
+    airframe: ../airframes/multirotor.yaml
+    scenario: ../scenarios/levers/forest-progress-cap.yaml
+  fixedwing:
+    airframe: ../airframes/fixedwing.yaml
+    scenario: ../scenarios/forest.yaml
 # --- Table 4, where it applies ---
 actor_learning_rate: 0.0003
 critic_learning_rate: 0.0003   # the Q-networks' rate for the value-based methods
@@ -38,17 +44,16 @@ eval_episodes: 20          # as COADM: validation episodes per evaluation (model
 actor_ema: 0.9995          # as COADM: the weight-averaged actor evaluated beside the live one
 team_reward: mean
 dual_pool: false
-prioritized_replay: false
+prioritized_replay: true
 predictor: false
 credit_weight: 0
 expert: none
-# --- exploration: Gaussian noise on the deterministic action (TD3's usual
-# scale; Table 4's 0.8 would make the behaviour nearly uniform) ---
-policy_sampling: false
-network_noise: 0.2
-noise_decay_steps: 300000  # as COADM
-random_steps: 4000
-action_l2: 0.001           # the MADDPG reference code penalizes the pre-activation by 1e-3
+# --- exploration: epsilon-greedy over the 45 discrete actions (rl/discrete_actions.hpp) ---
+network_noise: 0
+random_steps: 0
+epsilon_start: 1.0
+epsilon_final: 0.05        # QMIX (Rashid et al. 2018) anneals epsilon 1 -> 0.05
+epsilon_decay_steps: 300000   # as COADM: the exploration schedule's length (noise_decay_steps)
 # --- as COADM: curriculum over obstacle density (0 -> the scenario's count) ---
 curriculum_obstacles: 0
 curriculum_steps: 300000

@@ -1,7 +1,12 @@
-# Paper-faithful COADM on the multirotor swarm: Table 4 of the paper with its names,
+# Paper-faithful COADM on either airframe: Table 4 of the paper with its names,
 # no demonstrations or behaviour cloning; --preset paper|demo|smoke scales the budget.
-description: "COADM, multirotor, forest (paper-faithful: no demonstrations)"
-airframe: ../airframes/multirotor.yaml
+description: "COADM, forest (paper-faithful: no demonstrations)"
+airframe: multirotor        # the default; --uav fixedwing takes the other block
+per_airframe:               # what differs between the airframes
+  multirotor:
+    airframe: ../airframes/multirotor.yaml
+  fixedwing:
+    airframe: ../airframes/fixedwing.yaml
 scenario: ../scenarios/forest.yaml
 # --- Table 4 ---
 actor_learning_rate: 0.0003
