@@ -17,7 +17,7 @@ void add_traj_command(CLI::App& app);
 void add_metrics_command(CLI::App& app);
 void add_train_command(CLI::App& app);
 void add_experiment_command(CLI::App& app);
-// The distributed roles (cmd_dist.cpp, cmd_launch.cpp).
+// The end-edge-cloud roles (cmd_edgecloud.cpp, cmd_launch.cpp).
 void add_cloud_command(CLI::App& app);
 void add_edge_command(CLI::App& app);
 void add_launch_command(CLI::App& app);

@@ -64,7 +64,7 @@ struct TrainRun {
   // evaluation registry, so rl does not depend on the planners).
   std::function<std::unique_ptr<sim::Policy>()> make_expert;
   // The cloud role of a distributed run (coadm cloud): experience comes from
-  // `source`, actors go to `publisher` (the Redis transport, dist/), and no
+  // `source`, actors go to `publisher` (the Redis transport, edgecloud/), and no
   // collector runs in this process; the source's commit() follows every
   // checkpoint, and the last actor is published as final. Both null: the
   // in-process collector and transport.

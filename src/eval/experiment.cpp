@@ -44,11 +44,12 @@ nlohmann::json config_decisions(const std::string& config, const std::string& pr
 }
 
 // The plan's training-relevant part: a directory trained under another plan
-// is refused. The configuration counts by its content (the experiment
-// directory and the checkout may move), and by its world and pools.
+// is refused. The configuration counts by its content as loaded, bases
+// applied (the experiment directory and the checkout may move), and by its
+// world and pools.
 nlohmann::json plan_identity(const AblationPlan& p) {
   nlohmann::json id = {{"config", fs::path(p.config).filename().string()},
-                       {"config_fnv1a", fmt::format("{:016x}", fnv1a(read_file(p.config)))},
+                       {"config_fnv1a", fmt::format("{:016x}", fnv1a(rl::resolved_train_yaml(p.config)))},
                        {"preset", p.preset}, {"minutes", p.minutes}, {"steps", p.steps},
                        {"obstacles", p.obstacles}, {"envs", p.envs}, {"eval_every", p.eval_every},
                        {"parts", p.parts}};
@@ -64,7 +65,7 @@ nlohmann::json plan_identity(const AblationPlan& p) {
   for (const LeverArm& a : p.levers) {
     nlohmann::json lever = {{"name", a.name},
                             {"config", fs::path(a.config).filename().string()},
-                            {"config_fnv1a", fmt::format("{:016x}", fnv1a(read_file(a.config)))}};
+                            {"config_fnv1a", fmt::format("{:016x}", fnv1a(rl::resolved_train_yaml(a.config)))}};
     lever.update(config_decisions(a.config, p.preset));
     id["levers"].push_back(lever);
   }

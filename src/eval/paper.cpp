@@ -75,7 +75,9 @@ std::string scenario_of(const PaperPlan& p) { return p.scenario.empty() ? "fores
 nlohmann::json plan_identity(const PaperPlan& p) {
   nlohmann::json configs = nlohmann::json::object();
   for (const std::string& a : rl::algorithms()) {
-    configs[a] = fmt::format("{:016x}", fnv1a(read_file(config_of(a))));
+    for (const std::string& u : paper_airframes()) {
+      configs[a + "-" + u] = fmt::format("{:016x}", fnv1a(rl::resolved_train_yaml(config_of(a), u)));
+    }
   }
   // The evaluation world's flight area and tree heights (world decisions the
   // files' hashes do not hold).

@@ -4,7 +4,7 @@
 # format), the hybrid credit
 # allocation (rl/credit); the prediction network's graphs and its Eigen
 # inference (rl/predict). libtorch stays in rl/nets, rl/predict
-# (predictor_net) and rl/learn; the collector and transports are in src/dist.
+# (predictor_net) and rl/learn; the collector and transports are in src/edgecloud.
 coadm_add_library(rl
   SOURCES train_config.cpp normalizer.cpp replay/sum_tree.cpp replay/dual_replay.cpp
           bundle.cpp discrete_actions.cpp actor_model.cpp sequence.cpp

@@ -208,6 +208,12 @@ YAML::Node recipe_node(const std::string& file, const std::string& uav) {
 
 }  // namespace
 
+std::string resolved_train_yaml(const std::string& file, const std::string& uav) {
+  YAML::Emitter out;
+  out << recipe_node(file, uav);
+  return out.c_str();
+}
+
 TrainConfig load_train_config(const std::string& file, Preset preset, const std::string& uav) {
   YamlMap m(recipe_node(file, uav), file, "");
   TrainConfig c;

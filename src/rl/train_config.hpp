@@ -195,6 +195,10 @@ std::string method_name(const TrainConfig& c);
 // unknown key, a bad value, an unknown airframe type or a base cycle.
 TrainConfig load_train_config(const std::string& file, Preset preset = Preset::kPaper,
                               const std::string& uav = "");
+// The file as load_train_config reads it for airframe `uav`: its bases and
+// the airframe's block applied, paths resolved, as YAML text. What a run's
+// identity hashes (a change in a base changes it; the file's comments do not).
+std::string resolved_train_yaml(const std::string& file, const std::string& uav = "");
 void apply_preset(TrainConfig& c, Preset p);
 // The parts of COADM an ablation can turn off (`coadm train --ablate`):
 //   predictor  no prediction network (predictor = false: world rewards, no embedding)

@@ -89,6 +89,15 @@ TEST(TrainConfig, BasesAndAirframeBlocksLayer) {
   std::ofstream(dir / "missing.yaml") << "base: nowhere.yaml\n";
   EXPECT_NE(refusal((dir / "missing.yaml").string()).find("nowhere.yaml"), std::string::npos);
   EXPECT_NE(refusal(arm, "glider").find("glider"), std::string::npos);
+
+  // What a run's identity hashes: the file as loaded. A base's value changes
+  // it, a comment does not, and the airframe picked does.
+  const std::string before = resolved_train_yaml(arm);
+  EXPECT_NE(before, resolved_train_yaml(arm, "fixedwing"));
+  std::ofstream(dir / "base.yaml", std::ios::app) << "# a comment\n";
+  EXPECT_EQ(resolved_train_yaml(arm), before);
+  std::ofstream(dir / "base.yaml", std::ios::app) << "gamma: 0.9\n";
+  EXPECT_NE(resolved_train_yaml(arm), before);
   std::filesystem::remove_all(dir);
 }
 

@@ -1,5 +1,5 @@
 // coadm cloud and coadm edge: the two roles of a distributed training run
-// through a Redis broker (DESIGN.md section 6; src/dist/redis_transport.hpp).
+// through a Redis broker (DESIGN.md section 6; src/edgecloud/redis_transport.hpp).
 #include <fmt/format.h>
 #include <malloc.h>
 #include <spdlog/spdlog.h>
