@@ -1,5 +1,6 @@
 #include "sim/trajectory.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fmt/format.h>
@@ -220,6 +221,71 @@ void write_trajectory(const std::string& path, const Trajectory& t) {
       true);
 }
 
+namespace {
+
+// What every reader of a trajectory (metrics, `coadm sim --info`, the
+// viewer) relies on in its header, checked once here: a file either reads
+// as a trajectory whose fields have their types and sizes, or is refused
+// with the field named. Returns the reason, empty when the header is sound.
+std::string header_problem(const json& h, int n) {
+  auto is_vec3 = [](const json& v) {
+    return v.is_array() && v.size() == 3 && v[0].is_number() && v[1].is_number() && v[2].is_number();
+  };
+  auto per_uav_vec3 = [&](const json& v) { return v.is_array() && v.size() == static_cast<size_t>(n) &&
+                                                  std::all_of(v.begin(), v.end(), is_vec3); };
+  auto count = [&](const json& v) { return v.is_number_integer() && v.get<int64_t>() >= 0 && v.get<int64_t>() <= n; };
+  if (!h.is_object()) return "the header is not a JSON object";
+  for (const char* key : {"airframe", "episode", "scenario", "formation", "result"}) {
+    if (!h.contains(key) || !h[key].is_object()) return fmt::format("'{}' missing or not an object", key);
+  }
+  if (!h["formation"].contains("offsets") || !per_uav_vec3(h["formation"]["offsets"])) {
+    return fmt::format("'formation.offsets' must hold {} points of 3 numbers", n);
+  }
+  if (!h.contains("goals") || !per_uav_vec3(h["goals"])) return fmt::format("'goals' must hold {} points of 3 numbers", n);
+  if (!h.contains("events") || !h["events"].is_array()) return "'events' missing or not a list";
+  const json& a = h["airframe"];
+  if (!a.contains("type") || !a["type"].is_string()) return "'airframe.type' missing or not a string";
+  if (!a.contains("max_speed_mps") || !a["max_speed_mps"].is_number() || !(a["max_speed_mps"].get<double>() > 0)) {
+    return "'airframe.max_speed_mps' must be a positive number";
+  }
+  const json& e = h["episode"];
+  if (!e.contains("record_dt_s") || !e["record_dt_s"].is_number() || !(e["record_dt_s"].get<double>() > 0)) {
+    return "'episode.record_dt_s' must be a positive number";
+  }
+  const json& sc = h["scenario"];
+  if (!sc.contains("type") || !sc["type"].is_string()) return "'scenario.type' missing or not a string";
+  if (!sc.contains("seed") || !sc["seed"].is_number_unsigned()) return "'scenario.seed' must be a non-negative integer";
+  if (!sc.contains("obstacles") || !sc["obstacles"].is_array() ||
+      !std::all_of(sc["obstacles"].begin(), sc["obstacles"].end(), [](const json& o) { return o.is_object(); })) {
+    return "'scenario.obstacles' must be a list of objects";
+  }
+  if (sc.contains("geofence_m") && !sc["geofence_m"].is_number()) return "'scenario.geofence_m' must be a number";
+  const json& r = h["result"];
+  static const std::vector<std::string> ends = {"success", "crash", "timeout", "stopped", "running"};
+  if (!r.contains("end") || !r["end"].is_string() ||
+      std::find(ends.begin(), ends.end(), r["end"].get<std::string>()) == ends.end()) {
+    return "'result.end' must be one of success, crash, timeout, stopped, running";
+  }
+  if (!r.contains("success") || !r["success"].is_boolean()) return "'result.success' must be true or false";
+  for (const char* key : {"uavs_done", "uavs_crashed"}) {
+    if (!r.contains(key) || !count(r[key])) return fmt::format("'result.{}' must be a count from 0 to {}", key, n);
+  }
+  if (r.contains("uavs_timed_out") && !count(r["uavs_timed_out"])) {
+    return fmt::format("'result.uavs_timed_out' must be a count from 0 to {}", n);
+  }
+  if (!r.contains("crashes") || !r["crashes"].is_object() ||
+      !std::all_of(r["crashes"].begin(), r["crashes"].end(), [&](const json& c) { return count(c); })) {
+    return "'result.crashes' must map causes to counts";
+  }
+  if (!r.contains("done_time_s") || !r["done_time_s"].is_array() || r["done_time_s"].size() != static_cast<size_t>(n) ||
+      !std::all_of(r["done_time_s"].begin(), r["done_time_s"].end(), [](const json& t) { return t.is_number(); })) {
+    return fmt::format("'result.done_time_s' must hold {} numbers", n);
+  }
+  return "";
+}
+
+}  // namespace
+
 Trajectory read_trajectory(const std::string& path) {
   const std::string bytes = read_file(path);
   auto bad = [&](const std::string& why) -> UserError {
@@ -237,15 +303,24 @@ Trajectory read_trajectory(const std::string& path) {
   Trajectory t;
   try {
     t.header = json::parse(bytes.substr(20, hlen));
-    t.n_uav = t.header.at("n_uav").get<int>();
-    const auto frames = t.header.at("n_frames").get<size_t>();
-    if (t.n_uav <= 0 || t.n_uav > 4096) throw bad("n_uav out of range");
-    const size_t per = 1 + static_cast<size_t>(t.n_uav) * kTrajUavFields;
-    const size_t need = frames * per * sizeof(double);
-    if (bytes.size() - 20 - hlen != need) {
-      throw bad(fmt::format("frame block has {} bytes, header says {} frames ({} bytes); truncated?",
-                            bytes.size() - 20 - hlen, frames, need));
+    if (!t.header.is_object() || !t.header.contains("n_uav") || !t.header["n_uav"].is_number_integer() ||
+        t.header["n_uav"].get<int64_t>() <= 0 || t.header["n_uav"].get<int64_t>() > 4096) {
+      throw bad("'n_uav' must be a whole number from 1 to 4096");
     }
+    t.n_uav = t.header["n_uav"].get<int>();
+    if (!t.header.contains("n_frames") || !t.header["n_frames"].is_number_unsigned() ||
+        t.header["n_frames"].get<uint64_t>() == 0) {
+      throw bad("'n_frames' must be a whole number of at least 1 (the start of the episode)");
+    }
+    const uint64_t frames = t.header["n_frames"].get<uint64_t>();
+    const size_t per = 1 + static_cast<size_t>(t.n_uav) * kTrajUavFields;
+    const size_t have = bytes.size() - 20 - hlen;
+    if (have % (per * sizeof(double)) != 0 || have / (per * sizeof(double)) != frames) {
+      throw bad(fmt::format("frame block has {} bytes, {} whole frames of {} UAVs; the header says {} frames "
+                            "(truncated?)",
+                            have, have / (per * sizeof(double)), t.n_uav, frames));
+    }
+    if (const std::string why = header_problem(t.header, t.n_uav); !why.empty()) throw bad(why);
     t.time.resize(frames);
     t.data.resize(frames * (per - 1));
     const char* p = bytes.data() + 20 + hlen;
@@ -253,6 +328,18 @@ Trajectory read_trajectory(const std::string& path) {
       std::memcpy(&t.time[f], p, sizeof(double));
       std::memcpy(&t.data[f * (per - 1)], p + sizeof(double), (per - 1) * sizeof(double));
       p += per * sizeof(double);
+      if (!std::isfinite(t.time[f]) || (f > 0 && t.time[f] < t.time[f - 1])) {
+        throw bad(fmt::format("frame {}: time {} is not finite or runs backwards", f, t.time[f]));
+      }
+      for (int i = 0; i < t.n_uav; ++i) {
+        const double* u = t.uav(f, i);
+        for (int k = 0; k < 6; ++k) {  // position and velocity: what the metrics measure
+          if (!std::isfinite(u[k])) throw bad(fmt::format("frame {}, UAV {}: field {} is not finite", f, i, k));
+        }
+        if (u[16] != 0.0 && u[16] != 1.0 && u[16] != 2.0) {
+          throw bad(fmt::format("frame {}, UAV {}: status {} (expected 0 flying, 1 done, 2 crashed)", f, i, u[16]));
+        }
+      }
     }
   } catch (const json::exception& e) {
     throw bad(std::string("header: ") + e.what());

@@ -2,8 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 
 #include "core/error.hpp"
 #include "sim/scripted.hpp"
@@ -85,6 +88,94 @@ TEST(Trajectory, RejectsCorruptFilesWithClearErrors) {
   v2[8] = 2;
   expect_error(v2, "format version 2");
   EXPECT_THROW(read_trajectory("/nonexistent.ctraj"), UserError);
+}
+
+// A header crafted by hand (fields every reader relies on missing, of the
+// wrong type or size, absurd counts) is refused by name at read time, never
+// left to a reader to crash on (issue 23: `coadm metrics` segfaulted on an
+// empty offset list and on zero frames, and reported internal errors).
+TEST(Trajectory, RefusesCraftedHeadersByTheFieldAtFault) {
+  const Trajectory t = record_episode(3);
+  const fs::path p = fs::temp_directory_path() / "coadm_traj_crafted.ctraj";
+  auto refusal = [&](const nlohmann::json& header, size_t frames) -> std::string {
+    Trajectory c = t;
+    c.header = header;
+    c.time.resize(frames);
+    c.data.resize(frames * static_cast<size_t>(c.n_uav) * kTrajUavFields);
+    write_trajectory(p.string(), c);
+    try {
+      read_trajectory(p.string());
+    } catch (const UserError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  const size_t all = t.n_frames();
+  ASSERT_EQ(refusal(t.header, all), "");  // the untouched header reads
+  struct Case {
+    const char* what;
+    std::function<void(nlohmann::json&)> edit;
+  };
+  const std::vector<Case> cases = {
+      {"formation.offsets", [](nlohmann::json& h) { h["formation"]["offsets"] = nlohmann::json::array(); }},
+      {"formation.offsets", [](nlohmann::json& h) { h["formation"]["offsets"][0] = {1, 2}; }},
+      {"goals", [](nlohmann::json& h) { h["goals"] = nlohmann::json::array(); }},
+      {"result", [](nlohmann::json& h) { h.erase("result"); }},
+      {"result.uavs_done", [](nlohmann::json& h) { h["result"]["uavs_done"] = "seven"; }},
+      {"result.uavs_crashed", [](nlohmann::json& h) { h["result"]["uavs_crashed"] = 99; }},
+      {"result.done_time_s", [](nlohmann::json& h) { h["result"]["done_time_s"] = nlohmann::json::array(); }},
+      {"result.end", [](nlohmann::json& h) { h["result"]["end"] = "exploded"; }},
+      {"result.crashes", [](nlohmann::json& h) { h["result"]["crashes"]["uav"] = -1; }},
+      {"airframe.max_speed_mps", [](nlohmann::json& h) { h["airframe"]["max_speed_mps"] = "fast"; }},
+      {"episode.record_dt_s", [](nlohmann::json& h) { h["episode"]["record_dt_s"] = 0; }},
+      {"scenario.obstacles", [](nlohmann::json& h) { h["scenario"]["obstacles"] = "x"; }},
+      {"scenario.seed", [](nlohmann::json& h) { h["scenario"]["seed"] = -4; }},
+  };
+  for (const Case& c : cases) {
+    nlohmann::json h = t.header;
+    c.edit(h);
+    const std::string why = refusal(h, all);
+    EXPECT_NE(why.find(c.what), std::string::npos) << c.what << ": " << why;
+  }
+  // Zero frames, and a frame count that would overflow the size computation.
+  EXPECT_NE(refusal(t.header, 0).find("n_frames"), std::string::npos);
+  {
+    write_trajectory(p.string(), t);
+    std::string bytes;
+    {
+      std::ifstream in(p, std::ios::binary);
+      bytes.assign(std::istreambuf_iterator<char>(in), {});
+    }
+    const std::string from = "\"n_frames\":" + std::to_string(all);
+    const size_t at = bytes.find(from);
+    ASSERT_NE(at, std::string::npos);
+    std::string huge = bytes;
+    const std::string to = "\"n_frames\":9999999999999999999";  // below 2^64; times the frame size it is not
+    huge.replace(at, from.size(), to);
+    uint64_t hlen = 0;
+    std::memcpy(&hlen, huge.data() + 12, 8);
+    hlen += to.size() - from.size();
+    std::memcpy(huge.data() + 12, &hlen, 8);
+    std::ofstream(p, std::ios::binary | std::ios::trunc) << huge;
+    try {
+      read_trajectory(p.string());
+      FAIL() << "a frame count the file does not hold was read";
+    } catch (const UserError& e) {
+      EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos) << e.what();
+    }
+  }
+  // A frame whose status is not one of the three, or whose position is not finite.
+  {
+    Trajectory c = t;
+    c.data[16] = 7;  // frame 0, UAV 0, status
+    write_trajectory(p.string(), c);
+    EXPECT_THROW(read_trajectory(p.string()), UserError);
+    c = t;
+    c.data[kTrajUavFields + 1] = std::nan("");  // frame 0, UAV 1, pos.y
+    write_trajectory(p.string(), c);
+    EXPECT_THROW(read_trajectory(p.string()), UserError);
+  }
+  fs::remove(p);
 }
 
 }  // namespace coadm::sim
