@@ -174,7 +174,8 @@ void add_edge_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--minutes", o->minutes, "stop after this many minutes (0: when the run ends or on Ctrl-C)")
       ->check(CLI::Range(0.0, 1e6));
-  cmd->add_option("--seed", o->seed, "scenario seed base (default: from the run's seed and the edge id)");
+  cmd->add_option("--seed", o->seed, "scenario seed base (default: from the run's seed and the edge id)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--quiet", o->quiet, "no progress line");
   cmd->callback([o] {
     const edgecloud::BrokerAddress address = o->broker.resolve();

@@ -117,7 +117,9 @@ void add_sim_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "sim", "fly episodes with the scripted reference controller; write trajectories + summary");
   opts->world.add_to(*cmd);
-  cmd->add_option("--seed", opts->seed, "scenario seed of the first episode")->capture_default_str();
+  cmd->add_option("--seed", opts->seed, "scenario seed of the first episode")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option("--episodes", opts->episodes, "number of episodes (seeds seed .. seed+N-1)")
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();

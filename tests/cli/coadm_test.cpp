@@ -215,6 +215,13 @@ TEST(Coadm, EvalAndMetricsRejectBadInput) {
   r = run("metrics /nonexistent.ctraj");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("/nonexistent.ctraj"), std::string::npos) << r.output;
+  // A negative seed is refused, not wrapped around to 2^64 - 1 (issue 23).
+  for (const char* cmd : {"eval --method apfcp --seed -1 --out /tmp/coadm_cli_bad_eval", "sim --seed -3",
+                          "fly --seed -1", "train --preset smoke --seed -2 --out /tmp/coadm_cli_bad_eval"}) {
+    r = run(cmd);
+    EXPECT_EQ(r.code, 2) << cmd << ": " << r.output;
+    EXPECT_NE(r.output.find("--seed"), std::string::npos) << cmd << ": " << r.output;
+  }
   EXPECT_FALSE(fs::exists("/tmp/coadm_cli_bad_eval/episodes.csv"));
 }
 
