@@ -175,7 +175,7 @@ void add_edge_command(CLI::App& app) {
   cmd->add_option("--minutes", o->minutes, "stop after this many minutes (0: when the run ends or on Ctrl-C)")
       ->check(CLI::Range(0.0, 1e6));
   cmd->add_option("--seed", o->seed, "scenario seed base (default: from the run's seed and the edge id)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(seed_check());
   cmd->add_flag("--quiet", o->quiet, "no progress line");
   cmd->callback([o] {
     const edgecloud::BrokerAddress address = o->broker.resolve();

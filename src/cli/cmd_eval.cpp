@@ -32,7 +32,7 @@ void add_eval_command(CLI::App& app, const std::string& command_line) {
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   cmd->add_option("--seed", s->seed, "scenario seed of episode 0 (episode e: seed + e)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(seed_check())
       ->capture_default_str();
   cmd->add_option("--out", s->out, "output directory (an existing run there is resumed)")
       ->capture_default_str();

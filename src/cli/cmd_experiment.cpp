@@ -51,9 +51,9 @@ void add_paper_command(CLI::App& exp) {
   cmd->add_option("--train-obstacles", p->train_obstacles, "obstacle count of the training worlds")
       ->check(CLI::Range(0, 10000))
       ->capture_default_str();
-  cmd->add_option("--seed", p->seed, "training seed of every run")->check(CLI::NonNegativeNumber)->capture_default_str();
+  cmd->add_option("--seed", p->seed, "training seed of every run")->check(seed_check())->capture_default_str();
   cmd->add_option("--eval-seed", p->eval_seed, "scenario seed of evaluation episode 0")
-      ->check(CLI::NonNegativeNumber)
+      ->check(seed_check())
       ->capture_default_str();
   cmd->add_option("--parallel", p->parallel, "training runs at a time")->check(CLI::Range(1, 64))->capture_default_str();
   cmd->add_option("--threads", p->threads, "evaluation episodes at a time")->check(CLI::Range(1, 256))->capture_default_str();

@@ -282,7 +282,7 @@ void add_fly_command(CLI::App& app) {
   cmd->add_option("--policy", o->policy, "actor file (actor.pt of coadm train)")->required();
   o->world.add_to(*cmd);
   cmd->add_option("--seed", o->seed, "scenario seed of the first episode (episode e: seed + e)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(seed_check())
       ->capture_default_str();
   cmd->add_option("--episodes", o->episodes, "number of episodes")
       ->check(CLI::Range(1, 1000000))

@@ -118,7 +118,7 @@ void add_sim_command(CLI::App& app) {
       "sim", "fly episodes with the scripted reference controller; write trajectories + summary");
   opts->world.add_to(*cmd);
   cmd->add_option("--seed", opts->seed, "scenario seed of the first episode")
-      ->check(CLI::NonNegativeNumber)
+      ->check(seed_check())
       ->capture_default_str();
   cmd->add_option("--episodes", opts->episodes, "number of episodes (seeds seed .. seed+N-1)")
       ->check(CLI::Range(1, 1000000))
@@ -126,7 +126,7 @@ void add_sim_command(CLI::App& app) {
   cmd->add_option("--out", opts->out, "output directory")->capture_default_str();
   cmd->add_option("--plots", opts->plots,
                   "plot the first N episodes as PNG (top view + altitude); 0 for none")
-      ->check(CLI::NonNegativeNumber)
+      ->check(seed_check())
       ->capture_default_str();
   cmd->callback([opts] { run_sim(*opts); });
 }

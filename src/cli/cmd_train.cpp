@@ -51,7 +51,7 @@ void add_train_options(CLI::App* cmd, const std::shared_ptr<TrainOptions>& o) {
   cmd->add_option("--obstacles", o->obstacles, "override the scenario's obstacle count")
       ->check(CLI::Range(0, 10000));
   cmd->add_option("--envs", o->envs, "vectorized worlds (overrides num_envs)")->check(CLI::Range(1, 4096));
-  cmd->add_option("--seed", o->seed, "seed (overrides the config's)")->check(CLI::NonNegativeNumber)->each([o](const std::string&) {
+  cmd->add_option("--seed", o->seed, "seed (overrides the config's)")->check(seed_check())->each([o](const std::string&) {
     o->seed_set = true;
   });
   cmd->add_option("--eval-every", o->eval_every,

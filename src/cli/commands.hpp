@@ -10,6 +10,10 @@
 
 namespace coadm::cli {
 
+// The check of every seed option: a non-negative integer (a leading minus
+// would otherwise wrap around to 2^64 - 1).
+CLI::Validator seed_check();
+
 void add_sim_command(CLI::App& app);
 void add_describe_obs_command(CLI::App& app);
 void add_check_config_command(CLI::App& app);

@@ -5,6 +5,17 @@
 
 namespace coadm::cli {
 
+CLI::Validator seed_check() {
+  return CLI::Validator(
+      [](const std::string& v) -> std::string {
+        if (v.empty() || v.find_first_not_of("0123456789") != std::string::npos) {
+          return "a seed is a non-negative integer, got '" + v + "'";
+        }
+        return "";
+      },
+      "SEED");
+}
+
 
 void WorldOptions::add_to(CLI::App& cmd) {
   cmd.add_option("--uav", uav,
