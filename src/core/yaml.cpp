@@ -92,15 +92,17 @@ double YamlMap::read_number(const std::string& key) const {
 void YamlMap::get(const std::string& key, double& out, AnyValue) {
   if (has(key)) out = read_number(key);
 }
-void YamlMap::get(const std::string& key, double& out, Positive) {
+void YamlMap::get(const std::string& key, double& out, Positive p) {
   if (!has(key)) return;
   out = read_number(key);
   if (!(out > 0)) fail(key, "must be positive");
+  if (!(out <= p.max)) fail(key, fmt::format("must be at most {}", p.max));
 }
-void YamlMap::get(const std::string& key, double& out, NonNegative) {
+void YamlMap::get(const std::string& key, double& out, NonNegative p) {
   if (!has(key)) return;
   out = read_number(key);
   if (!(out >= 0)) fail(key, "must be non-negative");
+  if (!(out <= p.max)) fail(key, fmt::format("must be at most {}", p.max));
 }
 void YamlMap::get(const std::string& key, double& out, Range r) {
   if (!has(key)) return;

@@ -26,8 +26,12 @@ namespace coadm {
 
 // Range checks applied by YamlMap::get.
 struct AnyValue {};
-struct Positive {};     // > 0
-struct NonNegative {};  // >= 0
+struct Positive {       // 0 < v <= max
+  double max = std::numeric_limits<double>::infinity();
+};
+struct NonNegative {    // 0 <= v <= max
+  double max = std::numeric_limits<double>::infinity();
+};
 struct Range {          // lo <= v <= hi
   double lo, hi;
 };

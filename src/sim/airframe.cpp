@@ -70,11 +70,11 @@ void read_vec3(YamlMap& m, const std::string& key, Eigen::Vector3d& v, bool posi
 
 void read_multirotor(YamlMap& m, MultirotorParams& p) {
   double kmh = p.max_speed_mps * 3.6;
-  m.get("max_speed_kmh", kmh, Positive{});
+  m.get("max_speed_kmh", kmh, Positive{2000.0});
   p.max_speed_mps = kmh / 3.6;
-  m.get("max_altitude_m", p.max_altitude_m, Positive{});
+  m.get("max_altitude_m", p.max_altitude_m, Positive{20000.0});
   read_vec3(m, "size_m", p.size_m, true);
-  m.get("mass_kg", p.mass_kg, Positive{});
+  m.get("mass_kg", p.mass_kg, Positive{10000.0});
   m.get("drag_coefficient", p.drag_coefficient, NonNegative{});
   double rate_deg = p.max_angular_rate_rps / kDegToRad;
   m.get("max_angular_rate_dps", rate_deg, Positive{});
@@ -107,11 +107,11 @@ void read_multirotor(YamlMap& m, MultirotorParams& p) {
 
 void read_fixedwing(YamlMap& m, FixedWingParams& p) {
   double kmh = p.max_speed_mps * 3.6;
-  m.get("max_speed_kmh", kmh, Positive{});
+  m.get("max_speed_kmh", kmh, Positive{2000.0});
   p.max_speed_mps = kmh / 3.6;
-  m.get("max_altitude_m", p.max_altitude_m, Positive{});
+  m.get("max_altitude_m", p.max_altitude_m, Positive{20000.0});
   read_vec3(m, "size_m", p.size_m, true);
-  m.get("mass_kg", p.mass_kg, Positive{});
+  m.get("mass_kg", p.mass_kg, Positive{10000.0});
   m.get("drag_coefficient", p.drag_coefficient, NonNegative{});
   double turn_deg = p.max_turn_rate_rps / kDegToRad;
   m.get("max_turn_rate_dps", turn_deg, Positive{});

@@ -82,6 +82,16 @@ double geofence_half_width(const ScenarioConfig& s) {
 
 namespace {
 
+// Physical bounds of the world's keys: far beyond any scene this simulator is
+// for, tight enough that a typo (1e30 for 30) is refused by name instead of
+// allocating a grid the size of a continent or overflowing a reward.
+constexpr double kMaxSceneM = 100000;   // scene lengths, ranges, geofence [m]
+constexpr double kMaxHeightM = 10000;   // altitudes, obstacle heights [m]
+constexpr double kMaxObstacleM = 1000;  // radii, gaps, margins, spacing, noise [m]
+constexpr double kMaxTimeS = 1e6;       // episode time limit, message age [s]
+constexpr double kMaxDensity = 1000;    // obstacles per 1000 m2
+constexpr Range kWeight{-1e6, 1e6};     // reward weights and bonuses
+
 void read_vec3(YamlMap& m, const std::string& key, Eigen::Vector3d& v) {
   if (!m.has(key)) return;
   std::array<double, 3> a{};
@@ -93,18 +103,18 @@ void read_scenario(YamlMap m, ScenarioConfig& s, const std::string& dir) {
   std::string type = to_string(s.type);
   m.get_choice("type", type, {"forest", "mine", "ruins", "open"});
   m.get("obstacles", s.obstacles, Range{0, 100000});
-  m.get("density_per_1000m2", s.density_per_1000m2, NonNegative{});
-  m.get("length_m", s.length_m, Positive{});
-  m.get("width_m", s.width_m, Positive{});
-  m.get("altitude_m", s.altitude_m, Positive{});
-  m.get("min_radius_m", s.min_radius_m, Positive{});
-  m.get("max_radius_m", s.max_radius_m, Positive{});
+  m.get("density_per_1000m2", s.density_per_1000m2, NonNegative{kMaxDensity});
+  m.get("length_m", s.length_m, Positive{kMaxSceneM});
+  m.get("width_m", s.width_m, Positive{kMaxSceneM});
+  m.get("altitude_m", s.altitude_m, Positive{kMaxHeightM});
+  m.get("min_radius_m", s.min_radius_m, Positive{kMaxObstacleM});
+  m.get("max_radius_m", s.max_radius_m, Positive{kMaxObstacleM});
   if (s.max_radius_m < s.min_radius_m) m.fail("max_radius_m", "must be >= min_radius_m");
-  m.get("min_gap_m", s.min_gap_m, NonNegative{});
-  m.get("threat_margin_m", s.threat_margin_m, NonNegative{});
-  m.get("clear_margin_m", s.clear_margin_m, NonNegative{});
-  m.get("tunnel_height_m", s.tunnel_height_m, Positive{});
-  m.get("geofence_m", s.geofence_m, NonNegative{});
+  m.get("min_gap_m", s.min_gap_m, NonNegative{kMaxObstacleM});
+  m.get("threat_margin_m", s.threat_margin_m, NonNegative{kMaxObstacleM});
+  m.get("clear_margin_m", s.clear_margin_m, NonNegative{kMaxObstacleM});
+  m.get("tunnel_height_m", s.tunnel_height_m, Positive{kMaxHeightM});
+  m.get("geofence_m", s.geofence_m, NonNegative{kMaxSceneM});
   m.get_choice("tree_height", s.tree_height, {"ceiling", "drawn"});
   for (auto& wp : m.child_list("waypoints")) {
     Eigen::Vector3d p;
@@ -118,13 +128,13 @@ void read_scenario(YamlMap m, ScenarioConfig& s, const std::string& dir) {
     om.get_choice("shape", o.shape, {"cylinder", "box", "sphere", "mesh"});
     if (o.shape.empty()) om.fail("shape", "required: cylinder, box, sphere or mesh");
     read_vec3(om, "position", o.position);
-    om.get("radius_m", o.radius_m, Positive{});
-    om.get("height_m", o.height_m, Positive{});
+    om.get("radius_m", o.radius_m, Positive{kMaxObstacleM});
+    om.get("height_m", o.height_m, Positive{kMaxHeightM});
     read_vec3(om, "size_m", o.size_m);
     if (!(o.size_m.array() > 0).all()) om.fail("size_m", "every component must be positive");
     om.get("yaw_deg", o.yaw_deg);
     om.get("file", o.file);
-    om.get("threat_margin_m", o.threat_margin_m, NonNegative{});
+    om.get("threat_margin_m", o.threat_margin_m, NonNegative{kMaxObstacleM});
     if (o.shape == "mesh") {
       if (o.file.empty()) om.fail("file", "a mesh obstacle needs file: PATH.obj");
       std::filesystem::path p(o.file);
@@ -142,7 +152,7 @@ void read_scenario(YamlMap m, ScenarioConfig& s, const std::string& dir) {
 void read_formation(YamlMap m, FormationConfig& f) {
   std::string shape = to_string(f.shape);
   m.get_choice("shape", shape, {"hexagon", "line", "v", "grid", "custom"});
-  m.get("spacing_m", f.spacing_m, Positive{});
+  m.get("spacing_m", f.spacing_m, Positive{kMaxObstacleM});
   for (auto& sm : m.child_list("slots")) {
     Eigen::Vector3d p;
     if (!sm.has("offset")) sm.fail("offset", "a slot needs offset: [x, y, z]");
@@ -164,8 +174,8 @@ void read_formation(YamlMap m, FormationConfig& f) {
 void read_episode(YamlMap m, EpisodeConfig& e) {
   m.get("n_uav", e.n_uav, Range{1, 64});
   m.get("sim_dt_s", e.sim_dt_s, Range{1e-4, 0.1});
-  m.get("decision_dt_s", e.decision_dt_s, Positive{});
-  m.get("time_limit_s", e.time_limit_s, Positive{});
+  m.get("decision_dt_s", e.decision_dt_s, Positive{10.0});
+  m.get("time_limit_s", e.time_limit_s, Positive{kMaxTimeS});
   m.get("end_on_crash", e.end_on_crash);
   std::string mode = to_string(e.done_mode);
   m.get_choice("done_mode", mode, {"auto", "hold", "loiter", "remove"});
@@ -173,10 +183,10 @@ void read_episode(YamlMap m, EpisodeConfig& e) {
                 : mode == "loiter" ? DoneMode::kLoiter
                 : mode == "remove" ? DoneMode::kRemove
                                    : DoneMode::kAuto;
-  m.get("goal_radius_m", e.goal_radius_m, Positive{});
-  m.get("waypoint_radius_m", e.waypoint_radius_m, Positive{});
-  m.get("record_dt_s", e.record_dt_s, Positive{});
-  m.get("start_jitter_m", e.start_jitter_m, NonNegative{});
+  m.get("goal_radius_m", e.goal_radius_m, Positive{kMaxObstacleM});
+  m.get("waypoint_radius_m", e.waypoint_radius_m, Positive{kMaxObstacleM});
+  m.get("record_dt_s", e.record_dt_s, Positive{60.0});
+  m.get("start_jitter_m", e.start_jitter_m, NonNegative{kMaxObstacleM});
   m.finish();
 }
 
@@ -185,52 +195,52 @@ void read_sensor(YamlMap m, SensorConfig& s) {
   m.get("tilted_rings", s.tilted_rings, Range{0, 2});
   m.get("tilted_ring_rays", s.tilted_ring_rays, Range{0, 256});
   m.get("tilt_deg", s.tilt_deg, Range{1, 89});
-  m.get("range_m", s.range_m, Positive{});
+  m.get("range_m", s.range_m, Positive{kMaxSceneM});
   m.get("max_neighbours", s.max_neighbours, Range{0, 63});
   m.get("obstacle_features", s.obstacle_features, Range{0, 64});
   YamlMap n = m.child("noise");
   n.get("enabled", s.noise.enabled);
   n.get("randomize_per_episode", s.noise.randomize_per_episode);
-  n.get("pos_sigma_m", s.noise.pos_sigma_m, NonNegative{});
-  n.get("vel_sigma_mps", s.noise.vel_sigma_mps, NonNegative{});
-  n.get("att_sigma_rad", s.noise.att_sigma_rad, NonNegative{});
-  n.get("rate_sigma_rps", s.noise.rate_sigma_rps, NonNegative{});
-  n.get("range_sigma_m", s.noise.range_sigma_m, NonNegative{});
+  n.get("pos_sigma_m", s.noise.pos_sigma_m, NonNegative{kMaxObstacleM});
+  n.get("vel_sigma_mps", s.noise.vel_sigma_mps, NonNegative{kMaxObstacleM});
+  n.get("att_sigma_rad", s.noise.att_sigma_rad, NonNegative{10.0});
+  n.get("rate_sigma_rps", s.noise.rate_sigma_rps, NonNegative{100.0});
+  n.get("range_sigma_m", s.noise.range_sigma_m, NonNegative{kMaxObstacleM});
   n.finish();
   m.finish();
 }
 
 void read_comm(YamlMap m, CommConfig& c) {
-  m.get("range_m", c.range_m, Positive{});
+  m.get("range_m", c.range_m, Positive{kMaxSceneM});
   m.get("latency_decisions", c.latency_decisions, Range{0, 100});
   m.get("packet_loss", c.packet_loss, Range{0.0, 1.0});
-  m.get("max_age_s", c.max_age_s, Positive{});
+  m.get("max_age_s", c.max_age_s, Positive{kMaxTimeS});
   m.finish();
 }
 
 void read_reward(YamlMap m, RewardConfig& r) {
-  m.get("w_speed", r.w_speed);
-  m.get("w_angular", r.w_angular);
-  m.get("w_obstacle", r.w_obstacle);
-  m.get("w_formation", r.w_formation);
-  m.get("w_progress", r.w_progress);
+  m.get("w_speed", r.w_speed, kWeight);
+  m.get("w_angular", r.w_angular, kWeight);
+  m.get("w_obstacle", r.w_obstacle, kWeight);
+  m.get("w_formation", r.w_formation, kWeight);
+  m.get("w_progress", r.w_progress, kWeight);
   m.get("progress_speed_frac", r.progress_speed_frac, Range{0.05, 1.0});
-  m.get("goal_bonus", r.goal_bonus);
-  m.get("crash_penalty", r.crash_penalty, NonNegative{});
-  m.get("time_penalty", r.time_penalty, NonNegative{});
+  m.get("goal_bonus", r.goal_bonus, kWeight);
+  m.get("crash_penalty", r.crash_penalty, NonNegative{kWeight.hi});
+  m.get("time_penalty", r.time_penalty, NonNegative{kWeight.hi});
   m.get("optimal_speed_frac", r.optimal_speed_frac, Range{0.05, 1.0});
   std::string speed_term = r.speed_velocity ? "velocity" : "speed";
   m.get_choice("speed_term", speed_term, {"speed", "velocity"});
   r.speed_velocity = speed_term == "velocity";
-  m.get("safe_distance_m", r.safe_distance_m, Positive{});
-  m.get("attraction_gain", r.attraction_gain, NonNegative{});
-  m.get("repulsion_gain", r.repulsion_gain, NonNegative{});
-  m.get("influence_distance_m", r.influence_distance_m, Positive{});
+  m.get("safe_distance_m", r.safe_distance_m, Positive{kMaxObstacleM});
+  m.get("attraction_gain", r.attraction_gain, NonNegative{kWeight.hi});
+  m.get("repulsion_gain", r.repulsion_gain, NonNegative{kWeight.hi});
+  m.get("influence_distance_m", r.influence_distance_m, Positive{kMaxObstacleM});
   m.get("goal_exponent", r.goal_exponent, Range{0.0, 4.0});
-  m.get("w_team_formation", r.w_team_formation, NonNegative{});
-  m.get("w_team_conflict", r.w_team_conflict, NonNegative{});
-  m.get("team_arrival_bonus", r.team_arrival_bonus, NonNegative{});
-  m.get("team_crash_penalty", r.team_crash_penalty, NonNegative{});
+  m.get("w_team_formation", r.w_team_formation, NonNegative{kWeight.hi});
+  m.get("w_team_conflict", r.w_team_conflict, NonNegative{kWeight.hi});
+  m.get("team_arrival_bonus", r.team_arrival_bonus, NonNegative{kWeight.hi});
+  m.get("team_crash_penalty", r.team_crash_penalty, NonNegative{kWeight.hi});
   m.finish();
 }
 

@@ -163,6 +163,14 @@ TEST(Config, OutOfRangeValuesNameTheirKey) {
   EXPECT_TRUE(contains(world_error("reward:\n  team_crash_penalty: -1\n"),
                        "key 'reward.team_crash_penalty' = '-1'"));
   EXPECT_TRUE(contains(world_error("reward:\n  speed_term: heading\n"), "key 'reward.speed_term' = 'heading'"));
+  // Finite but absurd: refused by name, not a continent-sized grid, a reward
+  // that overflows to infinity or an episode that never ends (issue 23).
+  EXPECT_TRUE(contains(world_error("scenario:\n  length_m: 1e300\n"), "key 'scenario.length_m' = '1e300': must be at most"));
+  EXPECT_TRUE(contains(world_error("reward:\n  w_formation: 1e300\n"), "key 'reward.w_formation' = '1e300'"));
+  EXPECT_TRUE(contains(world_error("episode:\n  time_limit_s: 1e308\n"), "key 'episode.time_limit_s' = '1e308'"));
+  EXPECT_TRUE(contains(world_error("sensor:\n  range_m: 1e9\n"), "key 'sensor.range_m' = '1e9'"));
+  EXPECT_TRUE(contains(airframe_error("type: multirotor\nmultirotor:\n  max_speed_kmh: 1e12\n"),
+                       "key 'multirotor.max_speed_kmh' = '1e12': must be at most"));
 }
 
 // The lever arms' worlds (configs/scenarios/levers/) are forest.yaml with one
