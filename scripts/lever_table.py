@@ -9,7 +9,11 @@ the same world decisions, from eval.csv.
 Per run: its seed, the evaluations in the window (env_steps in [from, upto]),
 the mean and best success there (live actor; the weight-averaged actor beside
 it where the run has one), the success at the last evaluation in the window
-and the mean share of UAVs at their goals. Per arm: the mean over its runs. --plot draws every run's curve up to the window's end.
+and the mean share of UAVs at their goals. Per arm: the mean over its runs,
+and how its swarms flew: VSSIM, CT and extra distance per UAV, each the mean
+over the window's evaluations of that evaluation's successful episodes (not
+paired across arms: the arms succeed on different subsets of the same
+validation scenarios). --plot draws every run's curve up to the window's end.
 Runs of two arms are only comparable within the window both reached.
 """
 import argparse
@@ -67,6 +71,9 @@ def summarize(d, lo, hi):
         "final": live[-1] if live else math.nan,
         "ema_mean": mean(ema), "ema_best": max([x for x in ema if not math.isnan(x)], default=math.nan),
         "uav_done": mean([num(r, "uav_done_rate") for r in rows]),
+        "vssim": mean([num(r, "vssim") for r in rows]),
+        "ct": mean([num(r, "completion_time_s") for r in rows]),
+        "extra": mean([num(r, "extra_distance_per_uav_m") for r in rows]),
     }
 
 
@@ -126,6 +133,13 @@ def main():
         print(f"| {name} | {len(ss)} | {pct(mean([s['mean'] for s in ss]))} | {pct(mean([s['best'] for s in ss]))} | "
               f"{pct(mean([s['final'] for s in ss]))} | {pct(mean([s['ema_mean'] for s in ss]))} | "
               f"{pct(mean([s['uav_done'] for s in ss]))} |")
+    print("\nHow the arms flew (means over the window's evaluations of each one's successful episodes; unpaired):\n")
+    print("| arm | runs | VSSIM | CT [s] | extra distance per UAV [m] | VSSIM by seed |")
+    print("|---|---|---|---|---|---|")
+    fx = lambda x, d: "-" if math.isnan(x) else f"{x:.{d}f}"
+    for name, ss in per_arm:
+        print(f"| {name} | {len(ss)} | {fx(mean([s['vssim'] for s in ss]), 3)} | {fx(mean([s['ct'] for s in ss]), 1)} | "
+              f"{fx(mean([s['extra'] for s in ss]), 1)} | {', '.join(fx(s['vssim'], 3) for s in ss)} |")
     if a.plot:
         plot(arms, a.plot, a.hi)
 
