@@ -20,7 +20,9 @@ TEST(TrainConfig, EveryRepositoryTrainFileLoadsWithItsWorld) {
       SCOPED_TRACE(e.path().string() + " --uav " + uav);
       const TrainConfig c = load_train_config(e.path().string(), Preset::kDemo, uav);
       const sim::WorldConfig w = sim::resolve_world_config(c.airframe, c.scenario, 20);
-      if (*uav) EXPECT_EQ(sim::to_string(w.airframe.type), std::string(uav));
+      if (*uav) {
+        EXPECT_EQ(sim::to_string(w.airframe.type), std::string(uav));
+      }
     }
     ++files;
   }
