@@ -116,13 +116,18 @@ void resolve_paths(const std::string& file, YAML::Node map) {
   }
 }
 
-// `file` with its bases applied: one map, paths resolved, per_airframe
-// merged by type (a file's block keys over its base's).
-YAML::Node layered_node(const std::string& file, std::vector<std::string>& chain) {
-  if (std::find(chain.begin(), chain.end(), file) != chain.end()) {
-    throw ConfigError(file, "base", file, "a base cycle: " + fmt::format("{}", fmt::join(chain, " -> ")));
+// One file of a chain of bases: its own map, paths resolved, its
+// per_airframe blocks checked.
+struct Layer {
+  std::string file;
+  YAML::Node own;
+};
+
+// `file` and its bases, the first base first.
+void collect_layers(const std::string& file, std::vector<Layer>& layers) {
+  for (const Layer& l : layers) {
+    if (l.file == file) throw ConfigError(file, "base", file, "a base cycle (the file is its own base)");
   }
-  chain.push_back(file);
   const YamlMap m = YamlMap::load(file);  // syntax, duplicate keys
   YAML::Node own = YAML::Clone(m.node());
   resolve_paths(file, own);
@@ -145,27 +150,11 @@ YAML::Node layered_node(const std::string& file, std::vector<std::string>& chain
       resolve_paths(file, kv.second);
     }
   }
-  YAML::Node merged(YAML::NodeType::Map);
+  layers.insert(layers.begin(), Layer{file, own});
   if (own["base"]) {
     if (!own["base"].IsScalar()) throw ConfigError(file, "base", "", "expected a training YAML file");
-    merged = layered_node(own["base"].as<std::string>(), chain);
-    merged.remove("description");  // a description is the file's own
+    collect_layers(own["base"].as<std::string>(), layers);
   }
-  for (auto kv : own) {
-    const std::string key = kv.first.as<std::string>();
-    if (key == "base") continue;
-    if (key == "per_airframe" && merged["per_airframe"]) {
-      for (auto block : kv.second) {
-        const std::string type = block.first.as<std::string>();
-        if (!merged["per_airframe"][type]) merged["per_airframe"][type] = YAML::Node(YAML::NodeType::Map);
-        for (auto entry : block.second) merged["per_airframe"][type][entry.first.as<std::string>()] = entry.second;
-      }
-      continue;
-    }
-    merged[key] = kv.second;
-  }
-  chain.pop_back();
-  return merged;
 }
 
 // The airframe type a name or airframe YAML names.
@@ -180,29 +169,49 @@ std::string airframe_type_of(const std::string& file, const std::string& airfram
   }
 }
 
-// The file as one map for airframe `uav` (empty: the file's): its bases, then
-// its per_airframe block of that type, then uav itself.
+// The file as one map for airframe `uav` (empty: the file's). The airframe
+// is uav, else the last `airframe:` along the chain of bases (default
+// multirotor); its type picks every file's per_airframe block. Keys layer
+// base first: each file's own keys, then its block for the type, so a file
+// overrides everything its base says. When the airframe is a name, the last
+// block that names an airframe file of that type supplies it.
 YAML::Node recipe_node(const std::string& file, const std::string& uav) {
-  std::vector<std::string> chain;
-  YAML::Node node = layered_node(file, chain);
-  const std::string named = node["airframe"] ? node["airframe"].as<std::string>() : std::string("multirotor");
-  const std::string chosen = uav.empty() ? named : uav;
-  const std::string type = airframe_type_of(uav.empty() ? file : "--uav", chosen);
-  bool block_names_airframe = false;
-  if (node["per_airframe"]) {
-    const YAML::Node blocks = node["per_airframe"];
-    if (blocks[type]) {
-      for (auto entry : blocks[type]) {
-        const std::string key = entry.first.as<std::string>();
-        block_names_airframe |= key == "airframe";
-        node[key] = entry.second;
+  std::vector<Layer> layers;
+  collect_layers(file, layers);
+  std::string chosen = "multirotor", origin = file;
+  for (const Layer& l : layers) {
+    if (l.own["airframe"]) chosen = l.own["airframe"].as<std::string>(), origin = l.file;
+  }
+  if (!uav.empty()) chosen = uav, origin = "--uav";
+  const std::string type = airframe_type_of(origin, chosen);
+  YAML::Node node(YAML::NodeType::Map);
+  std::string block_airframe;
+  for (const Layer& l : layers) {
+    const bool last = &l == &layers.back();
+    for (auto kv : l.own) {
+      const std::string key = kv.first.as<std::string>();
+      if (key == "base" || key == "per_airframe" || key == "airframe" || (key == "description" && !last)) continue;
+      node[key] = kv.second;
+    }
+    if (l.own["per_airframe"] && l.own["per_airframe"][type]) {
+      for (auto kv : l.own["per_airframe"][type]) {
+        const std::string key = kv.first.as<std::string>();
+        if (key == "airframe") {
+          block_airframe = kv.second.as<std::string>();
+        } else if (key != "description" || last) {
+          node[key] = kv.second;
+        }
       }
     }
-    node.remove("per_airframe");
   }
-  // --uav NAME picks the block (and its airframe file, if it names one);
-  // --uav FILE is the airframe.
-  if (!uav.empty() && (sim::is_yaml_path(uav) || !block_names_airframe)) node["airframe"] = uav;
+  if (!sim::is_yaml_path(chosen) && !block_airframe.empty()) {
+    if (airframe_type_of(file, block_airframe) != type) {
+      throw ConfigError(file, "per_airframe." + type + ".airframe", block_airframe,
+                        "names an airframe of another type");
+    }
+    chosen = block_airframe;
+  }
+  node["airframe"] = chosen;
   return node;
 }
 

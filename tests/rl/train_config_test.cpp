@@ -74,6 +74,11 @@ TEST(TrainConfig, BasesAndAirframeBlocksLayer) {
   EXPECT_EQ(fw.seed, 9u);             // the arm's block merged into the base's
   EXPECT_EQ(fw.scenario, "mine");     // the base's block kept
   EXPECT_EQ(fw.airframe, "fixedwing");
+  // A file's own key overrides its base's block too (the arm changes the
+  // world its base picks per airframe).
+  std::ofstream(dir / "arms" / "world.yaml") << "base: ../base.yaml\nscenario: ruins\n";
+  EXPECT_EQ(load_train_config((dir / "arms" / "world.yaml").string()).scenario, "ruins");
+  EXPECT_EQ(load_train_config((dir / "arms" / "world.yaml").string(), Preset::kPaper, "fixedwing").scenario, "ruins");
   auto refusal = [](const std::string& file, const std::string& uav = "") -> std::string {
     try {
       load_train_config(file, Preset::kPaper, uav);
@@ -88,6 +93,9 @@ TEST(TrainConfig, BasesAndAirframeBlocksLayer) {
   EXPECT_NE(refusal((dir / "type.yaml").string()).find("per_airframe.helicopter"), std::string::npos);
   std::ofstream(dir / "typo.yaml") << "per_airframe:\n  multirotor: {sead: 1}\n";
   EXPECT_NE(refusal((dir / "typo.yaml").string()).find("sead"), std::string::npos);
+  std::ofstream(dir / "mixed.yaml") << "per_airframe:\n  multirotor: {airframe: " << COADM_SOURCE_DIR
+                                     << "/configs/airframes/fixedwing.yaml}\n";
+  EXPECT_NE(refusal((dir / "mixed.yaml").string()).find("another type"), std::string::npos);
   std::ofstream(dir / "missing.yaml") << "base: nowhere.yaml\n";
   EXPECT_NE(refusal((dir / "missing.yaml").string()).find("nowhere.yaml"), std::string::npos);
   EXPECT_NE(refusal(arm, "glider").find("glider"), std::string::npos);
