@@ -123,7 +123,9 @@ struct Layer {
   YAML::Node own;
 };
 
-// `file` and its bases, the first base first.
+// `file` and then its bases, the file first. Layers are only ever appended:
+// a YAML::Node assigned to (as vector::insert would shift them) rebinds the
+// node it refers to, not the handle.
 void collect_layers(const std::string& file, std::vector<Layer>& layers) {
   for (const Layer& l : layers) {
     if (l.file == file) throw ConfigError(file, "base", file, "a base cycle (the file is its own base)");
@@ -150,7 +152,7 @@ void collect_layers(const std::string& file, std::vector<Layer>& layers) {
       resolve_paths(file, kv.second);
     }
   }
-  layers.insert(layers.begin(), Layer{file, own});
+  layers.push_back(Layer{file, own});
   if (own["base"]) {
     if (!own["base"].IsScalar()) throw ConfigError(file, "base", "", "expected a training YAML file");
     collect_layers(own["base"].as<std::string>(), layers);
@@ -176,22 +178,25 @@ std::string airframe_type_of(const std::string& file, const std::string& airfram
 // overrides everything its base says. When the airframe is a name, the last
 // block that names an airframe file of that type supplies it.
 YAML::Node recipe_node(const std::string& file, const std::string& uav) {
-  std::vector<Layer> layers;
-  collect_layers(file, layers);
+  std::vector<Layer> chain;
+  collect_layers(file, chain);
+  std::vector<const Layer*> layers;  // the first base first
+  for (auto it = chain.rbegin(); it != chain.rend(); ++it) layers.push_back(&*it);
   std::string chosen = "multirotor", origin = file;
-  for (const Layer& l : layers) {
-    if (l.own["airframe"]) chosen = l.own["airframe"].as<std::string>(), origin = l.file;
+  for (const Layer* l : layers) {
+    if (l->own["airframe"]) chosen = l->own["airframe"].as<std::string>(), origin = l->file;
   }
   if (!uav.empty()) chosen = uav, origin = "--uav";
   const std::string type = airframe_type_of(origin, chosen);
   YAML::Node node(YAML::NodeType::Map);
   std::string block_airframe;
-  for (const Layer& l : layers) {
-    const bool last = &l == &layers.back();
+  for (const Layer* lp : layers) {
+    const Layer& l = *lp;
+    const bool last = lp == layers.back();
     for (auto kv : l.own) {
       const std::string key = kv.first.as<std::string>();
       if (key == "base" || key == "per_airframe" || key == "airframe" || (key == "description" && !last)) continue;
-      node[key] = kv.second;
+      node[key] = YAML::Clone(kv.second);
     }
     if (l.own["per_airframe"] && l.own["per_airframe"][type]) {
       for (auto kv : l.own["per_airframe"][type]) {
@@ -199,7 +204,7 @@ YAML::Node recipe_node(const std::string& file, const std::string& uav) {
         if (key == "airframe") {
           block_airframe = kv.second.as<std::string>();
         } else if (key != "description" || last) {
-          node[key] = kv.second;
+          node[key] = YAML::Clone(kv.second);
         }
       }
     }

@@ -79,6 +79,13 @@ TEST(TrainConfig, BasesAndAirframeBlocksLayer) {
   std::ofstream(dir / "arms" / "world.yaml") << "base: ../base.yaml\nscenario: ruins\n";
   EXPECT_EQ(load_train_config((dir / "arms" / "world.yaml").string()).scenario, "ruins");
   EXPECT_EQ(load_train_config((dir / "arms" / "world.yaml").string(), Preset::kPaper, "fixedwing").scenario, "ruins");
+  // A chain of four: each file's keys over all it builds on.
+  std::ofstream(dir / "arms" / "one.yaml") << "base: world.yaml\nseed: 11\n";
+  std::ofstream(dir / "arms" / "two.yaml") << "base: one.yaml\nscenario: open\n";
+  const TrainConfig two = load_train_config((dir / "arms" / "two.yaml").string());
+  EXPECT_EQ(two.scenario, "open");
+  EXPECT_EQ(two.seed, 11u);
+  EXPECT_EQ(two.n_step, 3);
   auto refusal = [](const std::string& file, const std::string& uav = "") -> std::string {
     try {
       load_train_config(file, Preset::kPaper, uav);
