@@ -83,7 +83,7 @@ void add_experiment_command(CLI::App& app) {
   CLI::App* exp = app.add_subcommand("experiment", "experiments over many training runs");
   exp->require_subcommand(1);
   auto p = std::make_shared<eval::AblationPlan>();
-  p->parts = rl::ablation_parts();
+  p->parts = rl::paper_parts();
   auto quiet = std::make_shared<bool>(false);
   CLI::App* cmd = exp->add_subcommand(
       "ablation", "train full COADM, COADM without each part and lever arms on the same seeds and budget; "
@@ -100,7 +100,10 @@ void add_experiment_command(CLI::App& app) {
       ->check(CLI::Range(int64_t{1}, int64_t{1} << 50));
   cmd->add_option("--seeds", p->seeds, "training seeds 1..N per arm")->check(CLI::Range(1, 1000))
       ->capture_default_str();
-  cmd->add_option("--ablate", p->parts, "parts to ablate, one arm each (comma separated; none: no ablation arm)")
+  cmd->add_option("--ablate", p->parts,
+                  fmt::format("parts to ablate, one arm each, comma separated: the paper's {} (default) or the "
+                              "recipe's levers {}; none: no ablation arm",
+                              fmt::join(rl::paper_parts(), ", "), fmt::join(rl::lever_parts(), ", ")))
       ->delimiter(',')
       ->capture_default_str();
   auto arms = std::make_shared<std::vector<std::string>>();

@@ -65,7 +65,7 @@ struct AblationPlan {
   int64_t eval_every = -1;       // world decisions between validation evaluations (-1: the config's)
   int seeds = 3;                 // training seeds 1..seeds
   int parallel = 2;              // runs at a time
-  std::vector<std::string> parts;  // ablated parts (default: all of rl::ablation_parts())
+  std::vector<std::string> parts;  // ablated parts (default: rl::paper_parts())
   std::vector<LeverArm> levers;    // lever arms beside full and the ablations
   double threshold = 0.8;        // validation success that counts as "trained"
   std::string out = "runs/ablation";

@@ -365,8 +365,23 @@ TrainConfig load_train_config(const std::string& file, Preset preset, const std:
   return c;
 }
 
-const std::vector<std::string>& ablation_parts() {
+const std::vector<std::string>& paper_parts() {
   static const std::vector<std::string> parts = {"predictor", "credit", "dual-pool"};
+  return parts;
+}
+
+const std::vector<std::string>& lever_parts() {
+  static const std::vector<std::string> parts = {"curriculum", "noise-schedule", "team-mean", "n-step",
+                                                 "weight-average"};
+  return parts;
+}
+
+const std::vector<std::string>& ablation_parts() {
+  static const std::vector<std::string> parts = [] {
+    std::vector<std::string> v = paper_parts();
+    v.insert(v.end(), lever_parts().begin(), lever_parts().end());
+    return v;
+  }();
   return parts;
 }
 
@@ -387,6 +402,14 @@ void apply_ablation(TrainConfig& c, const std::vector<std::string>& parts) {
       c.dual_pool = false;
       c.safety_buffer += c.danger_buffer;
     }
+    if (p == "curriculum") c.curriculum_steps = 0;
+    if (p == "noise-schedule") {  // Table 4's network noise as it is: 0.8, constant
+      c.network_noise = 0.8;
+      c.noise_decay_steps = 0;
+    }
+    if (p == "team-mean") c.team_reward = "sum";  // the paper's Eq. 7
+    if (p == "n-step") c.n_step = 1;
+    if (p == "weight-average") c.actor_ema = 0.0;
     c.ablated.push_back(p);
   }
 }

@@ -200,11 +200,23 @@ TrainConfig load_train_config(const std::string& file, Preset preset = Preset::k
 // identity hashes (a change in a base changes it; the file's comments do not).
 std::string resolved_train_yaml(const std::string& file, const std::string& uav = "");
 void apply_preset(TrainConfig& c, Preset p);
-// The parts of COADM an ablation can turn off (`coadm train --ablate`):
+// What an ablation can turn off (`coadm train --ablate`, one arm each in
+// `coadm experiment ablation`). The paper's parts (paper_parts(), the
+// experiment's default):
 //   predictor  no prediction network (predictor = false: world rewards, no embedding)
 //   credit     hybrid credit allocation: credit_weight = 0 (global TD loss only)
 //   dual-pool  one prioritized pool instead of the safe and danger pools (dual_pool = false)
-const std::vector<std::string>& ablation_parts();
+// and the planner-free recipe's levers beyond the paper (lever_parts()):
+//   curriculum      no curriculum over obstacle density (curriculum_steps = 0)
+//   noise-schedule  Table 4's network noise as it is: 0.8, constant
+//   team-mean       the team reward summed over the UAVs (the paper's Eq. 7)
+//   n-step          one-step TD targets (n_step = 1)
+//   weight-average  no averaged actor (actor_ema = 0)
+// A lever that changes a value rather than removing something (the
+// formation weights, the pools' size) is an arm of its own YAML (--arm).
+const std::vector<std::string>& paper_parts();
+const std::vector<std::string>& lever_parts();
+const std::vector<std::string>& ablation_parts();  // both
 // Turns the named parts off (each at most once); throws UserError naming an
 // unknown part and the known ones.
 void apply_ablation(TrainConfig& c, const std::vector<std::string>& parts);

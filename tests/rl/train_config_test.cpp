@@ -332,6 +332,37 @@ TEST(TrainConfig, ErrorsNameKeyAndValue) {
 
 namespace coadm::rl {
 
+// The recipe's levers as --ablate parts: each one is the lever arm section 14
+// of docs/results/planner-free.md trained from its own YAML.
+TEST(TrainConfig, LeverPartsAreTheLeverArms) {
+  const std::string dir = std::string(COADM_SOURCE_DIR) + "/configs/train/";
+  const TrainConfig recipe = load_train_config(dir + "coadm.yaml", Preset::kDemo);
+  for (const auto& [part, arm] : std::vector<std::pair<std::string, std::string>>{
+           {"curriculum", "mr-no-curriculum"}, {"noise-schedule", "mr-noise-table4"}, {"team-mean", "mr-team-sum"}}) {
+    SCOPED_TRACE(part);
+    TrainConfig c = recipe;
+    apply_ablation(c, {part});
+    const TrainConfig a = load_train_config(dir + "levers/" + arm + ".yaml", Preset::kDemo);
+    EXPECT_EQ(c.curriculum_steps, a.curriculum_steps);
+    EXPECT_EQ(c.curriculum_obstacles, a.curriculum_obstacles);
+    EXPECT_DOUBLE_EQ(c.network_noise, a.network_noise);
+    EXPECT_EQ(c.noise_decay_steps, a.noise_decay_steps);
+    EXPECT_EQ(c.team_reward, a.team_reward);
+    EXPECT_EQ(c.n_step, a.n_step);
+    EXPECT_EQ(c.scenario, a.scenario);
+    EXPECT_EQ(c.ablated, std::vector<std::string>{part});
+  }
+  TrainConfig c = recipe;
+  ASSERT_GT(c.n_step, 1);
+  ASSERT_GT(c.actor_ema, 0.0);
+  apply_ablation(c, {"n-step", "weight-average"});
+  EXPECT_EQ(c.n_step, 1);
+  EXPECT_EQ(c.actor_ema, 0.0);
+  // The experiment's default stays the paper's three parts.
+  EXPECT_EQ(paper_parts(), (std::vector<std::string>{"predictor", "credit", "dual-pool"}));
+  EXPECT_EQ(ablation_parts().size(), paper_parts().size() + lever_parts().size());
+}
+
 TEST(TrainConfig, AblationTurnsThePartsOffAndNamesUnknownOnes) {
   TrainConfig c;
   ASSERT_GT(c.credit_weight, 0.0);
