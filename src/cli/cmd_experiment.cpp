@@ -88,7 +88,8 @@ void add_experiment_command(CLI::App& app) {
   CLI::App* cmd = exp->add_subcommand(
       "ablation", "train full COADM, COADM without each part and lever arms on the same seeds and budget; "
                   "table, curves and the paper's Fig. 6 beside the measured effect");
-  cmd->add_option("--config", p->config, "training YAML (configs/train/coadm-*.yaml)")
+  cmd->add_option("--config", p->config,
+                  "training YAML of the full arm (e.g. configs/train/coadm.yaml; its airframe: picks the airframe)")
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--preset", p->preset, "budget preset of every run: paper, demo, smoke")
