@@ -49,6 +49,7 @@ add_subdirectory(src/edgecloud)
 add_subdirectory(src/rl/nets)
 add_subdirectory(src/rl/learn)
 add_subdirectory(src/eval)
+add_subdirectory(src/view)
 add_subdirectory(src/cli)
 
 if(COADM_BUILD_TESTS OR COADM_BUILD_BENCH)

@@ -13,7 +13,10 @@ PACKAGES=(
   libglpk-dev libnlopt-cxx-dev
   redis-server libhiredis-dev
   python3-matplotlib python3-numpy
+  chromium
 )
+# Node.js and npm for the viewer's build (Debian's, unless a Node.js with npm is there already).
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then PACKAGES+=(nodejs npm); fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -22,13 +25,21 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all ${#PACKAGES[@]} packages present"
-  exit 0
+else
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  echo "setup: installing ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -q
+  $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
 
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-echo "setup: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -q
-$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+# The viewer's npm packages (three.js, esbuild, puppeteer-core) at the
+# versions of viewer/package-lock.json, into viewer/node_modules; the build
+# bundles from there without the network.
+cd "$(dirname "$0")/../viewer"
+if [ ! -f node_modules/.package-lock.json ] || [ package-lock.json -nt node_modules/.package-lock.json ]; then
+  echo "setup: npm ci in viewer/"
+  npm ci --no-audit --no-fund --loglevel=error
+fi
 echo "setup: done"

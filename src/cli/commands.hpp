@@ -27,6 +27,8 @@ void add_edge_command(CLI::App& app);
 void add_launch_command(CLI::App& app);
 // Flies a swarm with one onboard module instance per UAV (cmd_fly.cpp).
 void add_fly_command(CLI::App& app);
+// Replays trajectories in 3-D in the browser (cmd_view.cpp).
+void add_view_command(CLI::App& app);
 // command_line is recorded in the report.
 void add_eval_command(CLI::App& app, const std::string& command_line);
 

@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   coadm::cli::add_edge_command(app);
   coadm::cli::add_launch_command(app);
   coadm::cli::add_fly_command(app);
+  coadm::cli::add_view_command(app);
   std::string command_line = "coadm";
   for (int i = 1; i < argc; ++i) command_line += std::string(" ") + argv[i];
   coadm::cli::add_eval_command(app, command_line);

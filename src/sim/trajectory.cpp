@@ -182,6 +182,7 @@ Trajectory TrajectoryRecorder::trajectory(const World& w) const {
                     {"spacing_m", c.formation.spacing_m},
                     {"offsets", offs}};
   h["goals"] = goals;
+  h["comm"] = {{"range_m", c.comm.range_m}};
   json ev = json::array();
   for (const UavEvent& e : w.state().events) {
     ev.push_back({{"t", e.time_s}, {"uav", e.uav}, {"status", to_string(e.status)},

@@ -16,11 +16,12 @@
 // decision_dt_s, record_dt_s, time_limit_s}, scenario {type, seed, start,
 // goal, waypoints, heading_rad, clear_radius_m, obstacles [{shape, ...,
 // threat_margin_m}]}, formation {shape, spacing_m, offsets}, goals (final
-// goal slot per UAV), events [{t, uav, status, cause}], result {end
-// (success | crash | timeout | stopped), time_s, success, uavs_done,
-// uavs_crashed, uavs_timed_out, crashes {cause: count}, per UAV: status,
-// cause (none | obstacle | uav | ground | altitude | numerical | timeout),
-// done_time_s, path_length_m, straight_line_m; bad_actions}.
+// goal slot per UAV), comm {range_m} (the links the viewer draws), events
+// [{t, uav, status, cause}], result {end (success | crash | timeout |
+// stopped), time_s, success, uavs_done, uavs_crashed, uavs_timed_out,
+// crashes {cause: count}, per UAV: status, cause (none | obstacle | uav |
+// ground | altitude | numerical | timeout), done_time_s, path_length_m,
+// straight_line_m; bad_actions}.
 // Files are written atomically (temporary + rename).
 #pragma once
 

@@ -157,6 +157,47 @@ TEST(Coadm, BadInputGivesClearErrorAndExitCode2) {
   EXPECT_FALSE(fs::exists(out / "summary.json"));
 }
 
+TEST(Coadm, ViewRefusesBadInputByNameAndKeepsWhatWasWritten) {
+  const fs::path out = tmpdir("view");
+  Result r = run("sim --obstacles 4 --plots 0 --out " + (out / "sim").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  const fs::path html = out / "replay.html";
+  r = run("view " + (out / "sim").string() + " --out " + html.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("1 episodes in 1 scenario groups"), std::string::npos) << r.output;
+  const auto size = fs::file_size(html);
+  r = run("view " + (out / "nowhere").string() + " --out " + html.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("nowhere: no such file or folder"), std::string::npos) << r.output;
+  fs::create_directories(out / "empty");
+  r = run("view " + (out / "empty").string() + " --out " + html.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("no trajectory files (.ctraj)"), std::string::npos) << r.output;
+  { std::ofstream(out / "empty" / "x.ctraj") << "COADMTRJ"; }
+  r = run("view " + (out / "empty").string() + " --out " + html.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("x.ctraj"), std::string::npos) << r.output;
+  r = run("view " + (out / "sim").string() + " --mode sideways --out " + html.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--mode 'sideways'"), std::string::npos) << r.output;
+  r = run("view " + (out / "sim").string() + " --follow uav3 --out " + html.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--follow 'uav3'"), std::string::npos) << r.output;
+  r = run("view " + (out / "sim").string() + " --fps 0 --frames " + (out / "frames").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--fps"), std::string::npos) << r.output;
+  r = run("view " + (out / "sim").string() + " --size 12 --frames " + (out / "frames").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--size '12'"), std::string::npos) << r.output;
+  r = run("view " + (out / "sim").string() + " --group 5 --frames " + (out / "frames").string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--group 5: the trajectories form 1 scenario groups"), std::string::npos) << r.output;
+  r = run("view " + (out / "sim").string() + " --port 70000");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--port"), std::string::npos) << r.output;
+  EXPECT_EQ(fs::file_size(html), size);  // the page written first is intact
+}
+
 TEST(Coadm, HelpAndDescribeObs) {
   Result r = run("--help");
   EXPECT_EQ(r.code, 0);
