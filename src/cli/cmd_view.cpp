@@ -32,6 +32,7 @@ struct ViewOptions {
   int port = 8765;
   std::string out, frames, video;
   double fps = 2.0;
+  std::vector<double> at;  // render these times only
   std::string size = "1280x720";
   int group = 0;
   std::string mode = "overlay", follow = "free";
@@ -88,7 +89,17 @@ int render_frames(const ViewOptions& o, const view::ViewData& data, const fs::pa
   ensure_directory(dir);
   const fs::path page = dir / ".view.html";
   write_text_atomic(page, view::inline_page(data.json.dump()));
-  const int n = std::max(1, static_cast<int>(std::floor(duration * o.fps + 1e-9)) + 1);
+  std::vector<double> times = o.at;
+  for (double t : times) {
+    if (!(t >= 0 && t <= duration)) {
+      throw UserError(fmt::format("--at {}: the group's flight lasts {:.1f} s", t, duration));
+    }
+  }
+  if (times.empty()) {
+    const int count = std::max(1, static_cast<int>(std::floor(duration * o.fps + 1e-9)) + 1);
+    for (int k = 0; k < count; ++k) times.push_back(std::min(duration, k / o.fps));
+  }
+  const int n = static_cast<int>(times.size());
   int written = 0;
   {
     view::HeadlessBrowser b(browser, w, h, dir / ".chromium-profile");
@@ -96,7 +107,7 @@ int render_frames(const ViewOptions& o, const view::ViewData& data, const fs::pa
                               o.mode, o.follow));
     Progress progress("view: frames", static_cast<uint64_t>(n), "frames");
     for (int k = 0; k < n; ++k) {
-      const double t = std::min(duration, k / o.fps);
+      const double t = times[static_cast<size_t>(k)];
       b.evaluate(fmt::format("window.coadmViewer.setTime({:.6f})", t));
       const std::string png = b.screenshot_png();
       if (png.size() < 8 || png.compare(1, 3, "PNG") != 0) {
@@ -182,6 +193,7 @@ void add_view_command(CLI::App& app) {
   cmd->add_option("--frames", o->frames, "render PNG frames of one scenario group headlessly into DIR (Chromium)");
   cmd->add_option("--video", o->video, "render a video FILE (.mp4, .webm; needs ffmpeg) of one scenario group");
   cmd->add_option("--fps", o->fps, "frames per second of replay time for --frames and --video")->capture_default_str();
+  cmd->add_option("--at", o->at, "render only these replay times [s] (with --frames), e.g. --at 12.5 20");
   cmd->add_option("--size", o->size, "frame size WIDTHxHEIGHT for --frames and --video")->capture_default_str();
   cmd->add_option("--group", o->group, "scenario group to render (index in the page's list)")->capture_default_str();
   cmd->add_option("--mode", o->mode, "methods of a group: overlay or side (by side)")->capture_default_str();

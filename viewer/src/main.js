@@ -171,7 +171,7 @@ class Viewer {
         // Far enough to see the whole formation (its spacing sets the scale).
         const d = Math.max(6, 2.2 * (this.episodes[0].header.formation.spacing_m || 3));
         this.controls.target.copy(target);
-        this.camera.position.set(target.x - 1.6 * d, target.y - 1.2 * d, target.z + 1.1 * d);
+        this.camera.position.set(target.x - 1.1 * d, target.y - 0.8 * d, target.z + 2.0 * d);
       }
     }
     this.controls.update();
