@@ -5,11 +5,15 @@ project(coadm VERSION 0.1.0 LANGUAGES CXX)
 option(COADM_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(COADM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(COADM_BUILD_BENCH "Build the Google Benchmark suite" ON)
+option(COADM_BUILD_PYTHON "Build the coadm Python module (pybind11)" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Position-independent code everywhere: the libraries link into the Python
+# module (a shared object) as well as into the binary.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
@@ -51,6 +55,14 @@ add_subdirectory(src/rl/learn)
 add_subdirectory(src/eval)
 add_subdirectory(src/view)
 add_subdirectory(src/cli)
+if(COADM_BUILD_PYTHON)
+  # Debian's interpreter (python3-dev, pybind11-dev, python3-numpy): another
+  # python3 first on PATH would not have them.
+  if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  add_subdirectory(src/python)
+endif()
 
 if(COADM_BUILD_TESTS OR COADM_BUILD_BENCH)
   # Bullet: the reference geometry of the tests and benchmarks only.

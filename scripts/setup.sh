@@ -12,7 +12,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libglpk-dev libnlopt-cxx-dev
   redis-server libhiredis-dev
-  python3-matplotlib python3-numpy
+  python3-matplotlib python3-numpy python3-dev pybind11-dev python3-pytest
   chromium
 )
 # Node.js and npm for the viewer's build (Debian's, unless a Node.js with npm is there already).
