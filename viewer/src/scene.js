@@ -291,14 +291,18 @@ export class ScenarioScene {
     const shell = new THREE.MeshBasicMaterial({ color: 0xff8800, transparent: true, opacity: 0.12, depthWrite: false });
     this.obstacleCount = 0;
     this.shells = new THREE.Group();
+    // Walls and roofs that enclose the flight (a mine's tunnel: boxes longer
+    // than 30 m) are drawn see-through, so the swarm inside stays visible.
+    const rock = new THREE.MeshStandardMaterial({ color: 0x6b5137, transparent: true, opacity: 0.22, depthWrite: false });
     for (const o of ep.header.scenario.obstacles) {
-      const mesh = new THREE.Mesh(obstacleGeometry(o, 0), o.geofence ? wall : solid);
+      const enclosing = o.shape === 'box' && Math.max(...o.half_extent) > 15;
+      const mesh = new THREE.Mesh(obstacleGeometry(o, 0), o.geofence ? wall : enclosing ? rock : solid);
       mesh.userData = { geofence: !!o.geofence };
       mesh.name = o.geofence ? 'geofence' : 'obstacle';
       this.obstacles.add(mesh);
       if (!o.geofence) {
         ++this.obstacleCount;
-        const sg = o.threat_margin_m > 0 ? obstacleGeometry(o, o.threat_margin_m) : null;
+        const sg = o.threat_margin_m > 0 && !enclosing ? obstacleGeometry(o, o.threat_margin_m) : null;
         if (sg) this.shells.add(new THREE.Mesh(sg, shell));
       }
     }
