@@ -31,6 +31,14 @@ std::vector<std::string> trajectory_files(const std::string& path) {
   }
   if (ec) throw UserError(fmt::format("{}: cannot list the folder: {}", path, ec.message()));
   if (files.empty()) {
+    // A training run keeps its actor, not trajectories: say how to fly it.
+    if (fs::exists(fs::path(path) / "actor.pt")) {
+      throw UserError(fmt::format(
+          "{}: a training run keeps no trajectory files (.ctraj); fly its actor and view that: coadm eval "
+          "--method coadm --policy {}/actor.pt --save-trajectories --out {}/eval (--method as its run.json "
+          "says), then coadm view {}/eval",
+          path, path, path, path));
+    }
     throw UserError(fmt::format("{}: no trajectory files (.ctraj) in it; `coadm eval --save-trajectories` "
                                 "or `coadm sim` write them",
                                 path));

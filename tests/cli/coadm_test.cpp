@@ -195,6 +195,11 @@ TEST(Coadm, ViewRefusesBadInputByNameAndKeepsWhatWasWritten) {
   r = run("view " + (out / "sim").string() + " --port 70000");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("--port"), std::string::npos) << r.output;
+  if (!fs::exists("/usr/bin/ffmpeg") && !fs::exists("/usr/local/bin/ffmpeg")) {
+    r = run("view " + (out / "sim").string() + " --video " + (out / "v.mp4").string());
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.output.find("--video needs ffmpeg"), std::string::npos) << r.output;
+  }
   EXPECT_EQ(fs::file_size(html), size);  // the page written first is intact
 }
 

@@ -175,6 +175,13 @@ TEST(ViewData, AnUnreadableFileIsListedWithItsReasonAndTheOthersShown) {
   } catch (const UserError& e) {
     EXPECT_NE(std::string(e.what()).find("no trajectory files"), std::string::npos) << e.what();
   }
+  { std::ofstream(tmp.path / "empty" / "actor.pt") << "x"; }
+  try {
+    trajectory_files((tmp.path / "empty").string());
+    FAIL() << "a run folder without trajectories was accepted";
+  } catch (const UserError& e) {
+    EXPECT_NE(std::string(e.what()).find("fly its actor and view that: coadm eval"), std::string::npos) << e.what();
+  }
 }
 
 TEST(ViewPage, InlinesScriptAndDataWithoutEndingTheScriptElement) {
