@@ -181,8 +181,10 @@ void add_edge_command(CLI::App& app) {
     const edgecloud::BrokerAddress address = o->broker.resolve();
     const std::string run_name = o->broker.run;
     const std::string id = o->id.empty() ? fmt::format("{}-{}", hostname(), ::getpid()) : o->id;
-    if (id.size() > 128 || id.find_first_of(" \t\n") != std::string::npos) {
-      throw UserError(fmt::format("--id '{}': an edge id is at most 128 characters without spaces", id));
+    if (!edgecloud::valid_edge_id(id)) {
+      throw UserError(fmt::format("{} '{}': an edge id is 1 to {} letters, digits, '_', '.' or '-'",
+                                  o->id.empty() ? "the default edge id (HOST-PID)" : "--id", id.substr(0, 80),
+                                  edgecloud::kMaxEdgeIdChars));
     }
     const StopSignals stop;
     // Experience messages are hundreds of kB: keep them on the heap rather

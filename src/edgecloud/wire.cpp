@@ -92,6 +92,16 @@ std::string encode_experience(const edgecloud::ExperienceChunk& c, const std::st
   return m.SerializeAsString();
 }
 
+bool valid_edge_id(std::string_view id) {
+  if (id.empty() || id.size() > kMaxEdgeIdChars) return false;
+  for (char c : id) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+                    c == '.' || c == '-';
+    if (!ok) return false;
+  }
+  return true;
+}
+
 Decoded decode_experience(std::string_view bytes, const ExperienceShape& shape,
                           const std::function<bool(const std::string&)>& known_edge) {
   if (bytes.size() > kMaxMessageBytes) {
@@ -105,7 +115,13 @@ Decoded decode_experience(std::string_view bytes, const ExperienceShape& shape,
     return refuse(Refusal::kProtocol, fmt::format("protocol {}, this cloud speaks {}", m.protocol(), kProtocolVersion));
   }
   if (m.run() != shape.run) return refuse(Refusal::kRun, fmt::format("run '{}', this cloud learns '{}'", m.run(), shape.run));
-  if (m.edge().empty() || !known_edge(m.edge())) {
+  if (!valid_edge_id(m.edge())) {
+    return refuse(Refusal::kEdge, fmt::format("edge id '{}'{} is not 1 to {} letters, digits, '_', '.' or '-'",
+                                              m.edge().substr(0, kMaxEdgeIdChars),
+                                              m.edge().size() > kMaxEdgeIdChars ? fmt::format("... ({} bytes)", m.edge().size()) : "",
+                                              kMaxEdgeIdChars));
+  }
+  if (!known_edge(m.edge())) {
     return refuse(Refusal::kEdge, fmt::format("edge '{}' has not registered with the broker", m.edge()));
   }
   const size_t n = m.item_count();
@@ -371,6 +387,7 @@ EdgeStatus decode_status(std::string_view bytes) {
   if (!m.ParseFromArray(bytes.data(), static_cast<int>(bytes.size())) || m.protocol() != kProtocolVersion) {
     throw UserError("an edge status that is no EdgeStatus message of this protocol");
   }
+  if (!valid_edge_id(m.edge())) throw UserError("an edge status whose edge id is not 1 to 64 letters, digits, '_', '.' or '-'");
   EdgeStatus s;
   s.edge = m.edge();
   s.worlds = m.worlds();

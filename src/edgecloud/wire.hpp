@@ -7,7 +7,9 @@
 //   malformed    not a parseable Experience
 //   protocol     protocol != kProtocolVersion
 //   run          for another run
-//   edge         from an edge id the broker does not know (no status yet)
+//   edge         an edge id that is not 1 to 64 letters, digits, '_', '.' or '-'
+//                (what edges.csv and the logs can hold), or one the broker does
+//                not know (no status yet)
 //   shape        item count, item size, key size, danger flags, episodes or
 //                graph frames of other sizes than this run's; counts out of
 //                their bounds (negative; loss frames above items x length;
@@ -35,6 +37,10 @@ inline constexpr size_t kMaxMessageBytes = size_t{64} << 20;
 enum class Refusal { kOversized, kMalformed, kProtocol, kRun, kEdge, kShape, kNonFinite };
 inline constexpr int kNumRefusals = 7;
 const char* to_string(Refusal r);
+
+// An edge id: 1 to kMaxEdgeIdChars letters, digits, '_', '.' or '-'.
+inline constexpr size_t kMaxEdgeIdChars = 64;
+bool valid_edge_id(std::string_view id);
 
 struct Refused {
   Refusal reason;

@@ -59,6 +59,12 @@ TEST(DistCli, RefusesBadBrokersPasswordsAndRunNames) {
   EXPECT_TRUE(contains(r.output, "a run name is")) << r.output;
   r = run_coadm("edge --broker redis://127.0.0.1:6379 --run a --worlds 0");
   EXPECT_EQ(r.code, 2);
+  r = run_coadm("edge --broker redis://127.0.0.1:6379 --run a --id 'x,y'");  // refused before any connection
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(contains(r.output, "--id 'x,y': an edge id is 1 to 64 letters")) << r.output;
+  r = run_coadm("edge --broker redis://127.0.0.1:6379 --run a --id " + std::string(65, 'e'));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(contains(r.output, "an edge id is 1 to 64")) << r.output;
   r = run_coadm("launch --edges 1 --out /tmp/coadm_dist_cli_x --broker redis://127.0.0.1:1");
   EXPECT_EQ(r.code, 2);
   EXPECT_TRUE(contains(r.output, "--broker is launch's to set")) << r.output;

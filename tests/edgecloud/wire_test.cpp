@@ -111,6 +111,28 @@ TEST(Wire, RefusesUnknownEdges) {
   EXPECT_EQ(refusal_of(decode(mutated([](wire::Experience& m) { m.clear_edge(); }))), Refusal::kEdge);
 }
 
+TEST(Wire, RefusesEdgeIdsThatLogsCannotHoldBeforeAskingTheBroker) {
+  // Even with every id known to the broker (a forged registration), ids
+  // that would forge CSV rows or grow the logs are refused by their form.
+  for (const std::string& bad : {std::string("a,b"), std::string("edge\nrow,1,2"), std::string(65, 'x'),
+                                std::string(1 << 20, 'e'), std::string("sp ace"), std::string("a/b")}) {
+    bool asked = false;
+    const Decoded d = decode_experience(mutated([&](wire::Experience& m) { m.set_edge(bad); }), shape(),
+                                        [&](const std::string&) { return asked = true; });
+    ASSERT_EQ(refusal_of(d), Refusal::kEdge) << bad.substr(0, 20);
+    EXPECT_FALSE(asked);
+    EXPECT_LE(std::get<Refused>(d).detail.size(), 200u);  // a 1 MB id is not copied into the log
+  }
+  EXPECT_TRUE(valid_edge_id("host-1.lab_2"));
+  EXPECT_TRUE(valid_edge_id(std::string(64, 'a')));
+  EXPECT_FALSE(valid_edge_id(""));
+  EdgeStatus st;
+  st.edge = "a,b";
+  EXPECT_THROW(decode_status(encode_status(st)), UserError);
+  st.edge = "edge-1";
+  EXPECT_EQ(decode_status(encode_status(st)).edge, "edge-1");
+}
+
 TEST(Wire, RefusesWrongShapes) {
   auto shape_refused = [](auto change) { return refusal_of(decode(mutated(change))) == Refusal::kShape; };
   EXPECT_TRUE(shape_refused([](wire::Experience& m) { m.set_item_size(kItem + 1); }));
