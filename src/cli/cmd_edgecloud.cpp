@@ -114,6 +114,8 @@ void add_cloud_command(CLI::App& app) {
     lo.shape.n_uav = layout.n;
     lo.shape.length = layout.length;
     lo.shape.max_env_steps = int64_t{4096} * spec.collection.chunk_steps;  // coadm edge's --worlds at most 4096
+    lo.shape.layout = layout;
+    lo.shape.reward_bound = edgecloud::reward_bound(run.world.reward, layout.n);
     lo.shape.graph_nodes =
         run.cfg.predictor ? rl::predict::graph_shape(run.world, run.cfg.predictor_window).nodes() : 0;
     lo.resume = o->resume;

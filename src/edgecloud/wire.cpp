@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "core/error.hpp"
 #include "wire.pb.h"  // generated from dist/wire.proto
@@ -36,6 +37,7 @@ const char* to_string(Refusal r) {
     case Refusal::kEdge: return "edge";
     case Refusal::kShape: return "shape";
     case Refusal::kNonFinite: return "non-finite";
+    case Refusal::kRange: return "range";
   }
   return "?";
 }
@@ -91,6 +93,72 @@ std::string encode_experience(const edgecloud::ExperienceChunk& c, const std::st
   m.set_dropped_messages(c.dropped_messages);
   return m.SerializeAsString();
 }
+
+double reward_bound(const sim::RewardConfig& r, int n_uav) {
+  const double weights = std::abs(r.w_speed) + std::abs(r.w_angular) + std::abs(r.w_obstacle) +
+                         std::abs(r.w_formation) + std::abs(r.w_progress) + r.time_penalty + r.w_team_formation +
+                         r.w_team_conflict * n_uav;
+  const double once = std::abs(r.goal_bonus) + r.crash_penalty + r.team_arrival_bonus + r.team_crash_penalty * n_uav;
+  return 2.0 * (10.0 * weights + once) + 1.0;
+}
+
+namespace {
+
+// Generic bounds of what no world of the configs' ranges produces.
+constexpr double kMaxKey = 1e5;        // ray ranges [m] (sensing range at most kMaxObstacleM)
+constexpr double kMaxGraph = 1e6;      // graph features, positions [m], velocities [m/s]
+constexpr double kMaxTime = 1e7;       // episode times [s]
+constexpr double kMaxReturn = 1e12;    // mean episode returns
+
+template <class R>
+bool within(const R& r, double bound) {
+  return std::all_of(r.begin(), r.end(), [bound](auto x) { return std::abs(static_cast<double>(x)) <= bound; });
+}
+
+// The first item field outside its range, or nothing.
+std::optional<std::string> item_out_of_range(const wire::Experience& m, const ExperienceShape& s) {
+  const rl::SequenceLayout& L = s.layout;
+  const auto& p = m.payload();
+  const size_t n = static_cast<size_t>(L.n), a = static_cast<size_t>(L.action_dim);
+  const auto check = [&](size_t begin, size_t count, float lo, float hi, const char* what,
+                         size_t item) -> std::optional<std::string> {
+    for (size_t k = begin; k < begin + count; ++k) {
+      if (!(p[static_cast<int>(k)] >= lo && p[static_cast<int>(k)] <= hi)) {
+        return fmt::format("item {}: {} {} outside [{}, {}]", item, what, p[static_cast<int>(k)], lo, hi);
+      }
+    }
+    return std::nullopt;
+  };
+  const auto flags = [&](size_t begin, size_t count, const char* what, size_t item) -> std::optional<std::string> {
+    for (size_t k = begin; k < begin + count; ++k) {
+      const float v = p[static_cast<int>(k)];
+      if (v != 0.0f && v != 1.0f) return fmt::format("item {}: {} flag {} (0 or 1)", item, what, v);
+    }
+    return std::nullopt;
+  };
+  const float rb = static_cast<float>(s.reward_bound > 0 ? s.reward_bound : 1e9);
+  constexpr float kUnit = 1.0f + 1e-4f;  // tanh and clipped actions, float rounding
+  for (size_t i = 0; i < m.item_count(); ++i) {
+    const size_t base = i * L.size();
+    if (auto e = check(base, L.h0_size(), -kUnit, kUnit, "recurrent state", i)) return e;
+    for (int f = 0; f < L.frames(); ++f) {
+      const size_t fb = base + L.frame_begin(f);
+      std::optional<std::string> e;
+      if ((e = check(fb + L.obs_off(), n * static_cast<size_t>(L.obs_dim), -kMaxFeature, kMaxFeature, "observation feature", i)) ||
+          (e = check(fb + L.state_off(), static_cast<size_t>(L.state_dim), -kMaxFeature, kMaxFeature, "state feature", i)) ||
+          (e = check(fb + L.action_off(), n * a, -kUnit, kUnit, "action", i)) ||
+          (e = check(fb + L.reward_off(), n, -rb, rb, "reward", i)) || (e = flags(fb + L.alive_off(), n, "alive", i)) ||
+          (e = flags(fb + L.frame_ok_off(), 3, "frame/step/terminal", i)) ||
+          (e = check(fb + L.team_off(), 1, -rb, rb, "team reward", i)) ||
+          (L.expert && (e = check(fb + L.expert_off(), n * a, -kUnit, kUnit, "expert action", i)))) {
+        return e;
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace
 
 bool valid_edge_id(std::string_view id) {
   if (id.empty() || id.size() > kMaxEdgeIdChars) return false;
@@ -182,6 +250,26 @@ Decoded decode_experience(std::string_view bytes, const ExperienceShape& shape,
         return refuse(Refusal::kNonFinite, "NaN or Inf in a graph frame");
       }
     }
+  }
+  if (!within(m.keys(), kMaxKey)) return refuse(Refusal::kRange, fmt::format("a key beyond {}", kMaxKey));
+  for (const wire::Episode& e : m.episodes()) {
+    if (e.time_s() < 0 || e.time_s() > kMaxTime || std::abs(e.return_mean()) > kMaxReturn) {
+      return refuse(Refusal::kRange, fmt::format("an episode of {} s with mean return {}", e.time_s(), e.return_mean()));
+    }
+  }
+  for (const wire::GraphSegment& g : m.graph_segments()) {
+    for (const wire::GraphFrame& f : g.frames()) {
+      if (!within(f.x(), kMaxGraph) || !within(f.adj(), kMaxGraph) || !within(f.pos(), kMaxGraph) ||
+          !within(f.vel(), kMaxGraph) || !within(f.mask(), 1.0) || f.time_s() < 0 || f.time_s() > kMaxTime) {
+        return refuse(Refusal::kRange, "a graph frame with values beyond their bounds");
+      }
+    }
+  }
+  if (shape.layout.n > 0) {
+    if (shape.layout.size() != shape.item_size) return refuse(Refusal::kShape, "items of another layout");
+    if (auto why = item_out_of_range(m, shape)) return refuse(Refusal::kRange, *why);
+  } else if (!within(m.payload(), 1e9)) {
+    return refuse(Refusal::kRange, "an item value beyond 1e9");
   }
 
   edgecloud::ExperienceChunk c;

@@ -17,6 +17,14 @@
 //                world decisions x UAVs; episodes above world decisions; an
 //                episode's UAV counts outside [0, UAVs])
 //   non-finite   a NaN or Inf in a payload, key, graph frame or episode
+//   range        a finite value outside its range: with the run's layout, in
+//                every item the recurrent state and actions outside [-1, 1],
+//                flags other than 0 or 1, observation and state features
+//                beyond kMaxFeature (the observation clips them to 5), rewards
+//                beyond the run's reward_bound; always, keys, graph features
+//                and episode times or returns beyond generous physical bounds
+//                (finite but absurd values, e.g. 1e30, would otherwise reach
+//                the input normalizer and the critics)
 // The checks run in that order; the first one failed is the reason.
 #pragma once
 
@@ -34,8 +42,8 @@ namespace coadm::edgecloud {
 inline constexpr uint32_t kProtocolVersion = 2;  // 2: frames carry the team reward; curriculum
 inline constexpr size_t kMaxMessageBytes = size_t{64} << 20;
 
-enum class Refusal { kOversized, kMalformed, kProtocol, kRun, kEdge, kShape, kNonFinite };
-inline constexpr int kNumRefusals = 7;
+enum class Refusal { kOversized, kMalformed, kProtocol, kRun, kEdge, kShape, kNonFinite, kRange };
+inline constexpr int kNumRefusals = 8;
 const char* to_string(Refusal r);
 
 // An edge id: 1 to kMaxEdgeIdChars letters, digits, '_', '.' or '-'.
@@ -56,7 +64,19 @@ struct ExperienceShape {
   // item, world decisions per message.
   int n_uav = 0, length = 0;
   int64_t max_env_steps = 0;
+  // Value ranges of the items' fields (layout.n == 0: only the generic bounds).
+  rl::SequenceLayout layout{};
+  double reward_bound = 0;  // |reward| and |team reward| per decision (reward_bound(world))
 };
+
+// Features of the observation and the global state are clipped to at most 5
+// in magnitude (sim/observation.cpp); a message beyond this bound is forged.
+inline constexpr float kMaxFeature = 10.0f;
+
+// The largest reward one decision can pay a UAV (or the team) under these
+// weights, with room: 10 x every weighted term's weight (each term is at most
+// a few units) plus every one-off bonus and penalty, times two.
+double reward_bound(const sim::RewardConfig& r, int n_uav);
 
 std::string encode_experience(const edgecloud::ExperienceChunk& chunk, const std::string& run, uint64_t seq);
 using Decoded = std::variant<edgecloud::ExperienceChunk, Refused>;

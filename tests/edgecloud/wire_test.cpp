@@ -15,6 +15,7 @@
 
 #include "edgecloud/redis.hpp"
 #include "support/edgecloud_messages.hpp"
+#include "support/rl_items.hpp"
 #include "wire.pb.h"
 
 namespace coadm::edgecloud {
@@ -186,6 +187,68 @@ TEST(Wire, RefusesNonFiniteValues) {
   EXPECT_TRUE(non_finite([&](wire::Experience& m) { m.mutable_episodes(1)->set_return_mean(inf); }));
   EXPECT_TRUE(non_finite([&](wire::Experience& m) { m.mutable_graph_segments(0)->mutable_frames(1)->set_x(3, nan); }));
   EXPECT_TRUE(non_finite([&](wire::Experience& m) { m.mutable_graph_segments(0)->mutable_frames(0)->set_pos(2, inf); }));
+}
+
+TEST(Wire, RefusesFiniteButAbsurdValuesByTheirRange) {
+  // Generic bounds, with or without a layout.
+  auto range = [](auto change) { return refusal_of(decode(mutated(change))) == Refusal::kRange; };
+  EXPECT_TRUE(range([](wire::Experience& m) { m.set_keys(0, 1e30f); }));
+  EXPECT_TRUE(range([](wire::Experience& m) { m.set_payload(3, 1e30f); }));
+  EXPECT_TRUE(range([](wire::Experience& m) { m.mutable_episodes(0)->set_time_s(-1.0); }));
+  EXPECT_TRUE(range([](wire::Experience& m) { m.mutable_episodes(1)->set_return_mean(1e30); }));
+  EXPECT_TRUE(range([](wire::Experience& m) { m.mutable_graph_segments(0)->mutable_frames(0)->set_pos(1, 1e30); }));
+  EXPECT_TRUE(range([](wire::Experience& m) { m.mutable_graph_segments(0)->mutable_frames(1)->set_mask(0, 7.0f); }));
+
+  // With the run's layout every field of every item has its own range.
+  rl::SequenceLayout L;
+  L.n = 3;
+  L.obs_dim = 5;
+  L.state_dim = 4;
+  L.hidden = 6;
+  L.burn_in = 2;
+  L.length = 3;
+  edgecloud::ExperienceChunk c = sample_chunk(false);
+  c.items.count = 2;
+  c.items.payload = testing::well_formed_items(L, 2, 7, 0.3, true);
+  for (size_t i = 0; i < 2; ++i) {
+    float* item = c.items.payload.data() + i * L.size();
+    for (size_t k = 0; k < L.h0_size(); ++k) item[k] = std::tanh(item[k]);
+  }
+  c.items.keys.clear();
+  c.items.danger = {0, 1};
+  c.items.loss_frames = 4;
+  ExperienceShape sh{"run-a", L.size(), 0, 0};
+  sh.layout = L;
+  sh.reward_bound = 50.0;
+  const std::string good = encode_experience(c, "run-a", 1);
+  ASSERT_TRUE(std::holds_alternative<edgecloud::ExperienceChunk>(decode_experience(good, sh, any_edge)));
+  auto at = [&](size_t item, int frame, size_t off) {
+    return static_cast<int>(item * L.size() + L.frame_begin(frame) + off);
+  };
+  auto refused_with = [&](int index, float value) {
+    wire::Experience m;
+    EXPECT_TRUE(m.ParseFromString(good));
+    m.set_payload(index, value);
+    const Decoded d = decode_experience(m.SerializeAsString(), sh, any_edge);
+    return std::holds_alternative<Refused>(d) && std::get<Refused>(d).reason == Refusal::kRange;
+  };
+  EXPECT_TRUE(refused_with(static_cast<int>(L.size() + 2), 1.5f));         // recurrent state of item 1
+  EXPECT_TRUE(refused_with(at(0, 1, L.obs_off() + 4), 1e30f));             // the 1e30 poisoning
+  EXPECT_TRUE(refused_with(at(1, 0, L.obs_off()), -11.0f));                // beyond the clip
+  EXPECT_TRUE(refused_with(at(0, 2, L.state_off() + 3), 20.0f));
+  EXPECT_TRUE(refused_with(at(0, 0, L.action_off() + 1), 1.2f));
+  EXPECT_TRUE(refused_with(at(1, 3, L.reward_off() + 2), 51.0f));          // beyond the run's reward bound
+  EXPECT_TRUE(refused_with(at(0, 4, L.alive_off()), 0.5f));
+  EXPECT_TRUE(refused_with(at(1, 5, L.terminal_off()), 2.0f));
+  EXPECT_TRUE(refused_with(at(0, 1, L.team_off()), -1e6f));
+  EXPECT_FALSE(refused_with(at(0, 1, L.obs_off()), 5.0f));                  // the clip itself is fine
+  EXPECT_FALSE(refused_with(at(1, 3, L.reward_off()), -49.0f));
+  // The bound comes from the run's weights.
+  sim::RewardConfig r;
+  const double b = reward_bound(r, 7);
+  EXPECT_GT(b, r.crash_penalty + r.goal_bonus);
+  r.crash_penalty *= 100;
+  EXPECT_GT(reward_bound(r, 7), b);
 }
 
 TEST(Wire, PolicyAndSpecRoundTripAndRefuseOthers) {
