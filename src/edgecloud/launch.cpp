@@ -123,8 +123,8 @@ void launch(const LaunchPlan& plan) {
   write_private(tmp / "users.acl", acl_rules(cloud_pw, edge_pw));
   write_private(tmp / "redis.conf",
                 fmt::format("bind 127.0.0.1\nport {}\nprotected-mode yes\ndaemonize no\ndir {}\n"
-                            "aclfile {}/users.acl\n{}save \"\"\nlogfile {}/redis.log\n",
-                            port, tmp.string(), tmp.string(), kLaunchPersistence, tmp.string()));
+                            "aclfile {}/users.acl\n{}{}save \"\"\nlogfile {}/redis.log\n",
+                            port, tmp.string(), tmp.string(), kLaunchPersistence, kBrokerLimits, tmp.string()));
   const std::string self = plan.self.empty() ? fs::read_symlink("/proc/self/exe").string() : plan.self;
   const std::string cloud_url = fmt::format("redis://coadm-cloud@127.0.0.1:{}", port);
   const std::string edge_url = fmt::format("redis://coadm-edge@127.0.0.1:{}", port);

@@ -41,6 +41,8 @@ std::string acl_rules(const std::string& cloud_password, const std::string& edge
 }
 
 const char* const kLaunchPersistence = "appendonly no\n";
+const char* const kBrokerLimits =
+    "proto-max-bulk-len 72mb\nclient-query-buffer-limit 128mb\nmaxmemory 4gb\nmaxmemory-policy noeviction\n";
 
 bool BrokerAddress::loopback() const {
   if (host == "localhost") return true;

@@ -102,6 +102,14 @@ std::string acl_rules(const std::string& cloud_password, const std::string& edge
 // appendfsync everysec) keeps the pending entries across a broker crash at a
 // cost measured in bench/README.md.
 extern const char* const kLaunchPersistence;
+// redis.conf lines that bound what any client (an edge with a valid password
+// included) can make the broker hold: no single argument above 72 MB (an
+// experience message is at most 64 MiB; the cloud refuses anything larger,
+// and the broker now never stores it), a query buffer of at most 128 MB per
+// client, and 4 GB of data in all, past which writes fail (noeviction: the
+// broker refuses new entries rather than dropping the cloud's). An edge whose
+// XADD fails this way counts it and drops the message, as when the broker is away.
+extern const char* const kBrokerLimits;
 
 class Redis {
  public:

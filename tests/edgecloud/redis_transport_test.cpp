@@ -225,6 +225,25 @@ TEST(RedisTransport, TheBrokerRefusesWrongPasswordsAndEnforcesTheRoles) {
   EXPECT_THROW(cloud.checked({"CONFIG", "SET", "requirepass", "x"}), BrokerAuthError);
 }
 
+TEST(RedisTransport, TheBrokerStoresNoEntryAboveItsLimitsWhoeverSendsIt) {
+  RedisServer server;
+  Redis admin(server.address("admin", "admin-pw"));
+  EXPECT_EQ(admin.checked({"CONFIG", "GET", "maxmemory"}).at(1).str(), "4294967296");
+  EXPECT_EQ(admin.checked({"CONFIG", "GET", "maxmemory-policy"}).at(1).str(), "noeviction");
+  EXPECT_EQ(admin.checked({"CONFIG", "GET", "proto-max-bulk-len"}).at(1).str(), std::to_string(72 << 20));
+  Redis edge(server.edge());
+  EXPECT_NO_THROW(edge.checked({"XADD", "coadm:t:experience", "*", "m", std::string(1 << 20, 'x')}));
+  // An entry above the message limit (64 MiB) is refused by the broker itself.
+  const std::string huge(80u << 20, 'y');
+  EXPECT_ANY_THROW(edge.checked({"XADD", "coadm:t:experience", "*", "m", huge}));
+  Redis cloud(server.cloud());
+  EXPECT_EQ(cloud.checked({"XLEN", "coadm:t:experience"}).integer(), 1);
+  const std::string info(admin.checked({"INFO", "memory"}).str());
+  const size_t at = info.find("used_memory:");
+  ASSERT_NE(at, std::string::npos);
+  EXPECT_LT(std::stoll(info.substr(at + 12)), int64_t{40} << 20) << "the broker kept the refused entry";
+}
+
 TEST(RedisTransport, AnEdgeCollectsOnThroughABrokerCrashWithBoundedMemoryAndReconnects) {
   RedisServer server;
   CloudLink cloud(cloud_options(server));

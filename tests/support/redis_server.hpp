@@ -38,9 +38,9 @@ class RedisServer {
     port_ = free_port();
     write(dir_ / "users.acl", "user admin on >admin-pw ~* &* +@all\n" + edgecloud::acl_rules("cloud-pw", "edge-pw"));
     write(dir_ / "redis.conf",
-          fmt::format("bind 127.0.0.1\nport {}\ndaemonize no\ndir {}\naclfile {}/users.acl\n{}save \"\"\n"
+          fmt::format("bind 127.0.0.1\nport {}\ndaemonize no\ndir {}\naclfile {}/users.acl\n{}{}save \"\"\n"
                       "logfile {}/redis.log\n",
-                      port_, dir_.string(), dir_.string(),
+                      port_, dir_.string(), dir_.string(), edgecloud::kBrokerLimits,
                       persistence == Persistence::kAlways     ? std::string("appendonly yes\nappendfsync always\n")
                       : persistence == Persistence::kEverySec ? std::string("appendonly yes\nappendfsync everysec\n")
                                                               : std::string(edgecloud::kLaunchPersistence),
