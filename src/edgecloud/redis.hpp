@@ -108,7 +108,8 @@ extern const char* const kLaunchPersistence;
 // and the broker now never stores it), a query buffer of at most 128 MB per
 // client, and 4 GB of data in all, past which writes fail (noeviction: the
 // broker refuses new entries rather than dropping the cloud's). An edge whose
-// XADD fails this way counts it and drops the message, as when the broker is away.
+// XADD fails this way treats the broker as away: it collects on, holds at
+// most its --buffer of messages (dropping and counting the oldest) and retries.
 extern const char* const kBrokerLimits;
 
 class Redis {
