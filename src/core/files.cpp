@@ -16,8 +16,22 @@ namespace coadm {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+// fsync of a file or a folder; throws UserError naming it on failure.
+void sync_path(const fs::path& p, bool folder) {
+  const int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC | (folder ? O_DIRECTORY : 0));
+  if (fd < 0) throw UserError("cannot open '" + p.string() + "' to sync it: " + std::strerror(errno));
+  const int rc = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  if (rc != 0) throw UserError("cannot sync '" + p.string() + "' to disk: " + std::strerror(err));
+}
+
+}  // namespace
+
 void write_file_atomic(const fs::path& path, const std::function<void(std::ostream&)>& write,
-                       bool binary) {
+                       bool binary, bool durable) {
   // Built with append (not operator+): g++ 12 -O3 gives a false -Wrestrict on "." + s.
   std::string name(1, '.');
   name.append(path.filename().string()).append(".tmp.").append(std::to_string(getpid()));
@@ -29,10 +43,12 @@ void write_file_atomic(const fs::path& path, const std::function<void(std::ostre
     out.flush();
     if (!out) throw UserError("write to '" + tmp.string() + "' failed (disk full?)");
     out.close();
+    if (durable) sync_path(tmp, false);
     std::error_code ec;
     fs::rename(tmp, path, ec);
     if (ec) throw UserError("cannot rename '" + tmp.string() + "' to '" + path.string() + "': " +
                             ec.message());
+    if (durable) sync_path(path.parent_path().empty() ? fs::path(".") : path.parent_path(), true);
   } catch (...) {
     std::error_code ec;
     fs::remove(tmp, ec);

@@ -14,8 +14,13 @@ namespace coadm {
 // Calls write(stream) on a temporary file next to path, then renames it onto
 // path. Throws UserError naming the path if anything fails; the temporary is
 // removed on failure and the old file (if any) is left untouched.
+// durable: the data are on the disk before the rename (fsync of the file) and
+// the rename is before the call returns (fsync of the folder), so a power
+// loss leaves the old file or the new one, never an empty or partial one
+// (checkpoints and actor files; the other outputs skip the cost).
 void write_file_atomic(const std::filesystem::path& path,
-                       const std::function<void(std::ostream&)>& write, bool binary = false);
+                       const std::function<void(std::ostream&)>& write, bool binary = false,
+                       bool durable = false);
 
 void write_text_atomic(const std::filesystem::path& path, const std::string& text);
 

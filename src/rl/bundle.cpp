@@ -125,7 +125,7 @@ void Bundle::write(const std::filesystem::path& path) const {
       [&](std::ostream& os) {
         emit_bundle(*this, [&os](const char* p, size_t n) { os.write(p, static_cast<std::streamsize>(n)); });
       },
-      true);
+      /*binary=*/true, /*durable=*/true);  // actor files and checkpoints
 }
 
 Bundle Bundle::read(const std::filesystem::path& path, const std::string& expect_kind) {
