@@ -15,6 +15,11 @@ endfunction()
 function(coadm_add_library name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
   add_library(coadm_${name} STATIC ${ARG_SOURCES})
+  # Position-independent: the libraries link into the Python module (a shared
+  # object) as well as into the binary. The libtorch ones turn it off again:
+  # their precompiled header is shared with test executables, whose flags
+  # must match it.
+  set_target_properties(coadm_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
   target_include_directories(coadm_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(coadm_${name} PUBLIC ${ARG_DEPS})
   coadm_warnings(coadm_${name})

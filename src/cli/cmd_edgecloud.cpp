@@ -140,7 +140,7 @@ void add_cloud_command(CLI::App& app) {
     }
     const nlohmann::json broker = {{"broker", address.url()}, {"run", b->run},
                                    {"accepted", c.accepted}, {"redelivered", c.redelivered},
-                                   {"missing", c.missing}, {"acknowledged", c.acked},
+                                   {"missing", c.missing}, {"acknowledged", c.acked}, {"duplicates", c.duplicates},
                                    {"reconnects", c.reconnects}, {"refused", refused}};
     write_text_atomic(fs::path(run.out_dir) / "broker.json", broker.dump(2) + "\n");
     fmt::print("trained {} world decisions, {} episodes, {} updates in {:.0f} s; experience messages: {} "

@@ -78,6 +78,7 @@ void save_checkpoint(const std::filesystem::path& file, const CheckpointParts& p
     b.sections["predictor"] = out.str();
     meta["predictor"] = predictor_json(p);
   }
+  if (p.transport && !p.transport->is_null()) meta["transport"] = *p.transport;
   b.sections["meta"] = meta.dump();
   if (p.replay) b.sections["replay"] = p.replay->save();
   if (p.actor_ema && !p.actor_ema->empty()) {
@@ -131,6 +132,7 @@ RunCounters load_checkpoint(const std::filesystem::path& file, CheckpointParts& 
     }
   }
   if (p.replay && b.has("replay")) p.replay->load(b.at("replay", origin), origin);
+  if (p.transport) *p.transport = meta.value("transport", nlohmann::json());
   if (p.actor_ema) {
     p.actor_ema->clear();
     if (b.has("actor_ema")) {

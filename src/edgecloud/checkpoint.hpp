@@ -3,7 +3,8 @@
 // (rl/bundle.hpp) with the sections
 //   meta        format, the replay items' shape and airframe (checked at load:
 //               a run cannot resume another run's networks), the run's
-//               counters, both normalizers and the prediction network's shape
+//               counters, both normalizers, the prediction network's shape
+//               and the transport's ingestion state (what it had handed over)
 //   learner     networks, optimizers and temperatures (Learner::save)
 //   predictor   the prediction network and its optimizer (when on)
 //   replay      the experience pool (with save_replay)
@@ -14,6 +15,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -52,6 +54,7 @@ struct CheckpointParts {
   rl::predict::OnlinePredictor* predictor = nullptr;
   rl::DualReplay* replay = nullptr;
   std::vector<float>* actor_ema = nullptr;
+  nlohmann::json* transport = nullptr;  // ExperienceSource::ingestion_state
 };
 
 void save_checkpoint(const std::filesystem::path& file, const CheckpointParts& parts);

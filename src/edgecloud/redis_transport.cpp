@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <random>
 #include <regex>
 
 #include "core/error.hpp"
@@ -52,6 +53,10 @@ RunKeys RunKeys::of(const std::string& run) {
 // ---------------------------------------------------------------- edge
 
 EdgeLink::EdgeLink(Options o) : o_(std::move(o)), keys_(RunKeys::of(o_.run)) {
+  // This process's incarnation: a restarted edge of the same id numbers its
+  // messages from 1 again under another epoch.
+  std::random_device rd;
+  while (epoch_ == 0) epoch_ = (uint64_t{rd()} << 32) ^ rd() ^ static_cast<uint64_t>(Clock::now().time_since_epoch().count());
   COADM_CHECK(o_.buffer_messages >= 1, "EdgeLink: buffer of at least one message");
   status_.edge = o_.edge;
   status_.worlds = o_.worlds;
@@ -231,7 +236,7 @@ void EdgeLink::loop() {
         counters_.buffered = static_cast<int64_t>(buffer_.size()) + 1;
         cv_.notify_all();
         lock.unlock();
-        inflight = encode_experience(c, o_.run, ++seq_);
+        inflight = encode_experience(c, o_.run, ++seq_, epoch_);
       }
       Reply id = redis.checked({"XADD", keys_.experience, "MAXLEN", "~", maxlen, "*", "m", *inflight});
       inflight.reset();
@@ -393,10 +398,35 @@ void CloudLink::take(const std::string& id, std::string_view bytes, bool pending
     refused_ids_.push_back(id);
     return;
   }
+  edgecloud::ExperienceChunk& c = std::get<edgecloud::ExperienceChunk>(d);
+  uint64_t& seen = seen_[fmt::format("{}/{}", c.edge, c.epoch)];
+  if (c.seq <= seen) {  // a retried XADD, or ingested before the checkpoint this cloud resumed from
+    ++counters_.duplicates;
+    refused_ids_.push_back(id);  // acknowledged: nothing to keep it for
+    return;
+  }
+  seen = c.seq;
   ++counters_.accepted;
   if (pending) ++counters_.redelivered;
   held_.insert(id);
-  ready_.emplace_back(id, std::move(std::get<edgecloud::ExperienceChunk>(d)));
+  ready_.emplace_back(id, std::move(c));
+}
+
+nlohmann::json CloudLink::ingestion_state() const {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [key, seq] : ingested_) j[key] = seq;
+  return j;
+}
+
+void CloudLink::restore_ingestion_state(const nlohmann::json& state) {
+  if (state.is_null()) return;  // a checkpoint of the in-process transport
+  if (!state.is_object()) throw UserError("checkpoint: the transport's ingestion state is not an object");
+  ingested_.clear();
+  for (const auto& [key, seq] : state.items()) {
+    if (!seq.is_number_unsigned()) throw UserError("checkpoint: the ingestion state of '" + key + "' is not a count");
+    ingested_[key] = seq.get<uint64_t>();
+  }
+  seen_ = ingested_;
 }
 
 void CloudLink::read(milliseconds block) {
@@ -489,6 +519,8 @@ std::optional<edgecloud::ExperienceChunk> CloudLink::pop(milliseconds timeout) {
   popped_.push_back(std::move(ready_.front().first));
   edgecloud::ExperienceChunk c = std::move(ready_.front().second);
   ready_.pop_front();
+  uint64_t& ingested = ingested_[fmt::format("{}/{}", c.edge, c.epoch)];
+  ingested = std::max(ingested, c.seq);
   return c;
 }
 

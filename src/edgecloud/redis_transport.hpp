@@ -60,6 +60,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <map>
 #include <set>
 #include <string>
 #include <thread>
@@ -121,7 +122,7 @@ class EdgeLink final : public edgecloud::ExperienceSink, public edgecloud::Polic
   EdgeStatus status_;
   Counters counters_;
   std::string fatal_;
-  uint64_t seq_ = 0;
+  uint64_t seq_ = 0, epoch_ = 0;
   std::atomic<bool> backlogged_{false};
   bool closing_ = false;
   std::chrono::steady_clock::time_point flush_deadline_{};
@@ -155,6 +156,12 @@ class CloudLink final : public edgecloud::ExperienceSource, public edgecloud::Po
   bool wants_commit() const override {
     return redis_.connected() && popped_.size() >= std::max<size_t>(1, o_.stream_maxlen / 2);
   }
+  // The last ingested (popped) message number of every edge epoch, as JSON
+  // {"EDGE/EPOCH": SEQ}; a message at or below it is a duplicate (a retried
+  // XADD, an entry redelivered after a restart), acknowledged and counted,
+  // never handed to the learner twice.
+  nlohmann::json ingestion_state() const override;
+  void restore_ingestion_state(const nlohmann::json& state) override;
   void publish(edgecloud::PolicySnapshot snapshot) override;
   // Retries an actor not yet published (the final one, when the broker is
   // away at the end) for up to `limit`; false when it still is not.
@@ -162,6 +169,7 @@ class CloudLink final : public edgecloud::ExperienceSource, public edgecloud::Po
 
   struct Counters {
     int64_t accepted = 0, redelivered = 0, missing = 0, acked = 0, reconnects = 0;
+    int64_t duplicates = 0;  // messages taken already (dropped, acknowledged)
     std::array<int64_t, kNumRefusals> refused{};
     int64_t refused_total() const;
   };
@@ -191,6 +199,9 @@ class CloudLink final : public edgecloud::ExperienceSource, public edgecloud::Po
   std::vector<std::string> popped_, refused_ids_;
   std::set<std::string> held_;  // accepted, not yet acknowledged (in ready_ or popped_)
   std::set<std::string> edges_;
+  // Highest message number per "EDGE/EPOCH": seen_ at take (what is staged),
+  // ingested_ at pop (what the learner has; the checkpoint's).
+  std::map<std::string, uint64_t> seen_, ingested_;
   std::chrono::steady_clock::time_point edges_checked_{};
   std::optional<edgecloud::PolicySnapshot> unpublished_, published_;
   std::string spec_bytes_;  // set again after a reconnection (a broker that lost its data)

@@ -288,6 +288,7 @@ class Job {
   RunningNormalizer obs_norm_, state_norm_;
   InProcessTransport transport_{8};
   ExperienceSource& source_ = run_.source ? *run_.source : transport_;
+  nlohmann::json transport_state_;  // the source's ingestion state of the last checkpoint
   PolicyPublisher& publisher_ = run_.publisher ? *run_.publisher : transport_;
   bool remote_ = run_.source != nullptr;
   // Every collecting edge seen: counters since the start of this session.
@@ -501,10 +502,12 @@ CheckpointParts Job::checkpoint_parts(bool loading) {
   // A pool in the file is loaded whatever save_replay says now.
   p.replay = loading || cfg_.save_replay ? &replay_ : nullptr;
   p.actor_ema = cfg_.actor_ema > 0 ? &ema_ : nullptr;
+  p.transport = &transport_state_;
   return p;
 }
 
 void Job::write_checkpoint() {
+  transport_state_ = source_.ingestion_state();
   save_checkpoint(dir_ / "checkpoint.bin", checkpoint_parts(false));
   // Everything ingested is in the checkpoint now: a durable transport may forget it.
   source_.commit();
@@ -513,6 +516,7 @@ void Job::write_checkpoint() {
 void Job::load_checkpoint() {
   CheckpointParts p = checkpoint_parts(true);
   c_ = edgecloud::load_checkpoint(dir_ / "checkpoint.bin", p);
+  source_.restore_ingestion_state(transport_state_);
 }
 
 TrainSummary Job::run() {

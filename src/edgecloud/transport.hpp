@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <deque>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -45,6 +46,7 @@ struct GraphSegment {
 // What an edge sends: finished items plus the facts needed for logging.
 struct ExperienceChunk {
   std::string edge = "local";
+  uint64_t epoch = 0, seq = 0;    // the sending edge's incarnation and message number (Redis edges)
   uint64_t policy_version = 0;    // actor version that collected it
   int64_t env_steps = 0;          // world decisions since the previous chunk (all envs)
   int64_t uav_decisions = 0;      // policy decisions since the previous chunk
@@ -85,6 +87,11 @@ class ExperienceSource {
   virtual void commit() {}
   // The transport would like a checkpoint soon (so that it can commit).
   virtual bool wants_commit() const { return false; }
+  // What the checkpoint keeps of the transport so that a restarted learner
+  // ingests nothing twice (null: nothing), taken with the checkpoint; and
+  // its restoration at a resume, before the first pop.
+  virtual nlohmann::json ingestion_state() const { return nullptr; }
+  virtual void restore_ingestion_state(const nlohmann::json& /*state*/) {}
 };
 
 class PolicySource {

@@ -42,7 +42,8 @@ const char* to_string(Refusal r) {
   return "?";
 }
 
-std::string encode_experience(const edgecloud::ExperienceChunk& c, const std::string& run, uint64_t seq) {
+std::string encode_experience(const edgecloud::ExperienceChunk& c, const std::string& run, uint64_t seq,
+                              uint64_t epoch) {
   wire::Experience m;
   m.set_protocol(kProtocolVersion);
   m.set_run(run);
@@ -91,6 +92,7 @@ std::string encode_experience(const edgecloud::ExperienceChunk& c, const std::st
     }
   }
   m.set_dropped_messages(c.dropped_messages);
+  m.set_epoch(epoch);
   return m.SerializeAsString();
 }
 
@@ -192,6 +194,9 @@ Decoded decode_experience(std::string_view bytes, const ExperienceShape& shape,
   if (!known_edge(m.edge())) {
     return refuse(Refusal::kEdge, fmt::format("edge '{}' has not registered with the broker", m.edge()));
   }
+  if (m.epoch() == 0 || m.seq() == 0) {
+    return refuse(Refusal::kShape, "a message without its edge's epoch or sequence number");
+  }
   const size_t n = m.item_count();
   if (m.item_size() != shape.item_size || m.key_dim() != shape.key_dim ||
       static_cast<size_t>(m.payload_size()) != n * shape.item_size ||
@@ -274,6 +279,8 @@ Decoded decode_experience(std::string_view bytes, const ExperienceShape& shape,
 
   edgecloud::ExperienceChunk c;
   c.edge = m.edge();
+  c.epoch = m.epoch();
+  c.seq = m.seq();
   c.policy_version = m.policy_version();
   c.env_steps = m.env_steps();
   c.uav_decisions = m.uav_decisions();

@@ -10,7 +10,7 @@
 //   edge         an edge id that is not 1 to 64 letters, digits, '_', '.' or '-'
 //                (what edges.csv and the logs can hold), or one the broker does
 //                not know (no status yet)
-//   shape        item count, item size, key size, danger flags, episodes or
+//   shape        no epoch or sequence number; item count, item size, key size, danger flags, episodes or
 //                graph frames of other sizes than this run's; counts out of
 //                their bounds (negative; loss frames above items x length;
 //                world decisions above max_env_steps; UAV decisions above
@@ -39,7 +39,7 @@
 
 namespace coadm::edgecloud {
 
-inline constexpr uint32_t kProtocolVersion = 2;  // 2: frames carry the team reward; curriculum
+inline constexpr uint32_t kProtocolVersion = 3;  // 3: experience carries the edge's epoch and seq (exactly once)
 inline constexpr size_t kMaxMessageBytes = size_t{64} << 20;
 
 enum class Refusal { kOversized, kMalformed, kProtocol, kRun, kEdge, kShape, kNonFinite, kRange };
@@ -78,7 +78,10 @@ inline constexpr float kMaxFeature = 10.0f;
 // a few units) plus every one-off bonus and penalty, times two.
 double reward_bound(const sim::RewardConfig& r, int n_uav);
 
-std::string encode_experience(const edgecloud::ExperienceChunk& chunk, const std::string& run, uint64_t seq);
+// seq: the message's number within the edge's epoch (from 1); epoch: the edge
+// process's incarnation (nonzero).
+std::string encode_experience(const edgecloud::ExperienceChunk& chunk, const std::string& run, uint64_t seq,
+                              uint64_t epoch = 1);
 using Decoded = std::variant<edgecloud::ExperienceChunk, Refused>;
 Decoded decode_experience(std::string_view bytes, const ExperienceShape& shape,
                           const std::function<bool(const std::string&)>& known_edge);

@@ -160,6 +160,69 @@ TEST(RedisTransport, ARestartedCloudIsHandedWhatItsCheckpointDoesNotHold) {
   EXPECT_FALSE(again.pop(100ms));  // nothing twice
 }
 
+// What an edge's XADD puts on the stream (as the edge user).
+void xadd(const RedisServer& r, const std::string& bytes) {
+  Redis edge(r.edge());
+  edge.checked({"XADD", "coadm:t:experience", "*", "m", bytes});
+}
+
+std::string message(int64_t env_steps, uint64_t seq, uint64_t epoch, const std::string& edge = "edge-1") {
+  edgecloud::ExperienceChunk c = sample_chunk();
+  c.edge = edge;
+  c.env_steps = env_steps;
+  return encode_experience(c, kRun, seq, epoch);
+}
+
+TEST(RedisTransport, ARetriedXaddIsIngestedOnce) {
+  RedisServer server;
+  register_edge(server, "edge-1");
+  CloudLink cloud(cloud_options(server));
+  cloud.start(spec());
+  // The XADD of seq 2 timed out at the edge but reached the stream: the edge sends it again.
+  xadd(server, message(11, 1, 77));
+  xadd(server, message(12, 2, 77));
+  xadd(server, message(12, 2, 77));
+  xadd(server, message(13, 3, 77));
+  xadd(server, message(21, 1, 78));  // the same edge id restarted: a new epoch counts from 1
+  const std::vector<edgecloud::ExperienceChunk> got = pop_n(cloud, 4);
+  ASSERT_EQ(got.size(), 4u);
+  EXPECT_EQ(got[0].env_steps, 11);
+  EXPECT_EQ(got[1].env_steps, 12);
+  EXPECT_EQ(got[2].env_steps, 13);
+  EXPECT_EQ(got[3].env_steps, 21);
+  EXPECT_FALSE(cloud.pop(200ms));
+  EXPECT_EQ(cloud.counters().duplicates, 1);
+  EXPECT_EQ(cloud.ingestion_state(), (nlohmann::json{{"edge-1/77", 3}, {"edge-1/78", 1}}));
+}
+
+TEST(RedisTransport, ACloudKilledAfterItsCheckpointButBeforeItsAcknowledgementIngestsEveryMessageOnce) {
+  RedisServer server;
+  register_edge(server, "edge-1");
+  nlohmann::json checkpointed;
+  std::vector<int64_t> ingested;  // by the learner, over both sessions, as the checkpoints keep them
+  {
+    CloudLink cloud(cloud_options(server));
+    cloud.start(spec());
+    for (uint64_t k = 1; k <= 5; ++k) xadd(server, message(10 + static_cast<int64_t>(k), k, 5));
+    for (const auto& c : pop_n(cloud, 2)) ingested.push_back(c.env_steps);
+    checkpointed = cloud.ingestion_state();  // the checkpoint is written ...
+    // ... and the cloud is killed before commit() acknowledges: 1 and 2 stay pending.
+    ASSERT_EQ(pop_n(cloud, 1).size(), 1u);  // 3 was ingested after the checkpoint: lost with the process
+  }
+  EXPECT_EQ(pending(server), 5);  // all read by the killed cloud (in one batch), none acknowledged
+  CloudLink again(cloud_options(server, /*resume=*/true));
+  again.restore_ingestion_state(checkpointed);
+  again.start(spec());
+  for (const auto& c : pop_n(again, 3)) ingested.push_back(c.env_steps);
+  EXPECT_FALSE(again.pop(200ms));
+  EXPECT_EQ(ingested, (std::vector<int64_t>{11, 12, 13, 14, 15}));  // every message once
+  EXPECT_EQ(again.counters().duplicates, 2);                         // 1 and 2, redelivered
+  again.commit();
+  EXPECT_EQ(pending(server), 0);
+  EXPECT_THROW(again.restore_ingestion_state(nlohmann::json::array()), UserError);
+  EXPECT_THROW(again.restore_ingestion_state(nlohmann::json{{"edge-1/5", -1}}), UserError);
+}
+
 TEST(RedisTransport, RefusesBadMessagesWithACountedReasonAndKeepsThemFromTheLearner) {
   RedisServer server;
   CloudLink cloud(cloud_options(server));

@@ -6,3 +6,5 @@ coadm_add_library(rl_nets
   SOURCES nets.cpp predictor_net.cpp
   DEPS coadm_rl ${TORCH_LIBRARIES})
 target_precompile_headers(coadm_rl_nets PRIVATE torch_pch.hpp)
+# Not linked into the Python module; its flags match the executables sharing its header (cmake/coadm.cmake).
+set_target_properties(coadm_rl_nets PROPERTIES POSITION_INDEPENDENT_CODE OFF)
