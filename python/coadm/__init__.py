@@ -167,8 +167,9 @@ class ParallelEnv:
             self.world.reset(self.world.scenario_seed + 1)
         self.agents = list(self.possible_agents)
         obs = self.world.observations()
+        now = self._now()
         return ({a: obs[i] for i, a in enumerate(self.agents)},
-                {a: self._info(i) for i, a in enumerate(self.agents)})
+                {a: self._info(i, now) for i, a in enumerate(self.agents)})
 
     def step(self, actions):
         """actions: a dict agent -> 4 floats; agents missing from it hover (zero action)."""
@@ -191,26 +192,32 @@ class ParallelEnv:
         over = self.world.episode_over
         timeout = over and self.world.episode_end == "timeout"
         observations, rewards, terminations, truncations, infos = {}, {}, {}, {}, {}
+        now = self._now()
         for agent in live:
             i = self._index[agent]
             observations[agent] = obs[i]
             rewards[agent] = float(rew[i])
             terminations[agent] = bool(status[i] != 0)
             truncations[agent] = bool(status[i] == 0 and over)
-            infos[agent] = self._info(i)
+            infos[agent] = self._info(i, now)
         self.agents = [] if over else [a for a in live if not (terminations[a] or truncations[a])]
         if timeout:
             for agent in live:
                 infos[agent]["timeout"] = True
         return observations, rewards, terminations, truncations, infos
 
-    def _info(self, i):
-        terms = self.world.reward_terms()[i]
-        return {"status": _STATUS[int(self.world.status()[i])],
-                "cause": self.world.causes()[i],
-                "reward_terms": {name: float(terms[k]) for k, name in enumerate(REWARD_TERMS)},
-                "team_reward": float(self.world.team_reward),
-                "time_s": self.world.time_s}
+    def _now(self):
+        """What every agent's info reads this step, fetched from the world once."""
+        return (self.world.status(), self.world.causes(), self.world.reward_terms(),
+                float(self.world.team_reward), self.world.time_s)
+
+    def _info(self, i, now):
+        status, causes, terms, team, time_s = now
+        return {"status": _STATUS[int(status[i])],
+                "cause": causes[i],
+                "reward_terms": {name: float(terms[i, k]) for k, name in enumerate(REWARD_TERMS)},
+                "team_reward": team,
+                "time_s": time_s}
 
     def state(self):
         return self.world.global_state()

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -55,6 +56,16 @@ std::string find_program(const std::string& name) {
   return {};
 }
 
+// file:// URL of an absolute path, percent-encoded (a folder named "a b#1" stays one path).
+std::string file_url(const fs::path& path) {
+  std::string url = "file://";
+  for (unsigned char c : path.string()) {
+    const bool plain = std::isalnum(c) || c == '/' || c == '-' || c == '_' || c == '.' || c == '~';
+    url += plain ? std::string(1, static_cast<char>(c)) : fmt::format("%{:02X}", c);
+  }
+  return url;
+}
+
 std::string browser_program(const ViewOptions& o) {
   if (!o.browser.empty()) {
     const std::string b = find_program(o.browser);
@@ -101,9 +112,17 @@ int render_frames(const ViewOptions& o, const view::ViewData& data, const fs::pa
   }
   const int n = static_cast<int>(times.size());
   int written = 0;
+  // The page goes with the frames' run, rendered or not.
+  struct RemovePage {
+    fs::path p;
+    ~RemovePage() {
+      std::error_code ec;
+      fs::remove(p, ec);
+    }
+  } remove_page{page};
   {
     view::HeadlessBrowser b(browser, w, h, dir / ".chromium-profile");
-    b.open_viewer(fmt::format("file://{}#group={}&t=0&mode={}&follow={}&ui=0", fs::absolute(page).string(), o.group,
+    b.open_viewer(fmt::format("{}#group={}&t=0&mode={}&follow={}&ui=0", file_url(fs::absolute(page)), o.group,
                               o.mode, o.follow));
     Progress progress("view: frames", static_cast<uint64_t>(n), "frames");
     for (int k = 0; k < n; ++k) {
@@ -119,8 +138,6 @@ int render_frames(const ViewOptions& o, const view::ViewData& data, const fs::pa
     }
     progress.finish();
   }
-  std::error_code ec;
-  fs::remove(page, ec);
   return written;
 }
 
@@ -141,11 +158,11 @@ void run_view(const ViewOptions& o) {
   }
   fmt::print("view: {} episodes in {} scenario groups from {}{}\n", data.episodes, data.groups, o.path,
              data.errors.empty() ? "" : fmt::format(" ({} files unreadable, listed on the page)", data.errors.size()));
-  bool served = false;
+  bool done = false;  // a file or frames were asked for: no server
   if (!o.out.empty()) {
     write_text_atomic(o.out, view::inline_page(data.json.dump()));
     fmt::print("view: wrote {} (self-contained; open it in a browser)\n", o.out);
-    served = true;
+    done = true;
   }
   if (!o.frames.empty() || !o.video.empty()) {
     const fs::path dir = !o.frames.empty() ? fs::path(o.frames) : fs::path(o.video + ".frames");
@@ -163,9 +180,9 @@ void run_view(const ViewOptions& o) {
       if (!st.ok()) throw UserError(fmt::format("ffmpeg could not write {} ({})", o.video, st.describe()));
       fmt::print("view: wrote {}\n", o.video);
     }
-    served = true;
+    done = true;
   }
-  if (served) return;
+  if (done) return;
   view::LocalServer server(o.port, {{"/", {"text/html; charset=utf-8", view::served_page()}},
                                     {"/viewer.js", {"text/javascript; charset=utf-8", std::string(view::viewer_script())}},
                                     {"/data.json", {"application/json", data.json.dump()}}});

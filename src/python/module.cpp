@@ -71,7 +71,7 @@ py::array_t<T> copy_of(std::span<const T> s, std::vector<py::ssize_t> shape) {
 template <typename T>
 py::array view_of(std::span<const T> s, std::vector<py::ssize_t> shape, py::handle owner) {
   py::array a(py::dtype::of<T>(), shape, s.data(), owner);
-  py::detail::array_proxy(a.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+  a.attr("setflags")(py::arg("write") = false);
   return a;
 }
 

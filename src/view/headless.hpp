@@ -43,7 +43,4 @@ class HeadlessBrowser {
   bool loaded_ = false;
 };
 
-// Standard base64 (with padding) to bytes; throws UserError on other characters.
-std::string unbase64(const std::string& text);
-
 }  // namespace coadm::view

@@ -41,5 +41,7 @@ struct ViewData {
 ViewData build_view_data(const std::vector<std::string>& files, size_t max_frames = 0);
 
 std::string base64(const void* data, size_t bytes);
+// Standard base64 (with padding) to bytes; throws UserError on other characters.
+std::string unbase64(const std::string& text);
 
 }  // namespace coadm::view

@@ -16,7 +16,7 @@ import { spawn, spawnSync } from 'node:child_process';
 import { existsSync, mkdirSync, readFileSync, readdirSync, rmSync, writeFileSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { dirname, join, resolve } from 'node:path';
-import { fileURLToPath } from 'node:url';
+import { fileURLToPath, pathToFileURL } from 'node:url';
 
 const here = dirname(fileURLToPath(import.meta.url));
 const root = resolve(here, '../..');
@@ -215,7 +215,7 @@ async function main() {
     const out = run(['view', trajDir, '--out', html]);
     check(out.status === 0 && existsSync(html), `coadm view --out writes ${html}`);
     const requests = [];
-    const offline = await openPage(browser, `file://${html}#t=5&mode=side`, requests);
+    const offline = await openPage(browser, `${pathToFileURL(html).href}#t=5&mode=side`, requests);
     const st2 = await offline.page.evaluate(() => window.coadmViewer.ready && window.coadmViewer.state());
     check(st2 && st2.uavModels === trajs[0].n * 2 && Math.abs(st2.t - 5) < 1e-9, 'the file replays at the hash\'s time');
     const outside = requests.filter((u) => !u.startsWith('file:') && !u.startsWith('data:'));
@@ -264,7 +264,7 @@ async function main() {
     page4.on('pageerror', (e) => errors4.push(e.message));
     const broken = readFileSync(html, 'utf8').replace(/"state":"[A-Za-z0-9+/=]{20}/, '"state":"AAAA');
     writeFileSync(join(work, 'broken.html'), broken);
-    await page4.goto(`file://${join(work, 'broken.html')}`, { waitUntil: 'load' });
+    await page4.goto(pathToFileURL(join(work, 'broken.html')).href, { waitUntil: 'load' });
     await page4.waitForFunction(() => window.coadmViewer && window.coadmViewer.error !== null, { timeout: 30000 });
     const msg = await page4.$eval('#errors', (e) => e.textContent);
     check(/state: \d+ bytes, expected \d+/.test(msg), `corrupt data: the page says what is wrong (${msg.trim()})`);

@@ -48,26 +48,9 @@ struct TempDir {
   ~TempDir() { fs::remove_all(path); }
 };
 
-std::vector<uint8_t> unbase64(const std::string& s) {
-  auto v = [](char c) -> int {
-    if (c >= 'A' && c <= 'Z') return c - 'A';
-    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
-    if (c >= '0' && c <= '9') return c - '0' + 52;
-    return c == '+' ? 62 : c == '/' ? 63 : -1;
-  };
-  std::vector<uint8_t> out;
-  uint32_t acc = 0;
-  int bits = 0;
-  for (char c : s) {
-    if (c == '=') break;
-    acc = (acc << 6) | static_cast<uint32_t>(v(c));
-    bits += 6;
-    if (bits >= 8) {
-      bits -= 8;
-      out.push_back(static_cast<uint8_t>((acc >> bits) & 0xff));
-    }
-  }
-  return out;
+std::vector<uint8_t> unbase64_bytes(const std::string& s) {
+  const std::string raw = unbase64(s);
+  return {raw.begin(), raw.end()};
 }
 
 // One HTTP exchange with the server on 127.0.0.1.
@@ -98,6 +81,12 @@ TEST(ViewData, Base64MatchesTheStandardAlphabetAndPadding) {
   EXPECT_EQ(base64("foobar", 6), "Zm9vYmFy");
   const uint8_t all[3] = {0xfb, 0xff, 0xbf};
   EXPECT_EQ(base64(all, 3), "+/+/");
+  // The decoder the frame renderer reads Chromium's screenshots with.
+  EXPECT_EQ(unbase64("Zm9vYmFy"), "foobar");
+  EXPECT_EQ(unbase64("Zm8="), "fo");
+  EXPECT_EQ(unbase64("Zg=="), "f");
+  EXPECT_EQ(unbase64("+/+/"), std::string("\xfb\xff\xbf"));
+  EXPECT_THROW(unbase64("Zm9v!"), UserError);
 }
 
 TEST(ViewData, MethodComesFromTheEvaluationsFileNameElseTheFolder) {
@@ -132,7 +121,7 @@ TEST(ViewData, FramesAndStatesAreTheFilesNumbersGroupedByScenario) {
   EXPECT_EQ(e["n_frames"], a.n_frames());
   EXPECT_EQ(e["seed"], 11u);
   EXPECT_TRUE(e["metrics"].contains("vssim"));
-  const std::vector<uint8_t> state = unbase64(e["state"].get<std::string>());
+  const std::vector<uint8_t> state = unbase64_bytes(e["state"].get<std::string>());
   ASSERT_EQ(state.size(), a.n_frames() * 7 * kViewStateFields * sizeof(float));
   std::vector<float> s(state.size() / sizeof(float));
   std::memcpy(s.data(), state.data(), state.size());
@@ -149,7 +138,7 @@ TEST(ViewData, FramesAndStatesAreTheFilesNumbersGroupedByScenario) {
   // Thinning keeps the first and the last frame.
   const ViewData thin = build_view_data({files[0]}, 10);
   EXPECT_EQ(thin.json["episodes"][0]["n_frames"], 10);
-  const std::vector<uint8_t> tb = unbase64(thin.json["episodes"][0]["time"].get<std::string>());
+  const std::vector<uint8_t> tb = unbase64_bytes(thin.json["episodes"][0]["time"].get<std::string>());
   float last = 0;
   std::memcpy(&last, tb.data() + 9 * sizeof(float), sizeof(float));
   EXPECT_FLOAT_EQ(last, static_cast<float>(a.time.back()));
