@@ -5,6 +5,10 @@
 // best actor file, loaded through the evaluation registry's path, flies
 // those validation episodes as well again. CTest runs each algorithm as its
 // own test (rl_learn_baselines_learning_test_<algo>).
+// Each budget leaves room after the first success on seeds 1-3 here (QMIX and
+// MATD3 first succeeded at 80-160k and 176-192k decisions): a learner
+// reaching 80% only at its budget's last evaluation fails on another CPU,
+// whose float kernels perturb training as a seed change does.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -66,9 +70,9 @@ void learns_the_tiny_task(const std::string& algo, int64_t steps) {
 
 }  // namespace
 
-TEST(BaselinesLearn, Qmix) { learns_the_tiny_task("qmix", 160000); }
+TEST(BaselinesLearn, Qmix) { learns_the_tiny_task("qmix", 240000); }
 TEST(BaselinesLearn, Ma2d3qn) { learns_the_tiny_task("ma2d3qn", 160000); }
-TEST(BaselinesLearn, Matd3) { learns_the_tiny_task("matd3", 240000); }
+TEST(BaselinesLearn, Matd3) { learns_the_tiny_task("matd3", 320000); }
 TEST(BaselinesLearn, Maddpg) { learns_the_tiny_task("maddpg", 200000); }
 
 }  // namespace coadm::rl
