@@ -270,9 +270,31 @@ Decoded decode_experience(std::string_view bytes, const ExperienceShape& shape,
       }
     }
   }
+  // The counts the learner's budget and schedules follow come from the items
+  // themselves, not from the edge's word: world decisions are the loss frames
+  // the items carry (each decision is one item's loss frame exactly once; the
+  // few still in an edge's builders come with its next message), UAV
+  // decisions the UAVs flying in them.
+  int64_t derived_decisions = -1, derived_uav_decisions = 0;
   if (shape.layout.n > 0) {
-    if (shape.layout.size() != shape.item_size) return refuse(Refusal::kShape, "items of another layout");
+    const rl::SequenceLayout& L = shape.layout;
+    if (L.size() != shape.item_size) return refuse(Refusal::kShape, "items of another layout");
     if (auto why = item_out_of_range(m, shape)) return refuse(Refusal::kRange, *why);
+    derived_decisions = 0;
+    for (size_t i = 0; i < n; ++i) {
+      for (int f = L.burn_in; f < L.burn_in + L.length; ++f) {
+        const size_t fb = i * L.size() + L.frame_begin(f);
+        if (m.payload(static_cast<int>(fb + L.step_ok_off())) == 0.0f) continue;
+        ++derived_decisions;
+        for (int u = 0; u < L.n; ++u) {
+          derived_uav_decisions += m.payload(static_cast<int>(fb + L.alive_off() + static_cast<size_t>(u))) != 0.0f;
+        }
+      }
+    }
+    if (m.loss_frames() != derived_decisions) {
+      return refuse(Refusal::kShape, fmt::format("the message counts {} loss frames; its items hold {}",
+                                                 m.loss_frames(), derived_decisions));
+    }
   } else if (!within(m.payload(), 1e9)) {
     return refuse(Refusal::kRange, "an item value beyond 1e9");
   }
@@ -282,8 +304,8 @@ Decoded decode_experience(std::string_view bytes, const ExperienceShape& shape,
   c.epoch = m.epoch();
   c.seq = m.seq();
   c.policy_version = m.policy_version();
-  c.env_steps = m.env_steps();
-  c.uav_decisions = m.uav_decisions();
+  c.env_steps = derived_decisions >= 0 ? derived_decisions : m.env_steps();
+  c.uav_decisions = derived_decisions >= 0 ? derived_uav_decisions : m.uav_decisions();
   c.items.count = n;
   c.items.payload.assign(m.payload().begin(), m.payload().end());
   c.items.keys.assign(m.keys().begin(), m.keys().end());

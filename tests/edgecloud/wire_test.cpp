@@ -216,7 +216,7 @@ TEST(Wire, RefusesFiniteButAbsurdValuesByTheirRange) {
   }
   c.items.keys.clear();
   c.items.danger = {0, 1};
-  c.items.loss_frames = 4;
+  c.items.loss_frames = 6;  // 2 items x 3 loss frames, every one a known step
   ExperienceShape sh{"run-a", L.size(), 0, 0};
   sh.layout = L;
   sh.reward_bound = 50.0;
@@ -249,6 +249,60 @@ TEST(Wire, RefusesFiniteButAbsurdValuesByTheirRange) {
   EXPECT_GT(b, r.crash_penalty + r.goal_bonus);
   r.crash_penalty *= 100;
   EXPECT_GT(reward_bound(r, 7), b);
+}
+
+TEST(Wire, TheLearnersCountsComeFromTheItemsNotFromTheEdge) {
+  // With the run's layout the cloud counts world decisions as the loss
+  // frames the items hold and UAV decisions as the UAVs flying in them; the
+  // edge's own totals (each inside its bound) cannot end a run early.
+  rl::SequenceLayout L;
+  L.n = 3;
+  L.obs_dim = 5;
+  L.state_dim = 4;
+  L.hidden = 6;
+  L.burn_in = 2;
+  L.length = 3;
+  edgecloud::ExperienceChunk c = sample_chunk(false);
+  c.items.count = 2;
+  c.items.payload = testing::well_formed_items(L, 2, 7, 0.3, true);
+  for (size_t i = 0; i < 2; ++i) {
+    float* item = c.items.payload.data() + i * L.size();
+    for (size_t k = 0; k < L.h0_size(); ++k) item[k] = std::tanh(item[k]);
+  }
+  // Item 1's last loss frame has no known outcome (its episode ended before
+  // it), and one UAV of item 0 no longer flies in its second loss frame.
+  c.items.payload[L.size() + L.frame_begin(4) + L.step_ok_off()] = 0.0f;
+  c.items.payload[L.frame_begin(3) + L.alive_off() + 1] = 0.0f;
+  c.items.keys.clear();
+  c.items.danger = {0, 0};
+  c.items.loss_frames = 5;
+  c.env_steps = 40;  // the edge's word: a budget of 1,000 would be gone in 25 messages
+  c.uav_decisions = 120;
+  ExperienceShape sh{"run-a", L.size(), 0, 0};
+  sh.layout = L;
+  sh.reward_bound = 50.0;
+  sh.n_uav = 3;
+  sh.length = 3;
+  sh.max_env_steps = 1000;
+  const Decoded d = decode_experience(encode_experience(c, "run-a", 1), sh, any_edge);
+  ASSERT_TRUE(std::holds_alternative<edgecloud::ExperienceChunk>(d));
+  const auto& got = std::get<edgecloud::ExperienceChunk>(d);
+  EXPECT_EQ(got.env_steps, 5);
+  EXPECT_EQ(got.uav_decisions, 5 * 3 - 1);
+  EXPECT_EQ(got.items.loss_frames, 5);
+  // A message whose loss-frame count disagrees with its items is forged.
+  for (int64_t claimed : {4, 6}) {
+    c.items.loss_frames = claimed;
+    const Decoded bad = decode_experience(encode_experience(c, "run-a", 1), sh, any_edge);
+    ASSERT_EQ(refusal_of(bad), Refusal::kShape) << claimed;
+    EXPECT_NE(std::get<Refused>(bad).detail.find("items hold 5"), std::string::npos) << std::get<Refused>(bad).detail;
+  }
+  // Without the layout (a transport test's bare cloud) the edge's totals stand.
+  ExperienceShape bare{"run-a", L.size(), 0, 0};
+  c.items.loss_frames = 5;
+  const Decoded b = decode_experience(encode_experience(c, "run-a", 1), bare, any_edge);
+  ASSERT_TRUE(std::holds_alternative<edgecloud::ExperienceChunk>(b));
+  EXPECT_EQ(std::get<edgecloud::ExperienceChunk>(b).env_steps, 40);
 }
 
 TEST(Wire, PolicyAndSpecRoundTripAndRefuseOthers) {
