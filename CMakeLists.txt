@@ -6,6 +6,10 @@ option(COADM_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 option(COADM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(COADM_BUILD_BENCH "Build the Google Benchmark suite" ON)
 option(COADM_BUILD_PYTHON "Build the coadm Python module (pybind11)" ON)
+# The fuzz targets as libFuzzer binaries, with AddressSanitizer and
+# UndefinedBehaviorSanitizer on everything they link (clang; scripts/fuzz.sh
+# configures it). Off: the same targets run their corpora as tests (fuzz/).
+option(COADM_FUZZ "Build the fuzz targets for libFuzzer (clang)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -38,6 +42,13 @@ if(COADM_BUILD_TESTS OR COADM_BUILD_BENCH)
 endif()
 
 include(cmake/coadm.cmake)
+if(COADM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "COADM_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=address,undefined,fuzzer-no-link -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 add_subdirectory(src/core)
 add_subdirectory(src/geometry)
@@ -74,4 +85,7 @@ endif()
 if(COADM_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
+endif()
+if(COADM_BUILD_TESTS OR COADM_FUZZ)
+  add_subdirectory(fuzz)
 endif()

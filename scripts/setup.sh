@@ -14,6 +14,7 @@ PACKAGES=(
   redis-server libhiredis-dev
   python3-matplotlib python3-numpy python3-dev pybind11-dev python3-pytest
   chromium
+  clang libclang-rt-14-dev  # libFuzzer and the sanitizers of scripts/fuzz.sh
 )
 # Node.js and npm for the viewer's build (Debian's, unless a Node.js with npm is there already).
 if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then PACKAGES+=(nodejs npm); fi

@@ -19,8 +19,13 @@ target_include_directories(coadm_wire_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/g
 target_link_libraries(coadm_wire_proto PUBLIC protobuf::libprotobuf)
 set_target_properties(coadm_wire_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# The protocol's encoders and validating decoders alone (torch- and
+# Redis-free), so that the fuzz targets (fuzz/) link only them.
+coadm_add_library(wire SOURCES wire.cpp DEPS coadm_rl coadm_sim fmt::fmt)
+target_link_libraries(coadm_wire PRIVATE coadm_wire_proto)
+
 coadm_add_library(edgecloud
-  SOURCES transport.cpp collector.cpp wire.cpp redis.cpp redis_transport.cpp trainer.cpp train_logs.cpp
+  SOURCES transport.cpp collector.cpp redis.cpp redis_transport.cpp trainer.cpp train_logs.cpp
           checkpoint.cpp launch.cpp
-  DEPS coadm_rl_learn coadm_rl coadm_sim coadm_metrics Threads::Threads fmt::fmt spdlog::spdlog)
+  DEPS coadm_wire coadm_rl_learn coadm_rl coadm_sim coadm_metrics Threads::Threads fmt::fmt spdlog::spdlog)
 target_link_libraries(coadm_edgecloud PRIVATE coadm_wire_proto PkgConfig::HIREDIS)
