@@ -4,7 +4,8 @@
 function(coadm_warnings target)
   # -Wno-restrict: g++ 12 at -O3 reports false -Wrestrict positives inside
   # libstdc++'s std::string operator+ (GCC bug 105329).
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wno-restrict)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic
+                         $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>)
   if(COADM_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
