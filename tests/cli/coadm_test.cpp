@@ -157,6 +157,30 @@ TEST(Coadm, BadInputGivesClearErrorAndExitCode2) {
   EXPECT_FALSE(fs::exists(out / "summary.json"));
 }
 
+TEST(Coadm, NumbersOutsideTheirRangeAreRefusedByOptionName) {
+  // Each option's range, checked before anything runs or is written: exit
+  // 2 and a message naming the option and the range.
+  const fs::path out = tmpdir("ranges");
+  const std::pair<const char*, const char*> cases[] = {
+      {"sim --episodes 0", "--episodes"},
+      {"eval --method pico --episodes 0", "--episodes"},
+      {"eval --method pico --threads 0", "--threads"},
+      {"experiment ablation --threshold 2", "--threshold"},
+      {"train --preset smoke --steps 0", "--steps"},
+      {"train --preset smoke --minutes -1", "--minutes"},
+      {"train --preset smoke --envs 0", "--envs"},
+      {"experiment paper --parallel 0", "--parallel"},
+      {"edge --broker redis://127.0.0.1:1 --run x --worlds 0", "--worlds"},
+  };
+  for (const auto& [args, option] : cases) {
+    const Result r = run(std::string(args) + " --out " + out.string());
+    EXPECT_EQ(r.code, 2) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(option), std::string::npos) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find("not in range"), std::string::npos) << args << "\n" << r.output;
+  }
+  EXPECT_FALSE(fs::exists(out));
+}
+
 TEST(Coadm, ViewRefusesBadInputByNameAndKeepsWhatWasWritten) {
   const fs::path out = tmpdir("view");
   Result r = run("sim --obstacles 4 --plots 0 --out " + (out / "sim").string());
