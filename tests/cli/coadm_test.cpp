@@ -179,6 +179,14 @@ TEST(Coadm, NumbersOutsideTheirRangeAreRefusedByOptionName) {
     EXPECT_NE(r.output.find("not in range"), std::string::npos) << args << "\n" << r.output;
   }
   EXPECT_FALSE(fs::exists(out));
+  // --resume of a folder that holds no run: refused, the folder left as it was.
+  fs::create_directories(out);
+  const Result r = run("train --preset smoke --resume --out " + out.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("no checkpoint to resume"), std::string::npos) << r.output;
+  for (const auto& e : fs::directory_iterator(out)) {
+    EXPECT_EQ(e.path().filename(), ".lock") << "a refused resume wrote " << e.path();  // the released flock
+  }
 }
 
 TEST(Coadm, ViewRefusesBadInputByNameAndKeepsWhatWasWritten) {
