@@ -42,7 +42,12 @@ YamlMap::YamlMap(YAML::Node node, std::string file, std::string path)
   if (!node_.IsMap()) return;
   std::set<std::string> seen;
   for (const auto& kv : node_) {
-    if (!kv.first.IsScalar()) continue;
+    if (!kv.first.IsScalar()) {
+      // A complex key (`? [a, b]`, `? {k: v}`) names no setting.
+      YAML::Emitter em;
+      em << YAML::Flow << kv.first;
+      throw ConfigError(file_, key_path("(key)"), em.c_str(), "a key must be a plain name");
+    }
     const std::string k = kv.first.as<std::string>();
     if (!seen.insert(k).second) {
       YAML::Emitter em;

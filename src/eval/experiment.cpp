@@ -226,6 +226,15 @@ RunOutcome read_run_outcome(const std::string& eval_csv, double threshold) {
   if (cu < 0 || cw < 0 || cs < 0 || csr < 0 || cr < 0 || cv < 0 || ct < 0 || ce < 0 || cd < 0) {
     throw UserError(eval_csv + ": not a training eval.csv (columns missing)");
   }
+  // Counts read back as whole numbers: a cell that holds none (nan, negative,
+  // beyond 2^53) names itself instead of becoming an undefined conversion.
+  const auto whole = [&](const std::vector<std::string>& row, int col, const char* name) {
+    const double x = num(row[static_cast<size_t>(col)]);
+    if (!std::isfinite(x) || x < 0 || x > 9007199254740992.0) {
+      throw UserError(fmt::format("{}: column {} holds '{}', not a count", eval_csv, name, row[static_cast<size_t>(col)]));
+    }
+    return static_cast<int64_t>(x);
+  };
   RunOutcome o;
   o.evaluations = static_cast<int>(c.rows.size());
   if (c.rows.empty()) return o;
@@ -233,7 +242,7 @@ RunOutcome read_run_outcome(const std::string& eval_csv, double threshold) {
   for (const auto& row : c.rows) {
     if (num(row[static_cast<size_t>(csr)]) >= threshold - 1e-9) {
       o.time_to_threshold_s = num(row[static_cast<size_t>(cw)]);
-      o.decisions_to_threshold = static_cast<int64_t>(num(row[static_cast<size_t>(cs)]));
+      o.decisions_to_threshold = whole(row, cs, "env_steps");
       break;
     }
   }
@@ -241,12 +250,17 @@ RunOutcome read_run_outcome(const std::string& eval_csv, double threshold) {
   o.final_success = num(last[static_cast<size_t>(csr)]);
   o.final_return = num(last[static_cast<size_t>(cr)]);
   o.final_uav_done = num(last[static_cast<size_t>(cd)]);
-  o.final_successes = static_cast<int>(std::lround(o.final_success * num(last[static_cast<size_t>(ce)])));
+  const double successes = o.final_success * static_cast<double>(whole(last, ce, "eval_episodes"));
+  if (!std::isfinite(successes) || successes < 0 || successes > 1e9) {
+    throw UserError(fmt::format("{}: success_rate '{}' of the last evaluation is no rate", eval_csv,
+                                last[static_cast<size_t>(csr)]));
+  }
+  o.final_successes = static_cast<int>(std::lround(successes));
   o.final_vssim = o.final_successes > 0 ? num(last[static_cast<size_t>(cv)]) : kNaN;
   o.final_ct_s = o.final_successes > 0 ? num(last[static_cast<size_t>(ct)]) : kNaN;
   o.wall_s = num(last[static_cast<size_t>(cw)]);
-  o.env_steps = static_cast<int64_t>(num(last[static_cast<size_t>(cs)]));
-  o.updates = static_cast<int64_t>(num(last[static_cast<size_t>(cu)]));
+  o.env_steps = whole(last, cs, "env_steps");
+  o.updates = whole(last, cu, "updates");
   return o;
 }
 

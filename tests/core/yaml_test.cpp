@@ -58,6 +58,14 @@ TEST(YamlMap, AKeyGivenTwiceIsRejected) {
             "n.yaml: key 'sub2.a' = '3': key given twice (only one value can apply)");
 }
 
+TEST(YamlMap, AComplexKeyIsRefusedNotLeftToYamlCpp) {
+  // Found by the config fuzz target: `? ...` made a key finish() could not
+  // convert, and yaml-cpp's own exception escaped the loader.
+  EXPECT_EQ(error_of([] { YamlMap::parse("? [a, b]\n: 1\n", "k.yaml"); }),
+            "k.yaml: key '(key)' = '[a, b]': a key must be a plain name");
+  EXPECT_THROW(YamlMap::parse("outer:\n  ? {x: 1}\n  : 2\n", "k.yaml").child("outer"), ConfigError);
+}
+
 TEST(YamlMap, UnknownKeyIsRejected) {
   auto m = YamlMap::parse("mass: 1\nmas_kg: 2\n", "f.yaml");
   double mass = 0;

@@ -56,6 +56,22 @@ TEST(Experiment, RunOutcomeFindsTheFirstEvaluationAtTheThreshold) {
   EXPECT_LT(never.time_to_threshold_s, 0);
   std::ofstream(d / "bad.csv") << "a,b\n1,2\n";
   EXPECT_THROW(read_run_outcome((d / "bad.csv").string(), 0.8), UserError);
+  // A count that is no whole number (found by the CSV fuzz target: a nan
+  // converted to an integer, undefined behaviour) is refused by column.
+  std::string text = slurp(d / "eval.csv");
+  const size_t row = text.rfind("\n180,3000,");
+  ASSERT_NE(row, std::string::npos);
+  for (const char* bad : {"nan", "-5", "1e300"}) {
+    std::string t = text;
+    t.replace(row + 5, 4, bad);
+    std::ofstream(d / "nan.csv") << t;
+    try {
+      read_run_outcome((d / "nan.csv").string(), 0.8);
+      ADD_FAILURE() << bad << " was read as a count";
+    } catch (const UserError& e) {
+      EXPECT_NE(std::string(e.what()).find("env_steps"), std::string::npos) << e.what();
+    }
+  }
 }
 
 // Two arms of two seeds: the summary averages the seeds, the dual pool's
