@@ -177,7 +177,21 @@ std::string airframe_type_of(const std::string& file, const std::string& airfram
 // base first: each file's own keys, then its block for the type, so a file
 // overrides everything its base says. When the airframe is a name, the last
 // block that names an airframe file of that type supplies it.
+YAML::Node recipe_node_of(const std::string& file, const std::string& uav);
+
+// The layering reads the files' raw nodes: a value of another kind where a
+// name belongs (`base: [a]`, `airframe: {x: 1}`, a complex key) is refused
+// with the file named, not left to yaml-cpp's conversion error.
 YAML::Node recipe_node(const std::string& file, const std::string& uav) {
+  try {
+    return recipe_node_of(file, uav);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(file, "(layers)", "", std::string("base, airframe, per_airframe and every key must be "
+                                                        "plain names: ") + e.what());
+  }
+}
+
+YAML::Node recipe_node_of(const std::string& file, const std::string& uav) {
   std::vector<Layer> chain;
   collect_layers(file, chain);
   std::vector<const Layer*> layers;  // the first base first

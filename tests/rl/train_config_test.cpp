@@ -106,6 +106,14 @@ TEST(TrainConfig, BasesAndAirframeBlocksLayer) {
   std::ofstream(dir / "missing.yaml") << "base: nowhere.yaml\n";
   EXPECT_NE(refusal((dir / "missing.yaml").string()).find("nowhere.yaml"), std::string::npos);
   EXPECT_NE(refusal(arm, "glider").find("glider"), std::string::npos);
+  // Values of another kind where the layering needs a name (found by the
+  // config fuzz target: yaml-cpp's conversion error escaped the loader).
+  for (const char* text : {"base: [a, b]\n", "airframe: {x: 1}\n", "? [k]\n: 1\n",
+                           "per_airframe:\n  multirotor: {airframe: [1]}\n"}) {
+    std::ofstream(dir / "kind.yaml") << text;
+    const std::string why = refusal((dir / "kind.yaml").string());
+    EXPECT_NE(why.find("kind.yaml"), std::string::npos) << text << why;
+  }
 
   // What a run's identity hashes: the file as loaded. A base's value changes
   // it, a comment does not, and the airframe picked does.
