@@ -34,7 +34,7 @@ summary=runs/fuzz/summary.md.tmp
 {
   echo "# Fuzzing, $(date -u +%F) ($secs s per target, commit $(git rev-parse --short HEAD 2>/dev/null || echo '?'))"
   echo
-  echo "| target | executions | exec/s | coverage (edges) | features | corpus | faults |"
+  echo "| target | executions | exec/s | coverage (edges) | features | corpus | new faults |"
   echo "|---|---|---|---|---|---|---|"
 } > "$summary"
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1:allocator_may_return_null=1}"
@@ -45,6 +45,7 @@ for t in $targets; do
   mkdir -p "$work" "$crashes"
   cp -n fuzz/corpus/"$t"/* "$work"/ 2>/dev/null || true
   log="runs/fuzz/$t.log"
+  seen=$(ls "$crashes" | wc -l)  # faults of earlier runs stay there; this run counts its own
   echo "fuzz: $t for $secs s ..."
   set +e
   ./build-fuzz/fuzz/fuzz_"$t" "$work" -max_total_time="$secs" -rss_limit_mb=2048 -malloc_limit_mb=1024 \
@@ -56,7 +57,7 @@ for t in $targets; do
   cov=$(echo "$last" | grep -o 'cov: [0-9]*' | grep -o '[0-9]*' || echo '?')
   ft=$(echo "$last" | grep -o 'ft: [0-9]*' | grep -o '[0-9]*' || echo '?')
   corp=$(ls "$work" | wc -l)
-  faults=$(ls "$crashes" | wc -l)
+  faults=$(($(ls "$crashes" | wc -l) - seen))
   faults_total=$((faults_total + faults))
   echo "| $t | $execs | $rate | $cov | $ft | $corp | $faults |" >> "$summary"
   echo "fuzz: $t: $execs executions ($rate/s), coverage $cov edges, $ft features, corpus $corp, faults $faults"
