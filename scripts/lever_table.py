@@ -81,20 +81,29 @@ def plot(arms, path, hi):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    # Left: swarm success; right: the share of UAVs at their goals, which
+    # still moves where no swarm succeeds yet.
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for i, (name, dirs) in enumerate(arms):
-        for j, d in enumerate(dirs):
-            rows = [r for r in rows_of(d) if num(r, "env_steps") <= hi]
-            x = [num(r, "env_steps") / 1e6 for r in rows]
-            y = [100 * num(r, "success_rate") for r in rows]
-            ax.plot(x, y, color=colors[i % len(colors)], alpha=0.8, marker=".",
-                    label=name if j == 0 else None)
-    ax.set_xlabel("world decisions [millions]")
-    ax.set_ylabel("validation swarm success [%] (live actor)")
-    ax.set_ylim(-2, 102)
-    ax.grid(alpha=0.3)
-    ax.legend()
+    panels = (("success_rate", "ema_success_rate", "validation swarm success [%]"),
+              ("uav_done_rate", "ema_uav_done_rate", "UAVs at their goals [%]"))
+    for ax, (live, averaged, label) in zip(axes, panels):
+        for i, (name, dirs) in enumerate(arms):
+            for j, d in enumerate(dirs):
+                rows = [r for r in rows_of(d) if num(r, "env_steps") <= hi]
+                x = [num(r, "env_steps") / 1e6 for r in rows]
+                ax.plot(x, [100 * num(r, live) for r in rows], color=colors[i % len(colors)], alpha=0.8,
+                        marker=".", label=name if j == 0 else None)
+                # The weight-averaged actor, where the run evaluated one (dashed).
+                ema = [100 * num(r, averaged) for r in rows]
+                if any(not math.isnan(v) for v in ema):
+                    ax.plot(x, ema, color=colors[i % len(colors)], alpha=0.8, linestyle="--",
+                            label=f"{name} (averaged actor)" if j == 0 else None)
+        ax.set_xlabel("world decisions [millions]")
+        ax.set_ylabel(label + " (solid: live actor)")
+        ax.set_ylim(-2, 102)
+        ax.grid(alpha=0.3)
+    axes[0].legend()
     fig.tight_layout()
     fig.savefig(path, dpi=120)
 
