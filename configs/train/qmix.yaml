@@ -19,7 +19,7 @@ per_airframe:               # what differs between the airframes
     scenario: ../scenarios/forest.yaml
 # --- Table 4, where it applies ---
 actor_learning_rate: 0.0003
-critic_learning_rate: 0.001    # the Q-networks' rate: chosen over Table 4's 3e-4 on validation seeds (docs/results/baselines-tuning)
+critic_learning_rate: 0.0003   # the Q-networks' rate (Table 4; 1e-3 tied at 0% on validation seeds: docs/results/baselines-tuning)
 agent_num: 7
 safety_buffer: 400000      # the one experience pool: as many decisions as COADM's two (a shared lever; Table 4 has 50,000)
 rnn_hidden_dim: 128

@@ -189,10 +189,9 @@ TEST(TrainConfig, TheBaselineFilesCarryTable4WhereItAppliesAndNothingOfCoadm) {
     EXPECT_EQ(is_value_based(algo) ? c.epsilon_decay_steps : c.noise_decay_steps, coadm.noise_decay_steps);
     EXPECT_EQ(c.algo, algo);
     EXPECT_DOUBLE_EQ(c.actor_learning_rate, 3e-4);
-    // The value-based methods' Q-networks learn at the rate their tuning
-    // chose on validation seeds (docs/results/baselines-tuning), the others
-    // at Table 4's.
-    EXPECT_DOUBLE_EQ(c.critic_learning_rate, is_value_based(algo) ? 1e-3 : 3e-4);
+    // Table 4's rates, but for MA2D3QN's Q-networks: 1e-3 won its tuning on
+    // validation seeds (docs/results/baselines-tuning; the other ties kept Table 4).
+    EXPECT_DOUBLE_EQ(c.critic_learning_rate, algo == "ma2d3qn" ? 1e-3 : 3e-4);
     EXPECT_EQ(c.agent_num, 7);
     // The pool's size is a shared lever: the one pool holds as many decisions as COADM's two.
     EXPECT_EQ(c.safety_buffer, coadm.safety_buffer + coadm.danger_buffer);
