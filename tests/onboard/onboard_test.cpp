@@ -39,7 +39,13 @@ namespace coadm {
 
 namespace {
 
-#ifdef __GLIBC__
+// The allocation count replaces glibc's malloc, which a sanitizer's own
+// allocator must not have taken over (scripts/sanitize.sh).
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+#define COADM_COUNT_MALLOCS 1
+#endif
+
+#ifdef COADM_COUNT_MALLOCS
 // Counts malloc calls of this process: the test binary's and the library's
 // (operator new, Eigen and the C library all come through here).
 std::atomic<bool> g_count_mallocs{false};
@@ -49,7 +55,7 @@ std::atomic<long> g_mallocs{0};
 }  // namespace
 }  // namespace coadm
 
-#ifdef __GLIBC__
+#ifdef COADM_COUNT_MALLOCS
 extern "C" void* __libc_malloc(size_t n);
 extern "C" void* malloc(size_t n) noexcept {
   if (coadm::g_count_mallocs.load(std::memory_order_relaxed)) coadm::g_mallocs.fetch_add(1);
@@ -448,7 +454,7 @@ TEST(Onboard, DistinctHandlesOnDistinctThreadsDecideIndependently) {
 }
 
 TEST(Onboard, DecisionsAllocateNothing) {
-#ifndef __GLIBC__
+#ifndef COADM_COUNT_MALLOCS
   GTEST_SKIP() << "counts allocations through glibc's malloc";
 #else
   const sim::WorldConfig w = tiny_world();

@@ -76,7 +76,13 @@ void scramble(ActorModel& m) {
   m.set_parameters(p);
 }
 
-#ifdef __GLIBC__
+// The allocation count replaces glibc's malloc, which a sanitizer's own
+// allocator must not have taken over (scripts/sanitize.sh).
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+#define COADM_COUNT_MALLOCS 1
+#endif
+
+#ifdef COADM_COUNT_MALLOCS
 // Counts malloc calls of this test binary (operator new, Eigen and the C
 // library all come through here).
 std::atomic<bool> g_count_mallocs{false};
@@ -86,7 +92,7 @@ std::atomic<long> g_mallocs{0};
 }  // namespace
 }  // namespace coadm::rl
 
-#ifdef __GLIBC__
+#ifdef COADM_COUNT_MALLOCS
 extern "C" void* __libc_malloc(size_t n);
 extern "C" void* malloc(size_t n) noexcept {
   if (coadm::rl::g_count_mallocs.load(std::memory_order_relaxed)) coadm::rl::g_mallocs.fetch_add(1);
@@ -411,8 +417,8 @@ TEST(ActorModel, EveryVectorKernelGivesTheSameBits) {
 }
 
 TEST(ActorModel, DecisionsAllocateNothingOnceSized) {
-#ifndef __GLIBC__
-  GTEST_SKIP() << "counts allocations through glibc's malloc";
+#ifndef COADM_COUNT_MALLOCS
+  GTEST_SKIP() << "counts allocations through glibc's malloc (not under a sanitizer)";
 #else
   const sim::WorldConfig w = sim::resolve_world_config("multirotor", "forest", 10);
   sim::World world(w, 3);
