@@ -21,6 +21,7 @@
 #include <typeinfo>
 
 #include "core/error.hpp"
+#include "rl/sequence.hpp"
 
 namespace coadm::fuzz {
 
@@ -51,6 +52,20 @@ inline const std::string& scratch_file(std::string_view data, const char* suffix
   }();
   std::ofstream(path, std::ios::binary | std::ios::trunc).write(data.data(), static_cast<std::streamsize>(data.size()));
   return path;
+}
+
+// The item layout of the experience target's run (3 UAVs, 2 rays), which
+// its seeds (make_seeds.cpp) are written for.
+inline rl::SequenceLayout experience_layout() {
+  rl::SequenceLayout L;
+  L.n = 3;
+  L.obs_dim = 5;
+  L.state_dim = 4;
+  L.hidden = 6;
+  L.burn_in = 2;
+  L.length = 3;
+  L.rays = 2;
+  return L;
 }
 
 inline std::string_view bytes(const uint8_t* data, size_t size) {

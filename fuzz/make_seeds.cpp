@@ -14,6 +14,7 @@
 #include "core/error.hpp"
 #include "core/rng.hpp"
 #include "edgecloud/wire.hpp"
+#include "fuzz.hpp"
 #include "rl/actor_model.hpp"
 #include "sim/config.hpp"
 #include "sim/scripted.hpp"
@@ -37,14 +38,7 @@ std::string slurp(const fs::path& p) {
 
 // Items of the experience target's layout (fuzz/targets/experience.cpp).
 edgecloud::ExperienceChunk chunk(int items) {
-  rl::SequenceLayout L;
-  L.n = 3;
-  L.obs_dim = 5;
-  L.state_dim = 4;
-  L.hidden = 6;
-  L.burn_in = 2;
-  L.length = 3;
-  L.rays = 2;
+  const rl::SequenceLayout L = fuzz::experience_layout();
   Rng rng(7);
   edgecloud::ExperienceChunk c;
   c.edge = "edge-1";

@@ -7,21 +7,14 @@
 namespace {
 
 coadm::edgecloud::ExperienceShape shape(bool with_layout) {
-  coadm::rl::SequenceLayout L;
-  L.n = 3;
-  L.obs_dim = 5;
-  L.state_dim = 4;
-  L.hidden = 6;
-  L.burn_in = 2;
-  L.length = 3;
-  L.rays = 2;
+  const coadm::rl::SequenceLayout L = coadm::fuzz::experience_layout();
   coadm::edgecloud::ExperienceShape s;
   s.run = "fuzz";
   s.item_size = L.size();
   s.key_dim = L.key_dim();
   s.graph_nodes = 3;
-  s.n_uav = 3;
-  s.length = 3;
+  s.n_uav = L.n;
+  s.length = L.length;
   s.max_env_steps = 4096;
   if (with_layout) s.layout = L;
   s.reward_bound = 50;

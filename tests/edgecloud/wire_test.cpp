@@ -189,6 +189,35 @@ TEST(Wire, RefusesNonFiniteValues) {
   EXPECT_TRUE(non_finite([&](wire::Experience& m) { m.mutable_graph_segments(0)->mutable_frames(0)->set_pos(2, inf); }));
 }
 
+namespace {
+
+// A run's item layout small enough to write values by hand: 3 UAVs,
+// frames 0-1 burn-in, 2-4 loss frames, 5 the bootstrap.
+rl::SequenceLayout small_layout() {
+  rl::SequenceLayout L;
+  L.n = 3;
+  L.obs_dim = 5;
+  L.state_dim = 4;
+  L.hidden = 6;
+  L.burn_in = 2;
+  L.length = 3;
+  return L;
+}
+
+// The sample chunk with two well-formed items of layout L (recurrent state in [-1, 1]).
+edgecloud::ExperienceChunk chunk_of_two_items(const rl::SequenceLayout& L) {
+  edgecloud::ExperienceChunk c = sample_chunk(false);
+  c.items.count = 2;
+  c.items.payload = testing::well_formed_items(L, 2, 7, 0.3, true);
+  for (size_t i = 0; i < 2; ++i) {
+    float* item = c.items.payload.data() + i * L.size();
+    for (size_t k = 0; k < L.h0_size(); ++k) item[k] = std::tanh(item[k]);
+  }
+  return c;
+}
+
+}  // namespace
+
 TEST(Wire, RefusesFiniteButAbsurdValuesByTheirRange) {
   // Generic bounds, with or without a layout.
   auto range = [](auto change) { return refusal_of(decode(mutated(change))) == Refusal::kRange; };
@@ -200,20 +229,8 @@ TEST(Wire, RefusesFiniteButAbsurdValuesByTheirRange) {
   EXPECT_TRUE(range([](wire::Experience& m) { m.mutable_graph_segments(0)->mutable_frames(1)->set_mask(0, 7.0f); }));
 
   // With the run's layout every field of every item has its own range.
-  rl::SequenceLayout L;
-  L.n = 3;
-  L.obs_dim = 5;
-  L.state_dim = 4;
-  L.hidden = 6;
-  L.burn_in = 2;
-  L.length = 3;
-  edgecloud::ExperienceChunk c = sample_chunk(false);
-  c.items.count = 2;
-  c.items.payload = testing::well_formed_items(L, 2, 7, 0.3, true);
-  for (size_t i = 0; i < 2; ++i) {
-    float* item = c.items.payload.data() + i * L.size();
-    for (size_t k = 0; k < L.h0_size(); ++k) item[k] = std::tanh(item[k]);
-  }
+  const rl::SequenceLayout L = small_layout();
+  edgecloud::ExperienceChunk c = chunk_of_two_items(L);
   c.items.keys.clear();
   c.items.danger = {0, 1};
   c.items.loss_frames = 6;  // 2 items x 3 loss frames, every one a known step
@@ -255,20 +272,8 @@ TEST(Wire, TheLearnersCountsComeFromTheItemsNotFromTheEdge) {
   // With the run's layout the cloud counts world decisions as the loss
   // frames the items hold and UAV decisions as the UAVs flying in them; the
   // edge's own totals (each inside its bound) cannot end a run early.
-  rl::SequenceLayout L;
-  L.n = 3;
-  L.obs_dim = 5;
-  L.state_dim = 4;
-  L.hidden = 6;
-  L.burn_in = 2;
-  L.length = 3;
-  edgecloud::ExperienceChunk c = sample_chunk(false);
-  c.items.count = 2;
-  c.items.payload = testing::well_formed_items(L, 2, 7, 0.3, true);
-  for (size_t i = 0; i < 2; ++i) {
-    float* item = c.items.payload.data() + i * L.size();
-    for (size_t k = 0; k < L.h0_size(); ++k) item[k] = std::tanh(item[k]);
-  }
+  const rl::SequenceLayout L = small_layout();
+  edgecloud::ExperienceChunk c = chunk_of_two_items(L);
   // Item 1's last loss frame has no known outcome (its episode ended before
   // it), and one UAV of item 0 no longer flies in its second loss frame.
   c.items.payload[L.size() + L.frame_begin(4) + L.step_ok_off()] = 0.0f;
